@@ -1,0 +1,46 @@
+# balance: every target sets up .venv itself on a fresh clone (python3 >= 3.11 needed).
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+BALANCE := $(BIN)/balance
+JOBS   ?= 2
+
+CHARTS := zhang2018-fig3 insperger2013-fig3 insperger2013-fig4 insperger2013-fig5 \
+          insperger2013-fig7 insperger2013-fig8
+
+.PHONY: demo test test-slow lint figures bench clean $(CHARTS)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+## demo: the main job, a real stability chart (2018 fig. 3) -> outputs/zhang2018/fig3.{h5,png}
+demo: zhang2018-fig3
+
+## test: the whole fast suite (smoke runs of every config included), under 10 minutes
+test: $(STAMP)
+	$(BIN)/python -m pytest -q -n $(JOBS) -p no:cacheprovider
+
+## test-slow: long checks (fine grids, extra hypothesis examples)
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -q -n $(JOBS) -p no:cacheprovider -m slow
+
+lint: $(STAMP)
+	$(BIN)/ruff check balancecli tests bench
+	$(BIN)/mypy balancecli
+
+## figures: every figure and table, one target each
+figures: $(CHARTS)
+
+$(CHARTS): $(STAMP)
+	$(BALANCE) chart configs/$(subst -,/,$@).yaml -j $(JOBS)
+
+## bench: speed and memory figures -> bench/results.txt
+bench: $(STAMP)
+	$(BIN)/python bench/bench_chart.py --out bench/results.txt
+
+clean:
+	rm -rf outputs/*/ outputs/*.h5 outputs/*.png .pytest_cache

@@ -1,0 +1,56 @@
+"""The notebook API: vectorised functions in the 2018 physical-time parameters.
+
+``a`` [1/s^2], ``b`` [1/s], ``P`` [1/s^2], ``D`` [1/s], ``A`` [1], ``tau`` [s]
+(Zhang, Stepan & Insperger 2018, eqs. 3.2-3.5). Arguments broadcast against each other.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import models, roots
+
+
+def _spectrum(a, P, D, A, tau, b):
+    sc = models.to_scaled("zhang2018", {"a": a, "b": b, "P": P, "D": D, "A": A, "tau": tau})
+    shape = sc.alpha.shape
+    sp = roots.rightmost(sc.alpha, sc.beta, sc.p, sc.d, sc.ka)
+    return sp, sc.tau.ravel(), shape
+
+
+def neutral_bound(A, tau):
+    """ln|A| / tau [1/s]: where the chain of neutral roots accumulates (-inf for A = 0)."""
+    return roots.neutral_bound(A) / np.asarray(tau, dtype=float)
+
+
+def rightmost_root(*, a, P, D, A=0.0, tau, b=0.0):
+    """The characteristic root of largest real part right of ``neutral_bound(A, tau)``.
+
+    Complex array [1/s] with Im >= 0; NaN where no root lies right of the bound (then
+    the spectral abscissa is the bound), or where |A| >= 1. See
+    :func:`spectral_abscissa` and :func:`status` for the rest of the verdict.
+    """
+    sp, tau, shape = _spectrum(a, P, D, A, tau, b)
+    return (sp.root / tau).reshape(shape)
+
+
+def spectral_abscissa(*, a, P, D, A=0.0, tau, b=0.0):
+    """max(Re rightmost_root, neutral_bound) [1/s]; NaN where |A| >= 1."""
+    sp, tau, shape = _spectrum(a, P, D, A, tau, b)
+    return (sp.spectral_abscissa / tau).reshape(shape)
+
+
+def count_unstable(*, a, P, D, A=0.0, tau, b=0.0):
+    """Number of characteristic roots with positive real part (int array).
+
+    -1 where it is not a finite, certain number: |A| >= 1 (infinitely many for |A| > 1)
+    or a root on the imaginary axis (status ``boundary``).
+    """
+    sp, _, shape = _spectrum(a, P, D, A, tau, b)
+    return sp.n_unstable.reshape(shape)
+
+
+def status(*, a, P, D, A=0.0, tau, b=0.0):
+    """Status flag per point: 0 ok, 1 boundary, 2 methods disagree, 3 |A| = 1, 4 |A| > 1."""
+    sp, _, shape = _spectrum(a, P, D, A, tau, b)
+    return sp.status.reshape(shape)

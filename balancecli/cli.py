@@ -1,0 +1,150 @@
+"""The ``balance`` command: a thin click shell over the library. No numerics here.
+
+Library exceptions for bad input become one ``Error:`` line and exit code 2.
+"""
+
+from __future__ import annotations
+
+import os
+import shlex
+import sys
+import tempfile
+from pathlib import Path
+
+import click
+
+from . import __version__
+from .config import ConfigError, default_output, load_chart
+
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+
+class BadInput(click.ClickException):
+    """One line, exit code 2: the user's mistake, never a traceback."""
+
+    exit_code = EXIT_BAD_INPUT
+
+
+def _check_writable(path: Path, key: str = "output") -> None:
+    """Fail early (before any computing) if the output cannot be written."""
+    parent = path.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=parent, prefix=".balance-write-test-")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise BadInput(f"{key}: cannot write to {parent}: {exc.strerror or exc}") from None
+    if path.is_dir():
+        raise BadInput(f"{key}: {path} is a directory; give a file name ending in .h5")
+
+
+def jobs_option(f):
+    return click.option("-j", "--jobs", type=click.IntRange(min=1), default=2, show_default=True,
+                        help="Worker processes.")(f)
+
+
+def quiet_option(f):
+    return click.option("-q", "--quiet", is_flag=True, help="No progress bar or summary.")(f)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="balance")
+def main() -> None:
+    """Stability and bifurcation analysis of delayed-feedback models of human balance.
+
+    Each subcommand reads a YAML config (see configs/) and writes an HDF5 result and a
+    PNG figure under outputs/, mirroring the config's path.
+    """
+
+
+@main.command()
+@click.argument("config_path", metavar="CONFIG", type=click.Path(path_type=Path))
+@click.option("-o", "--output", type=click.Path(path_type=Path),
+              help="HDF5 file to write [default: outputs/ mirroring configs/].")
+@click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE",
+              help="Override a config key, e.g. --set chart.x.num=101 (repeatable).")
+@jobs_option
+@click.option("--resume/--no-resume", default=True, show_default=True,
+              help="Reuse the tasks an interrupted run finished.")
+@click.option("--no-plot", is_flag=True, help="Write the HDF5 file only.")
+@quiet_option
+def chart(config_path: Path, output: Path | None, overrides: tuple[str, ...], jobs: int,
+          resume: bool, no_plot: bool, quiet: bool) -> None:
+    """Linear stability chart over two parameters.
+
+    At every grid point: the rightmost characteristic root, the spectral abscissa,
+    the number of unstable roots (certified by the argument principle) and a status
+    flag; in the plane of the P and D gains also the D-subdivision curves.
+
+    \b
+    Examples:
+      balance chart configs/zhang2018/fig3.yaml
+      balance chart configs/insperger2013/fig3.yaml --set chart.x.num=101 -j 1
+      balance chart my.yaml -o outputs/my.h5 --no-plot -q
+    """
+    from . import chart as chart_job
+    from .runner import Interrupted
+
+    try:
+        text, spec = load_chart(config_path, list(overrides))
+    except ConfigError as exc:
+        raise BadInput(str(exc)) from None
+    out = output or default_output(config_path)
+    _check_writable(out)
+    command = shlex.join(["balance", *sys.argv[1:]]) if sys.argv else "balance chart"
+    try:
+        summary = chart_job.compute(spec, out, config_text=text, command=command, jobs=jobs,
+                                    resume=resume, progress=None if not quiet else False)
+    except Interrupted as exc:
+        click.echo(f"Error: {exc}", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    if summary["stale_checkpoint"] and not quiet:
+        click.echo("note: the config changed since the interrupted run; started afresh",
+                   err=True)
+    png = None
+    if not no_plot:
+        from .plotting import plot_chart
+
+        png = plot_chart(out, out.with_suffix(".png"))
+    if not quiet:
+        st = summary["statuses"]
+        click.echo(f"wrote {out}" + (f" and {png}" if png else ""))
+        click.echo(f"{summary['points']} points: {st[0]} ok, {st[1]} on a boundary, "
+                   f"{st[2]} methods disagree, {st[3] + st[4]} with |A| >= 1"
+                   + (f" ({summary['tasks'] - summary['computed']} tasks resumed)"
+                      if summary["computed"] < summary["tasks"] else ""))
+
+
+@main.command()
+@click.argument("h5_path", metavar="RESULT.h5", type=click.Path(path_type=Path))
+@click.option("-o", "--output", type=click.Path(path_type=Path),
+              help="PNG file to write [default: beside the result, .png].")
+def plot(h5_path: Path, output: Path | None) -> None:
+    """Redraw the figure of a stored result, without recomputing.
+
+    \b
+    Example:
+      balance plot outputs/zhang2018/fig3.h5 -o /tmp/fig3.png
+    """
+    import h5py
+
+    from .plotting import plot_chart
+
+    if not h5_path.is_file():
+        raise BadInput(f"RESULT.h5: no such file: {h5_path}")
+    try:
+        with h5py.File(h5_path, "r") as fh:
+            source = str(fh.attrs.get("source", ""))
+    except OSError:
+        raise BadInput(f"RESULT.h5: not an HDF5 file: {h5_path}") from None
+    if " chart" not in source:
+        raise BadInput(f"RESULT.h5: {h5_path} is not a balance chart result")
+    out = output or h5_path.with_suffix(".png")
+    _check_writable(out)
+    click.echo(f"wrote {plot_chart(h5_path, out)}")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

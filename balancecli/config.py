@@ -1,0 +1,486 @@
+"""YAML configs -> frozen, typed specs. Every error names the key path and what is valid.
+
+A chart config (see ``configs/`` for commented examples)::
+
+    title: "..."                 # free text, stored in the output
+    form: zhang2018              # physical | zhang2018 | insperger2013 (models.FORMS)
+    preset: zhang2018            # optional: system parameters and tau of SPEC.md section 2
+    parameters: {A: 0.0}         # fixed values, in the names and units of the form
+    chart:
+      x: {name: P, start: 0, stop: 60, num: 401}
+      y: {name: D, start: 0, stop: 10, num: 401}
+      panels: {name: A, values: [0.0, 0.4]}   # or a list of mappings, one per panel
+      markers: [{label: M, P: 20, D: 3.333}]
+      dcurves: true              # D-subdivision curves (x and y the P and D gains)
+      taylor: false              # PD boundary of the first-order Taylor approximation
+      zoom: [[2, 4, 1, 3]]       # extra windows [x0, x1, y0, y1], each its own grid
+    plot: {style: decay, counts: false}
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from . import models
+
+MAX_AXIS_POINTS = 20001
+"""More points than this on one axis is almost certainly a typo (and would not fit)."""
+
+
+class ConfigError(ValueError):
+    """Bad input in a config: ``path`` is the dotted key path, ``message`` what is valid."""
+
+    def __init__(self, path: str, message: str):
+        super().__init__(f"{path}: {message}" if path else message)
+        self.path = path
+        self.message = message
+
+
+@dataclass(frozen=True)
+class Axis:
+    """A swept parameter: ``num`` points from ``start`` to ``stop`` (inclusive)."""
+
+    name: str
+    start: float
+    stop: float
+    num: int
+
+    def values(self):
+        import numpy as np
+
+        return np.linspace(self.start, self.stop, self.num)
+
+
+@dataclass(frozen=True)
+class Marker:
+    """A labelled point drawn on the chart, in axis units."""
+
+    label: str
+    x: float
+    y: float
+
+
+@dataclass(frozen=True)
+class PlotSpec:
+    """How ``plotting`` draws a chart (no effect on the numbers)."""
+
+    style: str = "decay"  # decay: colour = decay rate in the stable domain; shade: grey
+    counts: bool = False  # label each domain with its number of unstable roots
+    columns: int = 3
+
+
+@dataclass(frozen=True)
+class ChartSpec:
+    """A fully resolved stability chart: every parameter of ``form`` is fixed, swept
+    on ``x``/``y``, or set per panel."""
+
+    title: str
+    form: str
+    fixed: Mapping[str, float]
+    x: Axis
+    y: Axis
+    panels: tuple[Mapping[str, float], ...]
+    markers: tuple[Marker, ...] = ()
+    dcurves: bool = False
+    taylor: bool = False
+    plot: PlotSpec = field(default_factory=PlotSpec)
+    preset: str | None = None
+    zoom: tuple[tuple[float, float, float, float], ...] = ()
+
+    def views(self) -> list[tuple[Axis, Axis]]:
+        """The main (x, y) grid, then one grid per zoom window (same numbers of points)."""
+        out = [(self.x, self.y)]
+        for x0, x1, y0, y1 in self.zoom:
+            out.append((Axis(self.x.name, x0, x1, self.x.num), Axis(self.y.name, y0, y1, self.y.num)))
+        return out
+
+    def panel_names(self) -> tuple[str, ...]:
+        return tuple(self.panels[0]) if self.panels and self.panels[0] else ()
+
+    def point_values(self, panel: int) -> dict[str, float]:
+        """The fixed values together with those of one panel."""
+        return {**self.fixed, **self.panels[panel]}
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain, JSON-serialisable form (stored in the output; hashed for resume)."""
+        from dataclasses import asdict
+
+        d = asdict(self)
+        d["fixed"] = dict(self.fixed)
+        d["panels"] = [dict(p) for p in self.panels]
+        return d
+
+
+REQUIRED: dict[str, tuple[str, ...]] = {
+    "physical": ("J", "k_t", "Kp", "Kd", "tau"),
+    "zhang2018": ("a", "P", "D", "tau"),
+    "insperger2013": ("a", "kp", "kd"),
+}
+DEFAULTS: dict[str, dict[str, float]] = {
+    "physical": {"b_t": 0.0, "Ka": 0.0},
+    "zhang2018": {"b": 0.0, "A": 0.0},
+    "insperger2013": {"b": 0.0, "ka": 0.0},
+}
+POSITIVE = {"J", "tau", "m", "l", "g"}
+"""Parameters that must be > 0 wherever they are set."""
+
+TOP_KEYS = ("title", "form", "preset", "parameters", "chart", "plot")
+CHART_KEYS = ("x", "y", "panels", "markers", "dcurves", "taylor", "zoom")
+AXIS_KEYS = ("name", "start", "stop", "num")
+PLOT_KEYS = ("style", "counts", "columns")
+PLOT_STYLES = ("decay", "shade")
+
+
+def _suggest(key: str, valid) -> str:
+    close = difflib.get_close_matches(str(key), list(valid), n=1)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    return f"unknown key (valid: {', '.join(valid)}){hint}"
+
+
+def _check_keys(node: Mapping, valid, path: str) -> None:
+    for key in node:
+        if key not in valid:
+            raise ConfigError(f"{path}.{key}" if path else str(key), _suggest(key, valid))
+
+
+def _mapping(node, path: str) -> Mapping:
+    if not isinstance(node, Mapping):
+        raise ConfigError(path, f"must be a mapping of keys to values (got {_show(node)})")
+    return node
+
+
+def _show(value) -> str:
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return str(value)
+
+
+def _number(value, path: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(path, f"must be a number (got {_show(value)})")
+    if not math.isfinite(value):
+        raise ConfigError(path, f"must be a finite number (got {value})")
+    return float(value)
+
+
+def _boolean(value, path: str) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(path, f"must be true or false (got {_show(value)})")
+    return value
+
+
+def _param_value(name: str, value, path: str) -> float:
+    v = _number(value, path)
+    if name in POSITIVE and v <= 0:
+        raise ConfigError(path, f"must be positive (got {value:g})")
+    return v
+
+
+def _axis(node, path: str, names) -> Axis:
+    node = _mapping(node, path)
+    _check_keys(node, AXIS_KEYS, path)
+    for key in AXIS_KEYS:
+        if key not in node:
+            raise ConfigError(f"{path}.{key}", "missing (an axis needs name, start, stop, num)")
+    name = node["name"]
+    if name not in names:
+        raise ConfigError(f"{path}.name", _choice_message(name, names))
+    start = _param_value(name, node["start"], f"{path}.start")
+    stop = _number(node["stop"], f"{path}.stop")
+    if stop <= start:
+        raise ConfigError(f"{path}.stop", f"must be greater than start ({start:g}) (got {stop:g})")
+    num = node["num"]
+    if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+        raise ConfigError(f"{path}.num", f"must be a positive integer (got {_show(num)})")
+    if num < 2:
+        raise ConfigError(f"{path}.num", f"must be at least 2 to span start..stop (got {num})")
+    if num > MAX_AXIS_POINTS:
+        raise ConfigError(f"{path}.num", f"must be at most {MAX_AXIS_POINTS} (got {num})")
+    return Axis(str(name), start, stop, int(num))
+
+
+def _choice_message(value, choices) -> str:
+    close = difflib.get_close_matches(str(value), list(choices), n=1)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    return f"must be one of {', '.join(choices)} (got {_show(value)}){hint}"
+
+
+def _acceleration_gain(form: str, values: Mapping[str, float]) -> float | None:
+    """The dimensionless acceleration gain A = Ka/J of fully fixed values, if known."""
+    if form == "physical":
+        if "Ka" in values and "J" in values:
+            return values["Ka"] / values["J"]
+        return None
+    name = models.GAINS[form][2]
+    return values.get(name)
+
+
+def _panels(node, path: str, names, used) -> tuple[dict[str, float], ...]:
+    if node is None:
+        return ({},)
+    if isinstance(node, Mapping):
+        _check_keys(node, ("name", "values"), path)
+        if "name" not in node or "values" not in node:
+            raise ConfigError(path, "give name and values, or a list of mappings (one per panel)")
+        name = node["name"]
+        values = node["values"]
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{path}.values", "must be a non-empty list of numbers")
+        node = [{name: v} for v in values]
+        entry_path = f"{path}.values"
+    elif not isinstance(node, list) or not node:
+        raise ConfigError(path, "must be a mapping {name, values} or a non-empty list of mappings")
+    else:
+        entry_path = path
+    panels = []
+    keys = None
+    for i, entry in enumerate(node):
+        p = f"{entry_path}[{i}]"
+        entry = _mapping(entry, p)
+        if keys is None:
+            keys = tuple(entry)
+        elif tuple(entry) != keys:
+            raise ConfigError(p, f"every panel must set the same parameters ({', '.join(keys)})")
+        panel = {}
+        for k, v in entry.items():
+            if k not in names:
+                raise ConfigError(f"{p}.{k}" if entry_path == path else p, _choice_message(k, names))
+            if k in used:
+                raise ConfigError(f"{p}.{k}" if entry_path == path else p,
+                                  f"'{k}' is already swept on the chart axis {used[k]}")
+            panel[str(k)] = _param_value(k, v, f"{p}.{k}" if entry_path == path else p)
+        panels.append(panel)
+    return tuple(panels)
+
+
+def _plot(node, path: str) -> PlotSpec:
+    if node is None:
+        return PlotSpec()
+    node = _mapping(node, path)
+    _check_keys(node, PLOT_KEYS, path)
+    style = node.get("style", "decay")
+    if style not in PLOT_STYLES:
+        raise ConfigError(f"{path}.style", _choice_message(style, PLOT_STYLES))
+    counts = _boolean(node.get("counts", False), f"{path}.counts")
+    columns = node.get("columns", 3)
+    if isinstance(columns, bool) or not isinstance(columns, int) or columns < 1:
+        raise ConfigError(f"{path}.columns", f"must be a positive integer (got {_show(columns)})")
+    return PlotSpec(style, counts, columns)
+
+
+def chart_spec(raw: Any) -> ChartSpec:
+    """Validate a parsed YAML document and resolve it into a :class:`ChartSpec`."""
+    raw = _mapping(raw if raw is not None else {}, "config")
+    _check_keys(raw, TOP_KEYS, "")
+    form = raw.get("form")
+    if form is None:
+        raise ConfigError("form", f"missing (one of {', '.join(models.FORMS)})")
+    if form not in models.FORMS:
+        raise ConfigError("form", _choice_message(form, models.FORMS))
+    names = tuple(n for n in models.FORMS[form] if n != "alpha")
+    title = raw.get("title", "")
+    if not isinstance(title, str):
+        raise ConfigError("title", f"must be text (got {_show(title)})")
+
+    fixed: dict[str, float] = dict(DEFAULTS[form])
+    preset = raw.get("preset")
+    if preset is not None:
+        if preset not in models.PRESETS:
+            raise ConfigError("preset", _choice_message(preset, models.PRESETS))
+        fixed.update(models.form_values_from_physical(form, models.physical_from_preset(preset)))
+    params = _mapping(raw.get("parameters", {}) or {}, "parameters")
+    for key, value in params.items():
+        if key not in names:
+            raise ConfigError(f"parameters.{key}", _suggest(key, names))
+        fixed[str(key)] = _param_value(key, value, f"parameters.{key}")
+    if form == "physical" and ("m" in params or "l" in params) and "mgl" not in params:
+        fixed.pop("mgl", None)
+
+    chart = _mapping(raw.get("chart"), "chart") if "chart" in raw else None
+    if chart is None:
+        raise ConfigError("chart", "missing (give at least chart.x and chart.y)")
+    _check_keys(chart, CHART_KEYS, "chart")
+    for key in ("x", "y"):
+        if key not in chart:
+            raise ConfigError(f"chart.{key}", "missing (an axis: {name, start, stop, num})")
+    x = _axis(chart["x"], "chart.x", names)
+    y = _axis(chart["y"], "chart.y", names)
+    if x.name == y.name:
+        raise ConfigError("chart.y.name", f"must differ from chart.x.name (both '{x.name}')")
+    used = {x.name: "chart.x", y.name: "chart.y"}
+    panels = _panels(chart.get("panels"), "chart.panels", names, used)
+    for name in used:
+        fixed.pop(name, None)
+    for name in panels[0]:
+        fixed.pop(name, None)
+
+    given = set(fixed) | set(used) | set(panels[0])
+    required = REQUIRED[form] + (("mgl",) if form == "physical" else ())
+    for name in required:
+        if name == "mgl" and ({"mgl"} <= given or {"m", "l"} <= given):
+            continue
+        if name not in given:
+            what = "m and l (or mgl)" if name == "mgl" else f"'{name}'"
+            raise ConfigError("parameters", f"missing a value for {what}, needed by form "
+                                            f"{form}: set it here, on a chart axis, or per panel")
+    _check_acceleration(form, fixed, panels, used)
+
+    markers = _markers(chart.get("markers", []), "chart.markers", x, y)
+    dcurves = _boolean(chart.get("dcurves", False), "chart.dcurves")
+    taylor = _boolean(chart.get("taylor", False), "chart.taylor")
+    gains = set(models.GAINS[form][:2])
+    if (dcurves or taylor) and {x.name, y.name} != gains:
+        key = "chart.dcurves" if dcurves else "chart.taylor"
+        raise ConfigError(key, f"needs the axes to be the gains {' and '.join(sorted(gains))} "
+                               f"(got {x.name}, {y.name})")
+    if taylor:
+        ka_name = models.GAINS[form][2]
+        if all(pv.get(ka_name, fixed.get(ka_name, 0.0)) != 0 for pv in panels):
+            raise ConfigError("chart.taylor", f"is the PD approximation: needs {ka_name} = 0 "
+                                              "in at least one panel")
+    return ChartSpec(title=title, form=form, fixed=fixed, x=x, y=y, panels=panels,
+                     markers=markers, dcurves=dcurves, taylor=taylor,
+                     plot=_plot(raw.get("plot"), "plot"), preset=preset,
+                     zoom=_zoom(chart.get("zoom", []), "chart.zoom", x, y))
+
+
+def _zoom(node, path: str, x: Axis, y: Axis) -> tuple[tuple[float, float, float, float], ...]:
+    """Zoom windows [x0, x1, y0, y1], each computed on its own grid of x.num by y.num."""
+    if not isinstance(node, list):
+        raise ConfigError(path, "must be a list of [x0, x1, y0, y1] windows")
+    out = []
+    for i, z in enumerate(node):
+        zp = f"{path}[{i}]"
+        if not isinstance(z, list) or len(z) != 4:
+            raise ConfigError(zp, f"must be a list [x0, x1, y0, y1] (got {_show(z)})")
+        x0, x1, y0, y1 = (_number(v, zp) for v in z)
+        if x1 <= x0 or y1 <= y0:
+            raise ConfigError(zp, f"needs x0 < x1 and y0 < y1 (got {z})")
+        for name, lo in ((x.name, x0), (y.name, y0)):
+            if name in POSITIVE and lo <= 0:
+                raise ConfigError(zp, f"{name} must be positive (got {lo:g})")
+        out.append((x0, x1, y0, y1))
+    return tuple(out)
+
+
+def _check_acceleration(form, fixed, panels, used) -> None:
+    """A chart needs |A| < 1 wherever A is fixed: |A| > 1 has infinitely many unstable
+    roots (2013 section 4.3) and |A| = 1 is degenerate, so such a panel shows nothing.
+    An axis may still cross |A| = 1; those points are flagged in the output."""
+    ka_name = models.GAINS[form][2]
+    if ka_name in used:
+        return
+    for i, panel in enumerate(panels):
+        A = _acceleration_gain(form, {**fixed, **panel})
+        if A is not None and abs(A) >= 1:
+            where = f"chart.panels[{i}]" if ka_name in panel or "J" in panel else "parameters"
+            key = f"{where}.{ka_name}" if ka_name in panel or where == "parameters" else where
+            label = "Ka/J" if form == "physical" else ka_name
+            raise ConfigError(key, f"{label} must satisfy |{label}| < 1 for a chart: |{label}| > 1 "
+                                   f"has infinitely many unstable roots and |{label}| = 1 is "
+                                   f"degenerate (got {A:g})")
+
+
+def _markers(node, path: str, x: Axis, y: Axis) -> tuple[Marker, ...]:
+    if not isinstance(node, list):
+        raise ConfigError(path, "must be a list of {label, <x>, <y>} mappings")
+    out = []
+    for i, m in enumerate(node):
+        p = f"{path}[{i}]"
+        m = _mapping(m, p)
+        _check_keys(m, ("label", x.name, y.name), p)
+        for key in ("label", x.name, y.name):
+            if key not in m:
+                raise ConfigError(f"{p}.{key}", "missing")
+        out.append(Marker(str(m["label"]), _number(m[x.name], f"{p}.{x.name}"),
+                          _number(m[y.name], f"{p}.{y.name}")))
+    return tuple(out)
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``chart.x.num=101`` -> (["chart", "x", "num"], 101); the value is read as YAML."""
+    if "=" not in text:
+        raise ConfigError("--set", f"expected KEY.PATH=VALUE (got {text!r})")
+    key, value = text.split("=", 1)
+    parts = key.strip().split(".")
+    if not all(parts):
+        raise ConfigError("--set", f"expected KEY.PATH=VALUE (got {text!r})")
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError:
+        parsed = value
+    return parts, parsed
+
+
+def apply_overrides(raw: Any, overrides: list[str]) -> Any:
+    """Apply ``--set key.path=value`` overrides to a parsed config (a deep copy)."""
+    import copy
+
+    raw = copy.deepcopy(raw) if raw is not None else {}
+    for text in overrides:
+        parts, value = parse_override(text)
+        node = raw
+        for i, part in enumerate(parts[:-1]):
+            if isinstance(node, list):
+                raise ConfigError(".".join(parts[:i + 1]), "cannot override inside a list")
+            nxt = node.get(part)
+            if nxt is None:
+                nxt = node[part] = {}
+            if not isinstance(nxt, dict):
+                raise ConfigError(".".join(parts[:i + 1]), "is not a mapping; cannot set a key in it")
+            node = nxt
+        node[parts[-1]] = value
+    return raw
+
+
+def read_yaml(path: str | os.PathLike) -> tuple[str, Any]:
+    """Read a config file: its text and the parsed document, with readable errors."""
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError("", f"config file not found: {p}")
+    if p.is_dir():
+        raise ConfigError("", f"config path is a directory, not a file: {p}")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError("", f"cannot read config file {p}: {exc}") from None
+    if not text.strip():
+        raise ConfigError("", f"config file is empty: {p}")
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ConfigError("", f"invalid YAML in {p}{where}: {problem}") from None
+    if not isinstance(doc, Mapping):
+        raise ConfigError("", f"config file {p} must hold a mapping of keys (got {_show(doc)})")
+    return text, doc
+
+
+def load_chart(path: str | os.PathLike, overrides: list[str] | None = None) -> tuple[str, ChartSpec]:
+    """Read, override and validate a chart config: (its text, the resolved spec)."""
+    text, doc = read_yaml(path)
+    return text, chart_spec(apply_overrides(doc, overrides or []))
+
+
+def default_output(config_path: str | os.PathLike) -> Path:
+    """``configs/<paper>/<fig>.yaml`` -> ``outputs/<paper>/<fig>.h5`` (mirrors configs/)."""
+    p = Path(config_path)
+    parts = p.with_suffix(".h5").parts
+    if "configs" in parts:
+        i = len(parts) - 1 - parts[::-1].index("configs")
+        return Path(*parts[:i], "outputs", *parts[i + 1:])
+    return Path("outputs") / p.with_suffix(".h5").name

@@ -1,0 +1,89 @@
+"""Characteristic roots from a Chebyshev discretisation of the infinitesimal generator.
+
+The second, independent method of the project (one dense eigenvalue problem per point),
+after Breda, Maset & Vermiglio (2005, SIAM J. Sci. Comput. 27:482), extended to the
+neutral term: the history u(theta) = (phi, phi')(t + theta), theta in [-1, 0] (time
+scaled by tau), is collocated at n + 1 Chebyshev points; d/dtheta acts at theta < 0 and
+the linearised equation (Insperger et al. 2013, eq. 3.7)
+
+    phi'' + beta phi' - alpha phi = -p phi(t-1) - d phi'(t-1) - ka phi''(t-1)
+
+closes the system at theta = 0, with phi''(t-1) the derivative of the collocated
+velocity at theta = -1. The eigenvalues approximate the roots s of D(s); they are then
+polished by Newton on D itself.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from .roots import characteristic, neutral_bound, newton
+
+
+@lru_cache(maxsize=8)
+def chebyshev_differentiation(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes theta_j = (cos(j pi/n) - 1)/2 on [-1, 0] and the differentiation matrix.
+
+    Trefethen, Spectral Methods in MATLAB (2000), program cheb, mapped to [-1, 0].
+    """
+    x = np.cos(np.pi * np.arange(n + 1) / n)
+    c = np.ones(n + 1)
+    c[0] = c[-1] = 2.0
+    c *= (-1.0) ** np.arange(n + 1)
+    dx = x[:, None] - x[None, :]
+    Dm = np.outer(c, 1 / c) / (dx + np.eye(n + 1))
+    Dm -= np.diag(Dm.sum(axis=1))
+    return (x - 1) / 2, 2 * Dm
+
+
+def generator_matrix(alpha, beta, p, d, ka, n: int = 48) -> np.ndarray:
+    """The 2(n+1) x 2(n+1) matrix whose eigenvalues approximate the roots of D(s)."""
+    _, Dm = chebyshev_differentiation(n)
+    m = n + 1
+    M = np.zeros((2 * m, 2 * m))
+    M[1:m, :m] = Dm[1:]  # phi' = d phi / d theta at theta < 0
+    M[m + 1:, m:] = Dm[1:]  # v' = d v / d theta at theta < 0
+    M[0, m] = 1.0  # phi'(0) = v(0)
+    M[m, 0] = alpha  # v'(0) from the equation of motion
+    M[m, m] = -beta
+    M[m, n] -= p  # phi(-1)
+    M[m, m + n] -= d  # v(-1)
+    M[m, m:] -= ka * Dm[n]  # v'(-1), the neutral term
+    return M
+
+
+def generator_roots(alpha, beta, p, d, ka, n: int = 48) -> np.ndarray:
+    """Roots of D(s) for one point: generator eigenvalues, Newton-polished, deduplicated.
+
+    Returns the distinct roots with Im s >= 0 that polish to a residual-controlled root
+    of D, sorted by decreasing real part.
+    """
+    lam = np.linalg.eigvals(generator_matrix(alpha, beta, p, d, ka, n))
+    lam = lam[np.isfinite(lam) & (lam.imag >= -1e-9) & (np.abs(lam) < n)]
+    s, ok = newton(lam, alpha, beta, p, d, ka)
+    s = s[ok]
+    s = np.where(np.abs(s.imag) < 1e-9 * (1 + np.abs(s)), s.real + 0j, s)
+    s = s[np.argsort(-s.real)]
+    out: list[complex] = []
+    for z in s:
+        if all(abs(z - y) > 1e-7 * (1 + abs(z)) for y in out):
+            out.append(complex(z))
+    return np.array(out, dtype=complex)
+
+
+def generator_spectrum(alpha, beta, p, d, ka, n: int = 48) -> tuple[complex, float, int]:
+    """Rightmost root right of the neutral chain, spectral abscissa and unstable count.
+
+    The per-point dense baseline of the benchmark and the reference of the tests, in
+    scaled units. The unstable count includes conjugates.
+    """
+    roots = generator_roots(alpha, beta, p, d, ka, n)
+    bound = float(neutral_bound(ka))
+    right = roots[roots.real > bound]
+    lead = right[0] if right.size else complex(np.nan, np.nan)
+    abscissa = max(lead.real, bound) if right.size else bound
+    n_unstable = int(sum(1 if z.imag == 0 else 2 for z in roots if z.real > 0))
+    assert np.all(np.abs(characteristic(roots, alpha, beta, p, d, ka)) < 1e-6 * (1 + np.abs(roots) ** 2))
+    return lead, abscissa, n_unstable

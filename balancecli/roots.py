@@ -1,0 +1,440 @@
+"""Characteristic roots of the linearised PDA balance model, vectorised over points.
+
+All functions work in the scaled exponent ``s = lambda * tau`` on the characteristic
+function of Insperger et al. 2013 (eq. A1, with the damping term of section 4.4)
+
+    D(s) = s^2 + beta s - alpha + (p + d s + ka s^2) exp(-s),
+
+whose coefficients come from :func:`balancecli.models.to_scaled`. Arguments are arrays
+of one shape (one entry per parameter point). Two independent methods are combined:
+
+* :func:`count_right_of` -- the argument principle along a vertical line: the number of
+  roots to the right of ``Re s = sigma`` from the winding of D(sigma + i w), w >= 0;
+* :func:`newton` -- Newton iteration on D from many seeds, polishing roots to ~1e-12.
+
+:func:`rightmost` finds the rightmost root with Newton and certifies it with the
+argument principle (no root may lie further right than the one found); points where the
+two cannot be reconciled are flagged, never silently decided.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+# Status flag values (CF flag variable; see FLAG_MEANINGS).
+OK = 0
+BOUNDARY = 1  # a root lies on (numerically at) the line used for counting
+DISAGREE = 2  # Newton and the argument principle could not be reconciled
+NEUTRAL_DEGENERATE = 3  # |ka| = 1: the neutral chain lies on the imaginary axis
+NEUTRAL_UNSTABLE = 4  # |ka| > 1: infinitely many roots in the right half-plane
+FLAG_MEANINGS = "ok boundary methods_disagree neutral_degenerate neutral_unstable"
+
+NEUTRAL_TOL = 1e-12
+"""|ka| within this of 1 is treated as the degenerate case |A| = 1."""
+
+CHAIN_MARGIN = 0.1
+"""Counting lines stay this far (in s) right of the neutral chain ln|ka|, where the
+argument principle needs ever longer stretches of line (see :func:`line_length`)."""
+
+CERTIFY_GAP = 0.25
+"""The certifying line runs this far (in s) left of the rightmost root found."""
+
+NEWTON_TOL = 1e-13
+NEWTON_MAXITER = 60
+RESIDUAL_TOL = 1e-10
+"""A converged root has |D(s)| below this times the size of the terms of D."""
+
+LINE_CLEARANCE = 0.02
+"""No found root may lie closer than this (in Re s) to a certifying line."""
+
+BOUNDARY_TOL = 1e-10
+"""A rightmost root with |Re s| below this (relative) lies on the stability boundary."""
+
+MAX_BLOCK = 1 << 15
+"""Largest (points x samples) block evaluated at once, to bound memory."""
+
+
+def characteristic(s, alpha, beta, p, d, ka):
+    """D(s) of Insperger et al. 2013 eq. (A1) with damping (section 4.4)."""
+    return s * s + beta * s - alpha + (p + d * s + ka * s * s) * np.exp(-s)
+
+
+def characteristic_terms(s, alpha, beta, p, d, ka):
+    """Sum of the moduli of the terms of D(s): the scale for a relative residual."""
+    return (
+        np.abs(s) ** 2
+        + np.abs(beta * s)
+        + np.abs(alpha)
+        + (np.abs(p) + np.abs(d * s) + np.abs(ka) * np.abs(s) ** 2) * np.abs(np.exp(-s))
+    )
+
+
+def neutral_bound(ka):
+    """ln|ka|: the real part the chain of neutral roots tends to (-inf for ka = 0).
+
+    Insperger et al. 2013 section 4.3; Stepan 1989 lemma 3.9. In physical time divide
+    by tau.
+    """
+    with np.errstate(divide="ignore"):
+        return np.log(np.abs(np.asarray(ka, dtype=float)))
+
+
+def newton(s0, alpha, beta, p, d, ka, maxiter: int = NEWTON_MAXITER):
+    """Polish roots of D by Newton's method from seeds ``s0`` (complex, broadcastable).
+
+    Returns ``(s, converged)``; a seed that diverges, stalls or leaves the region where
+    roots can lie is reported as not converged (its ``s`` is NaN).
+    """
+    s = np.array(np.broadcast_to(s0, np.broadcast_shapes(np.shape(s0), np.shape(alpha))),
+                 dtype=complex)
+    args = [np.broadcast_to(x, s.shape) for x in (alpha, beta, p, d, ka)]
+    alpha, beta, p, d, ka = args
+    active = np.ones(s.shape, dtype=bool)
+    done = np.zeros(s.shape, dtype=bool)
+    for _ in range(maxiter):
+        idx = np.nonzero(active)
+        if idx[0].size == 0:
+            break
+        sa = s[idx]
+        aa, ba, pa, da, ka_ = (x[idx] for x in (alpha, beta, p, d, ka))
+        e = np.exp(-sa)
+        q = pa + da * sa + ka_ * sa * sa
+        f = sa * sa + ba * sa - aa + q * e
+        fp = 2 * sa + ba + (da + 2 * ka_ * sa) * e - q * e
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = f / fp
+        snew = sa - step
+        small = np.abs(step) <= NEWTON_TOL * (1 + np.abs(snew))
+        bad = ~np.isfinite(snew) | (np.abs(snew) > 1e4) | (snew.real < -50)
+        s[idx] = snew
+        finished = small | bad
+        done[tuple(i[finished & ~bad] for i in idx)] = True
+        s[tuple(i[bad] for i in idx)] = np.nan
+        active[tuple(i[finished] for i in idx)] = False
+    res = np.abs(characteristic(s, alpha, beta, p, d, ka))
+    scale = characteristic_terms(s, alpha, beta, p, d, ka)
+    converged = done & (res <= RESIDUAL_TOL * scale)
+    return np.where(converged, s, np.nan + 0j), converged
+
+
+def line_length(sigma, alpha, beta, p, d, ka):
+    """Length W of the line segment sigma + i[0, W] that the argument principle needs.
+
+    The count follows F(s) = D(s) / (1 + ka e^{-s}), which has the roots of D right of
+    the neutral chain and no poles there. On the half circle |s - sigma| = W,
+    Re s >= sigma, F(s)/(s - sigma + 1)^2 - 1 equals
+    (sigma - 1)(2 s - sigma + 1)/(s - sigma + 1)^2 + r(s)/((s - sigma + 1)^2 (1 + ka e^{-s}))
+    with r(s) = beta s - alpha + (p + d s) e^{-s}; W is taken so that the bound on its
+    modulus is below 1 (no winding on the arc). Requires rho = |ka| e^{-sigma} < 1.
+    """
+    E = np.exp(-sigma)
+    rho = np.abs(ka) * E
+    sa = np.abs(sigma)
+    g = 1 / (1 - rho)
+    lin = 2 * np.abs(sigma - 1) + (np.abs(beta) + np.abs(d) * E) * g
+    const = (sigma - 1) ** 2 + 2 * np.abs(sigma - 1) * sa + (
+        (np.abs(beta) + np.abs(d) * E) * sa + np.abs(alpha) + np.abs(p) * E) * g
+    # (W - 1)^2 > lin * W + const  <=>  W^2 - (2 + lin) W + (1 - const) > 0.
+    qb = 2 + lin
+    W = (qb + np.sqrt(np.maximum(qb * qb - 4 * (1 - const), 0.0))) / 2
+    return 1.05 * np.maximum(W, 1.0) + 1.0
+
+
+def sample_step(sigma, ka):
+    """Spacing of the samples along the line: small against the fastest turning of D.
+
+    Far out D(s) ~ s^2 (1 + ka e^{-s}); the argument of the bracket turns at most at the
+    rate rho/(1 - rho), rho = |ka| e^{-sigma}, and the delay term at rate 1.
+    """
+    rho = np.minimum(np.abs(ka) * np.exp(-sigma), 1 - 1e-3)
+    return np.minimum(0.1, 0.5 * (1 - rho) / np.maximum(rho, 1e-300))
+
+
+class LineCount(NamedTuple):
+    """Result of :func:`count_right_of`."""
+
+    n: np.ndarray  # int: roots with Re s > sigma (counted with multiplicity)
+    ambiguous: np.ndarray  # bool: a root on or too near the line; n unreliable
+    seeds: np.ndarray  # complex (..., K): sigma + i w at the deepest minima of |D|
+
+
+def _count_block(sigma, alpha, beta, p, d, ka, h, n_samples, n_seeds):
+    """Winding data for a block of points sharing the samples w_j = j h, j = 0..n.
+
+    D(sigma + i w) is evaluated in real arithmetic with cos, sin of the shared grid, so
+    the per-sample work is a few multiply-adds and the quadrant bookkeeping. Returns
+    the quarter turns of F = D/(1 + ka e^{-s}) (steps of two quadrants left out), the
+    argument at w = 0 and at the end, the rows and positions w of the two-quadrant
+    steps, a flag for a root at s = sigma, and Newton seeds at the minima of |D|.
+    """
+    w = h * np.arange(n_samples + 1)
+    c, sn = np.cos(w), np.sin(w)
+    col = lambda x: x[:, None]  # noqa: E731
+    sg, E = col(sigma), col(np.exp(-sigma))
+    w2 = w * w
+    re_q = col(p + d * sigma + ka * sigma**2) - col(ka) * w2
+    im_q = col(d + 2 * ka * sigma) * w
+    re_D = col(sigma**2 + beta * sigma - alpha) - w2 + E * (re_q * c + im_q * sn)
+    im_D = col(2 * sigma + beta) * w + E * (im_q * c - re_q * sn)
+    # F = D / (1 + ka e^{-s}) up to the positive factor |1 + ka e^{-s}|^2: D conj(Q).
+    kE = col(ka) * E
+    re_Q, im_Q = 1 + kE * c, -kE * sn
+    re = re_D * re_Q + im_D * im_Q
+    im = im_D * re_Q - re_D * im_Q
+    neg_re, neg_im = re < 0, im < 0
+    q = (2 * neg_im.view(np.int8) + (neg_re != neg_im).view(np.int8))
+    dq = np.diff(q, axis=1) % 4
+    quarters = (dq == 1).sum(axis=1, dtype=np.int64) - (dq == 3).sum(axis=1, dtype=np.int64)
+    jump_rows, jump_cols = np.nonzero(dq == 2)
+    D0 = re_D[:, 0]
+    theta0 = np.where(D0 < 0, np.pi, 0.0)
+    end = np.arctan2(im[:, -1], re[:, -1])
+    scale = characteristic_terms(sigma + 0j, alpha, beta, p, d, ka)
+    at_root = np.abs(D0) <= 1e-12 * scale
+    # Seeds for Newton: the deepest local minima of |D| / |s - sigma + 1|^2 along the line.
+    mag = (re_D * re_D + im_D * im_D) / (1 + w2) ** 2
+    inner = mag[:, 1:-1]
+    score = np.where((inner <= mag[:, :-2]) & (inner <= mag[:, 2:]), inner, np.inf)
+    k_take = min(n_seeds, score.shape[1])
+    part = np.argpartition(score, k_take - 1, axis=1)[:, :k_take]
+    picked = np.take_along_axis(score, part, axis=1)
+    seeds = np.where(np.isfinite(picked), sg + 1j * w[1:-1][part], np.nan)
+    if k_take < n_seeds:
+        seeds = np.pad(seeds, ((0, 0), (0, n_seeds - k_take)), constant_values=np.nan)
+    return (quarters, theta0, end, w[-1], at_root, jump_rows, w[jump_cols] + h / 2, h,
+            seeds)
+
+
+def _resolve_jumps(sigma, w_mid, h, alpha, beta, p, d, ka):
+    """Quarter turns (+2 or -2, 0 if unresolved) of F across two-quadrant steps.
+
+    Such a step means a root r lies within about h of the line near w_mid; F then turns
+    by about pi, clockwise (-2 quarters, as w grows) if Re r > sigma and anticlockwise
+    (+2) if Re r < sigma. Newton from sigma + i w_mid finds r; it must land within a
+    few steps h of the seed and off the line by more than rounding.
+    """
+    r, ok = newton(sigma + 1j * w_mid, alpha, beta, p, d, ka)
+    near = ok & (np.abs(r - (sigma + 1j * w_mid)) <= 4 * h)
+    side = r.real - sigma
+    decided = near & (np.abs(side) > BOUNDARY_TOL * (1 + np.abs(r)))
+    return np.where(decided, np.where(side > 0, -2, 2), 0), decided
+
+
+def count_right_of(sigma, alpha, beta, p, d, ka, n_seeds: int = 4) -> LineCount:
+    """Number of roots of D with Re s > sigma, by the argument principle.
+
+    The winding of F(sigma + i w)/(i w + 1)^2, F = D/(1 + ka e^{-s}), is followed for
+    w in [0, W] (:func:`line_length`) by the quadrant of each sample, then fixed exactly
+    from the last sample; conjugate symmetry supplies w < 0. A step of two quadrants
+    between neighbouring samples (a root within about one step of the line) is settled
+    by locating that root with Newton (:func:`_resolve_jumps`); if it cannot be, or the
+    root lies on the line, the point is marked ambiguous. ``sigma`` must lie right of
+    the neutral chain, ``sigma > ln|ka|``.
+    """
+    sigma, alpha, beta, p, d, ka = (np.ravel(np.asarray(x, dtype=float)) for x in
+                                    np.broadcast_arrays(sigma, alpha, beta, p, d, ka))
+    npts = sigma.size
+    W = line_length(sigma, alpha, beta, p, d, ka)
+    # Quantise the step to 0.1 / 2^k and the length to 2^m steps, and group points that
+    # share both so that each block evaluates one grid of samples.
+    level = np.ceil(np.log2(0.1 / sample_step(sigma, ka))).astype(int)
+    h = 0.1 / 2.0 ** level
+    length = np.ceil(np.log2(np.maximum(W / h, 16))).astype(int)
+    groups = level * 64 + length
+    quarters = np.zeros(npts, dtype=np.int64)
+    theta0, end, w_end = np.zeros(npts), np.zeros(npts), np.zeros(npts)
+    ambiguous = np.zeros(npts, dtype=bool)
+    seeds = np.full((npts, n_seeds), np.nan + 0j)
+    jumps_at, jumps_w, jumps_h = [], [], []
+    for g in np.unique(groups):
+        members = np.nonzero(groups == g)[0]
+        hg = 0.1 / 2.0 ** (g // 64)
+        ns = 1 << int(g % 64)
+        per_block = max(1, MAX_BLOCK // (ns + 1))
+        for start in range(0, members.size, per_block):
+            m = members[start:start + per_block]
+            (quarters[m], theta0[m], end[m], w_end[m], ambiguous[m], jr, jw, _,
+             seeds[m]) = _count_block(sigma[m], alpha[m], beta[m], p[m], d[m], ka[m], hg,
+                                      ns, n_seeds)
+            jumps_at.append(m[jr])
+            jumps_w.append(jw)
+            jumps_h.append(np.full(jr.size, hg))
+    if jumps_at:
+        at = np.concatenate(jumps_at)
+        if at.size:
+            turn, decided = _resolve_jumps(sigma[at], np.concatenate(jumps_w),
+                                           np.concatenate(jumps_h), alpha[at], beta[at],
+                                           p[at], d[at], ka[at])
+            np.add.at(quarters, at, turn)
+            ambiguous[at[~decided]] = True
+    estimate = theta0 + quarters * (np.pi / 2)
+    theta_end = end + 2 * np.pi * np.round((estimate - end) / (2 * np.pi))
+    Theta = theta_end - 2 * np.arctan(w_end)  # argument of F(s)/(s - sigma + 1)^2 at the end
+    k = np.round(Theta / (2 * np.pi))
+    off_arc = np.abs(Theta - 2 * np.pi * k) > np.pi / 2
+    n = np.round(theta0 / np.pi - 2 * k).astype(np.int64)
+    ambiguous |= off_arc | (n < 0)
+    return LineCount(n, ambiguous, seeds)
+
+
+def _fixed_seeds(ka, n_chain: int = 4):
+    """Seeds that do not depend on sampling: real ones, low-frequency ones, the chain."""
+    ka = np.ravel(ka)
+    real = np.array([3.0, 0.5, -0.5, -2.0], dtype=complex)
+    low = np.array([-0.3 + 1.5j, -0.3 + 4.5j, -0.3 + 8.0j])
+    base = np.broadcast_to(np.concatenate([real, low]), (ka.size, real.size + low.size))
+    k = np.arange(n_chain)
+    with np.errstate(divide="ignore"):
+        re = np.log(np.abs(ka))[:, None] + 0.0 * k
+    im = np.where(ka[:, None] > 0, (2 * k + 1) * np.pi, (2 * k + 2) * np.pi)
+    chain = np.where(ka[:, None] != 0, re + 1j * im, np.nan)
+    return np.concatenate([base, chain], axis=1)
+
+
+def _merge(roots):
+    """Upper-half-plane representatives of distinct roots, sorted by real part.
+
+    ``roots`` is (npts, K) complex with NaN for missing; returns the same shape with
+    duplicates (and conjugates) replaced by NaN, sorted by decreasing real part.
+    """
+    r = np.where(roots.imag < 0, np.conj(roots), roots)
+    r = np.where(np.abs(r.imag) < 1e-9 * (1 + np.abs(r)), r.real + 0j, r)
+    key = np.where(np.isnan(r.real), -np.inf, r.real)
+    order = np.argsort(-key, axis=1, kind="stable")
+    r = np.take_along_axis(r, order, axis=1)
+    for j in range(1, r.shape[1]):
+        dup = (np.abs(r[:, :j] - r[:, j:j + 1]) <= 1e-7 * (1 + np.abs(r[:, j:j + 1]))).any(axis=1)
+        r[dup, j] = np.nan
+    key = np.where(np.isnan(r.real), -np.inf, r.real)
+    order = np.argsort(-key, axis=1, kind="stable")
+    return np.take_along_axis(r, order, axis=1)
+
+
+def _certifying_line(found, bound):
+    """The line on which the argument principle checks the roots Newton found.
+
+    Preferred: ``CERTIFY_GAP`` left of the rightmost root found, if that is at least
+    ``CHAIN_MARGIN`` right of the neutral chain; the count there must equal the found
+    roots right of it, which certifies all of them. Nearer the chain, where the count
+    would need ever longer lines, the line goes ``LINE_CLEARANCE`` right of the
+    rightmost root (but no nearer the chain than ``CHAIN_MARGIN / 2``): the count must
+    be zero, which certifies that no root lies further right. The line is then nudged
+    until it keeps ``LINE_CLEARANCE`` from every found root.
+    """
+    lead = np.where(np.isnan(found[:, 0].real), -np.inf, found[:, 0].real)
+    re = np.where(np.isnan(found.real), np.inf, found.real)
+    left = lead - CERTIFY_GAP >= bound + CHAIN_MARGIN
+    base = np.where(left, lead - CERTIFY_GAP,
+                    np.maximum(lead + LINE_CLEARANCE, bound + CHAIN_MARGIN / 2))
+    offsets = LINE_CLEARANCE * np.array([0, -1, 1, -2, 2, -3, 3, 4, 5, 6, 8, 10])
+    cand = base[:, None] + offsets[None, :]
+    allowed = np.where(left[:, None], (cand <= lead[:, None] - LINE_CLEARANCE)
+                       & (cand >= (bound + CHAIN_MARGIN / 2)[:, None]),
+                       cand >= np.maximum(lead + LINE_CLEARANCE, bound + CHAIN_MARGIN / 4)[:, None])
+    clear = (np.abs(re[:, None, :] - cand[:, :, None]) >= LINE_CLEARANCE).all(axis=2) & allowed
+    first = np.argmax(clear, axis=1)
+    chosen = cand[np.arange(cand.shape[0]), first]
+    return np.where(clear.any(axis=1), chosen, base)
+
+
+def _multiplicity_right_of(roots, line):
+    """How many roots (conjugates included) of the merged set lie right of ``line``."""
+    right = roots.real > line[:, None]
+    weight = np.where(roots.imag == 0, 1, 2)
+    return np.where(right, weight, 0).sum(axis=1)
+
+
+class Spectrum(NamedTuple):
+    """Rightmost root and unstable count at each point (see :func:`rightmost`)."""
+
+    root: np.ndarray  # complex: rightmost root right of the neutral bound (NaN if none)
+    spectral_abscissa: np.ndarray  # max(Re root, ln|ka|), in s units
+    n_unstable: np.ndarray  # int: roots with Re s > 0 (-1 where undefined)
+    status: np.ndarray  # int8 flag, see FLAG_MEANINGS
+
+
+def rightmost(alpha, beta, p, d, ka, rounds: int = 3, fallback=None) -> Spectrum:
+    """Rightmost characteristic root and number of unstable roots, certified.
+
+    1. Count the roots right of the imaginary axis (:func:`count_right_of`, sigma = 0).
+    2. Newton from seeds: fixed ones, the neutral chain, the minima of |D| on the axis.
+    3. Certify: on the line ``CERTIFY_GAP`` left of the rightmost root found (but at
+       least ``CHAIN_MARGIN`` right of the chain) the argument principle must count
+       exactly the roots found there. If not, Newton is reseeded from the minima of |D|
+       on that line, up to ``rounds`` times, then ``fallback(alpha, beta, p, d, ka)``
+       (a dense eigenvalue method returning candidate roots, shape (K,)) is tried.
+    4. Where the line through the axis lies left of the certifying line, the unstable
+       count must also equal the number of certified roots with Re s > 0.
+
+    Arguments are arrays of one shape; results are flattened to 1-D.
+    """
+    alpha, beta, p, d, ka = (np.ravel(np.asarray(x, dtype=float)) for x in
+                             np.broadcast_arrays(alpha, beta, p, d, ka))
+    npts = alpha.size
+    status = np.zeros(npts, dtype=np.int8)
+    n_unstable = np.full(npts, -1, dtype=np.int64)
+    root = np.full(npts, np.nan + 0j)
+    bound = neutral_bound(ka)
+    absabscissa = np.full(npts, np.nan)
+    degenerate = np.abs(np.abs(ka) - 1) <= NEUTRAL_TOL
+    status[degenerate] = NEUTRAL_DEGENERATE
+    status[(np.abs(ka) > 1) & ~degenerate] = NEUTRAL_UNSTABLE
+    live = np.nonzero(status == OK)[0]
+    if live.size == 0:
+        return Spectrum(root, absabscissa, n_unstable, status)
+    a, b, pp, dd, kk = alpha[live], beta[live], p[live], d[live], ka[live]
+    bl = bound[live]
+
+    axis = count_right_of(np.zeros(live.size), a, b, pp, dd, kk)
+    seeds = np.concatenate([_fixed_seeds(kk), axis.seeds], axis=1)
+    found, _ = newton(seeds, a[:, None], b[:, None], pp[:, None], dd[:, None], kk[:, None])
+    found = _merge(found)
+    certified = np.zeros(live.size, dtype=bool)
+    line = np.zeros(live.size)
+    for attempt in range(rounds + 1):
+        todo = np.nonzero(~certified)[0]
+        if todo.size == 0:
+            break
+        line[todo] = _certifying_line(found[todo], bl[todo])
+        cnt = count_right_of(line[todo], a[todo], b[todo], pp[todo], dd[todo], kk[todo])
+        expect = _multiplicity_right_of(found[todo], line[todo])
+        ok = (cnt.n == expect) & ~cnt.ambiguous
+        certified[todo[ok]] = True
+        retry = todo[~ok]
+        if retry.size == 0 or attempt == rounds:
+            break
+        more_seeds = cnt.seeds[~ok]
+        if attempt == rounds - 1 and fallback is not None:
+            extra = [np.asarray(fallback(a[i], b[i], pp[i], dd[i], kk[i]), dtype=complex)
+                     for i in retry]
+            more_seeds = np.full((retry.size, max(e.size for e in extra)), np.nan + 0j)
+            for row, e in enumerate(extra):
+                more_seeds[row, :e.size] = e
+        new, _ = newton(more_seeds, a[retry, None], b[retry, None], pp[retry, None],
+                        dd[retry, None], kk[retry, None])
+        found_r = _merge(np.concatenate([found[retry], new], axis=1))
+        width = max(found.shape[1], found_r.shape[1])
+        found = np.pad(found, ((0, 0), (0, width - found.shape[1])), constant_values=np.nan)
+        found[retry] = np.pad(found_r, ((0, 0), (0, width - found_r.shape[1])),
+                              constant_values=np.nan)
+
+    lead = found[:, 0]
+    right_of_chain = lead.real > bl
+    r = np.where(right_of_chain, lead, np.nan + 0j)
+    abscissa = np.where(right_of_chain, lead.real, bl)
+    # Where the certifying line lies left of the axis, every root right of it is known
+    # to Newton accuracy, so the unstable count follows from them; the axis count is the
+    # cross-check (ambiguous only when a root lies within ~1e-3 of the axis).
+    known = certified & (line < 0)
+    from_roots = _multiplicity_right_of(found, np.zeros(live.size))
+    n_ax = np.where(known, from_roots, axis.n)
+    st = np.where(certified, OK, DISAGREE).astype(np.int8)
+    st[known & ~axis.ambiguous & (axis.n != from_roots)] = DISAGREE
+    unresolved = ~known & axis.ambiguous
+    on_axis = np.abs(lead.real) <= BOUNDARY_TOL * (1 + np.abs(lead))
+    st[unresolved | on_axis] = BOUNDARY  # a root on the axis: no count to certify
+    n_ax[unresolved | on_axis] = -1
+    root[live], absabscissa[live], n_unstable[live], status[live] = r, abscissa, n_ax, st
+    return Spectrum(root, absabscissa, n_unstable, status)
