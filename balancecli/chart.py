@@ -220,7 +220,7 @@ def compute(spec: ChartSpec, out_path, *, config_text: str, command: str, jobs: 
                 statuses[:] += np.bincount(arrays["status"].ravel(), minlength=5)[:5]
                 yield t.panel, t.row_start, t.row_stop, arrays
 
-    now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     attrs = {
         "Conventions": "CF-1.8",
         "title": spec.title or "stability chart",

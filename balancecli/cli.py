@@ -29,6 +29,9 @@ class BadInput(click.ClickException):
 def _check_writable(path: Path, key: str = "output") -> None:
     """Fail early (before any computing) if the output cannot be written."""
     parent = path.parent
+    blocker = next((a for a in (parent, *parent.parents) if a.exists()), None)
+    if blocker is not None and not blocker.is_dir():
+        raise BadInput(f"{key}: cannot create {parent}: {blocker} is a file, not a directory")
     try:
         parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=parent, prefix=".balance-write-test-")
@@ -49,7 +52,27 @@ def quiet_option(f):
     return click.option("-q", "--quiet", is_flag=True, help="No progress bar or summary.")(f)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class BalanceGroup(click.Group):
+    """Prints every usage error as one ``Error:`` line (exit 2), as for config errors."""
+
+    def main(self, *args, **kwargs):  # type: ignore[override]
+        kwargs["standalone_mode"] = False
+        try:
+            rv = super().main(*args, **kwargs)
+        except click.UsageError as exc:
+            where = f" (see '{exc.ctx.command_path} --help')" if exc.ctx else ""
+            click.echo(f"Error: {exc.format_message()}{where}", err=True)
+            sys.exit(EXIT_BAD_INPUT)
+        except click.ClickException as exc:
+            exc.show()
+            sys.exit(exc.exit_code)
+        except click.exceptions.Abort:
+            click.echo("Aborted.", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+
+@click.group(cls=BalanceGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="balance")
 def main() -> None:
     """Stability and bifurcation analysis of delayed-feedback models of human balance.

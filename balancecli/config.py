@@ -94,12 +94,14 @@ class ChartSpec:
     plot: PlotSpec = field(default_factory=PlotSpec)
     preset: str | None = None
     zoom: tuple[tuple[float, float, float, float], ...] = ()
+    panel_labels: tuple[str, ...] = ()
 
     def views(self) -> list[tuple[Axis, Axis]]:
         """The main (x, y) grid, then one grid per zoom window (same numbers of points)."""
         out = [(self.x, self.y)]
         for x0, x1, y0, y1 in self.zoom:
-            out.append((Axis(self.x.name, x0, x1, self.x.num), Axis(self.y.name, y0, y1, self.y.num)))
+            out.append((Axis(self.x.name, x0, x1, self.x.num),
+                        Axis(self.y.name, y0, y1, self.y.num)))
         return out
 
     def panel_names(self) -> tuple[str, ...]:
@@ -139,10 +141,23 @@ PLOT_KEYS = ("style", "counts", "columns")
 PLOT_STYLES = ("decay", "shade")
 
 
+def _closest(value, choices) -> str | None:
+    """The valid choice a typo most likely meant (case-insensitive first), or None."""
+    text = str(value)
+    by_lower = {str(c).lower(): str(c) for c in choices}
+    if text.lower() in by_lower and by_lower[text.lower()] != text:
+        return by_lower[text.lower()]
+    close = difflib.get_close_matches(text.lower(), list(by_lower), n=1)
+    return by_lower[close[0]] if close else None
+
+
+def _hint(value, choices) -> str:
+    close = _closest(value, choices)
+    return f"; did you mean '{close}'?" if close else ""
+
+
 def _suggest(key: str, valid) -> str:
-    close = difflib.get_close_matches(str(key), list(valid), n=1)
-    hint = f"; did you mean '{close[0]}'?" if close else ""
-    return f"unknown key (valid: {', '.join(valid)}){hint}"
+    return f"unknown key (valid: {', '.join(valid)}){_hint(key, valid)}"
 
 
 def _check_keys(node: Mapping, valid, path: str) -> None:
@@ -212,9 +227,7 @@ def _axis(node, path: str, names) -> Axis:
 
 
 def _choice_message(value, choices) -> str:
-    close = difflib.get_close_matches(str(value), list(choices), n=1)
-    hint = f"; did you mean '{close[0]}'?" if close else ""
-    return f"must be one of {', '.join(choices)} (got {_show(value)}){hint}"
+    return f"must be one of {', '.join(choices)} (got {_show(value)}){_hint(value, choices)}"
 
 
 def _acceleration_gain(form: str, values: Mapping[str, float]) -> float | None:
@@ -227,9 +240,10 @@ def _acceleration_gain(form: str, values: Mapping[str, float]) -> float | None:
     return values.get(name)
 
 
-def _panels(node, path: str, names, used) -> tuple[dict[str, float], ...]:
+def _panels(node, path: str, names, used) -> tuple[tuple[dict[str, float], ...], tuple[str, ...]]:
+    """Panels as a mapping {name, values} or a list of mappings (with optional label)."""
     if node is None:
-        return ({},)
+        return ({},), ("",)
     if isinstance(node, Mapping):
         _check_keys(node, ("name", "values"), path)
         if "name" not in node or "values" not in node:
@@ -246,23 +260,28 @@ def _panels(node, path: str, names, used) -> tuple[dict[str, float], ...]:
         entry_path = path
     panels = []
     keys = None
+    labels = []
     for i, entry in enumerate(node):
         p = f"{entry_path}[{i}]"
-        entry = _mapping(entry, p)
+        entry = dict(_mapping(entry, p))
+        label = entry.pop("label", None)
+        if label is not None and not isinstance(label, str):
+            raise ConfigError(f"{p}.label", f"must be text (got {_show(label)})")
+        labels.append(label or "")
         if keys is None:
             keys = tuple(entry)
         elif tuple(entry) != keys:
             raise ConfigError(p, f"every panel must set the same parameters ({', '.join(keys)})")
         panel = {}
         for k, v in entry.items():
+            key = f"{p}.{k}" if entry_path == path else p  # shorthand lists name no keys
             if k not in names:
-                raise ConfigError(f"{p}.{k}" if entry_path == path else p, _choice_message(k, names))
+                raise ConfigError(key, _choice_message(k, names))
             if k in used:
-                raise ConfigError(f"{p}.{k}" if entry_path == path else p,
-                                  f"'{k}' is already swept on the chart axis {used[k]}")
-            panel[str(k)] = _param_value(k, v, f"{p}.{k}" if entry_path == path else p)
+                raise ConfigError(key, f"'{k}' is already swept on the chart axis {used[k]}")
+            panel[str(k)] = _param_value(k, v, key)
         panels.append(panel)
-    return tuple(panels)
+    return tuple(panels), tuple(labels)
 
 
 def _plot(node, path: str) -> PlotSpec:
@@ -320,7 +339,7 @@ def chart_spec(raw: Any) -> ChartSpec:
     if x.name == y.name:
         raise ConfigError("chart.y.name", f"must differ from chart.x.name (both '{x.name}')")
     used = {x.name: "chart.x", y.name: "chart.y"}
-    panels = _panels(chart.get("panels"), "chart.panels", names, used)
+    panels, panel_labels = _panels(chart.get("panels"), "chart.panels", names, used)
     for name in used:
         fixed.pop(name, None)
     for name in panels[0]:
@@ -353,7 +372,8 @@ def chart_spec(raw: Any) -> ChartSpec:
     return ChartSpec(title=title, form=form, fixed=fixed, x=x, y=y, panels=panels,
                      markers=markers, dcurves=dcurves, taylor=taylor,
                      plot=_plot(raw.get("plot"), "plot"), preset=preset,
-                     zoom=_zoom(chart.get("zoom", []), "chart.zoom", x, y))
+                     zoom=_zoom(chart.get("zoom", []), "chart.zoom", x, y),
+                     panel_labels=panel_labels)
 
 
 def _zoom(node, path: str, x: Axis, y: Axis) -> tuple[tuple[float, float, float, float], ...]:
@@ -439,7 +459,8 @@ def apply_overrides(raw: Any, overrides: list[str]) -> Any:
             if nxt is None:
                 nxt = node[part] = {}
             if not isinstance(nxt, dict):
-                raise ConfigError(".".join(parts[:i + 1]), "is not a mapping; cannot set a key in it")
+                raise ConfigError(".".join(parts[:i + 1]),
+                                  "is not a mapping; cannot set a key in it")
             node = nxt
         node[parts[-1]] = value
     return raw
@@ -470,7 +491,8 @@ def read_yaml(path: str | os.PathLike) -> tuple[str, Any]:
     return text, doc
 
 
-def load_chart(path: str | os.PathLike, overrides: list[str] | None = None) -> tuple[str, ChartSpec]:
+def load_chart(path: str | os.PathLike,
+               overrides: list[str] | None = None) -> tuple[str, ChartSpec]:
     """Read, override and validate a chart config: (its text, the resolved spec)."""
     text, doc = read_yaml(path)
     return text, chart_spec(apply_overrides(doc, overrides or []))

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -121,7 +121,7 @@ class Scaled(NamedTuple):
     tau: np.ndarray
 
 
-def mgl_of(values: Mapping[str, np.ndarray]) -> np.ndarray:
+def mgl_of(values: Mapping[str, Any]) -> np.ndarray:
     """Gravitational torque coefficient m g l [N m] from ``mgl`` or from ``m``, ``g``, ``l``."""
     if "mgl" in values:
         return np.asarray(values["mgl"], dtype=float)

@@ -119,7 +119,9 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
         ax.set_ylim(Y[0], Y[-1])
         ax.set_xlabel(axis_label(form, xn))
         ax.set_ylabel(axis_label(form, yn))
-        title = _panel_title(form, panel_names, [main[n][k] for n in panel_names])
+        labels = spec.get("panel_labels") or []
+        title = (labels[k] if k < len(labels) and labels[k] else
+                 _panel_title(form, panel_names, [main[n][k] for n in panel_names]))
         if v > 0:
             title = f"{title} (zoom)" if title else "zoom on the stable domain"
         ax.set_title(title)

@@ -93,6 +93,16 @@ def newton(s0, alpha, beta, p, d, ka, maxiter: int = NEWTON_MAXITER):
     alpha, beta, p, d, ka = args
     active = np.ones(s.shape, dtype=bool)
     done = np.zeros(s.shape, dtype=bool)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        _newton_loop(s, active, done, alpha, beta, p, d, ka, maxiter)
+        res = np.abs(characteristic(s, alpha, beta, p, d, ka))
+        scale = characteristic_terms(s, alpha, beta, p, d, ka)
+    converged = done & (res <= RESIDUAL_TOL * scale)
+    return np.where(converged, s, np.nan + 0j), converged
+
+
+def _newton_loop(s, active, done, alpha, beta, p, d, ka, maxiter):
+    """Newton steps in place on the still-active entries of ``s``."""
     for _ in range(maxiter):
         idx = np.nonzero(active)
         if idx[0].size == 0:
@@ -103,8 +113,7 @@ def newton(s0, alpha, beta, p, d, ka, maxiter: int = NEWTON_MAXITER):
         q = pa + da * sa + ka_ * sa * sa
         f = sa * sa + ba * sa - aa + q * e
         fp = 2 * sa + ba + (da + 2 * ka_ * sa) * e - q * e
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = f / fp
+        step = f / fp
         snew = sa - step
         small = np.abs(step) <= NEWTON_TOL * (1 + np.abs(snew))
         bad = ~np.isfinite(snew) | (np.abs(snew) > 1e4) | (snew.real < -50)
@@ -113,10 +122,6 @@ def newton(s0, alpha, beta, p, d, ka, maxiter: int = NEWTON_MAXITER):
         done[tuple(i[finished & ~bad] for i in idx)] = True
         s[tuple(i[bad] for i in idx)] = np.nan
         active[tuple(i[finished] for i in idx)] = False
-    res = np.abs(characteristic(s, alpha, beta, p, d, ka))
-    scale = characteristic_terms(s, alpha, beta, p, d, ka)
-    converged = done & (res <= RESIDUAL_TOL * scale)
-    return np.where(converged, s, np.nan + 0j), converged
 
 
 def line_length(sigma, alpha, beta, p, d, ka):
@@ -433,7 +438,7 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3, fallback=None) -> Spectrum
     st = np.where(certified, OK, DISAGREE).astype(np.int8)
     st[known & ~axis.ambiguous & (axis.n != from_roots)] = DISAGREE
     unresolved = ~known & axis.ambiguous
-    on_axis = np.abs(lead.real) <= BOUNDARY_TOL * (1 + np.abs(lead))
+    on_axis = (np.abs(found.real) <= BOUNDARY_TOL * (1 + np.abs(found))).any(axis=1)
     st[unresolved | on_axis] = BOUNDARY  # a root on the axis: no count to certify
     n_ax[unresolved | on_axis] = -1
     root[live], absabscissa[live], n_unstable[live], status[live] = r, abscissa, n_ax, st

@@ -1,0 +1,160 @@
+"""The command line: exact error lines and exit codes, help, outputs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from balancecli.cli import main
+
+
+def run(runner, *args):
+    result = runner.invoke(main, list(args), prog_name="balance")
+    return result.exit_code, result.output
+
+
+def write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("edit, line", [
+    ({"chart.x.num": "-3"}, "Error: chart.x.num: must be a positive integer (got -3)"),
+    ({"chart.x.num": "abc"}, "Error: chart.x.num: must be a positive integer (got 'abc')"),
+    ({"chart.x.num": "1"}, "Error: chart.x.num: must be at least 2 to span start..stop (got 1)"),
+    ({"chart.x.num": "2.5"}, "Error: chart.x.num: must be a positive integer (got 2.5)"),
+    ({"chart.x.stop": "-1"}, "Error: chart.x.stop: must be greater than start (0) (got -1)"),
+    ({"chart.x.stop": "0"}, "Error: chart.x.stop: must be greater than start (0) (got 0)"),
+    ({"chart.x.start": ".nan"}, "Error: chart.x.start: must be a finite number (got nan)"),
+    ({"chart.y.stop": ".inf"}, "Error: chart.y.stop: must be a finite number (got inf)"),
+    ({"chart.x.name": "Q"}, "Error: chart.x.name: must be one of a, b, P, D, A, tau (got 'Q')"),
+    ({"chart.x.name": "p"}, "Error: chart.x.name: must be one of a, b, P, D, A, tau (got 'p'); "
+                            "did you mean 'P'?"),
+    ({"chart.y.name": "P"}, "Error: chart.y.name: must differ from chart.x.name (both 'P')"),
+    ({"chart.dcurve": "true"}, "Error: chart.dcurve: unknown key (valid: x, y, panels, markers, "
+                               "dcurves, taylor, zoom); did you mean 'dcurves'?"),
+    ({"parameters.tau": "0"}, "Error: parameters.tau: must be positive (got 0)"),
+    ({"parameters.tau": "'fast'"}, "Error: parameters.tau: must be a number (got 'fast')"),
+    ({"parameters.A": "1.2"}, "Error: parameters.A: A must satisfy |A| < 1 for a chart: "
+                              "|A| > 1 has infinitely many unstable roots and |A| = 1 is "
+                              "degenerate (got 1.2)"),
+    ({"parameters.A": "-1"}, "Error: parameters.A: A must satisfy |A| < 1 for a chart: "
+                             "|A| > 1 has infinitely many unstable roots and |A| = 1 is "
+                             "degenerate (got -1)"),
+    ({"parameters.tua": "0.1"}, "Error: parameters.tua: unknown key (valid: a, b, P, D, A, tau); "
+                                "did you mean 'tau'?"),
+    ({"form": "zhang"}, "Error: form: must be one of physical, zhang2018, insperger2013 "
+                        "(got 'zhang'); did you mean 'zhang2018'?"),
+    ({"preset": "asai"}, "Error: preset: must be one of zhang2018, asai2009, loram-mean, "
+                         "loram-jr (got 'asai'); did you mean 'asai2009'?"),
+    ({"chart.dcurves": "3"}, "Error: chart.dcurves: must be true or false (got 3)"),
+    ({"plot.style": "pretty"}, "Error: plot.style: must be one of decay, shade (got 'pretty')"),
+    ({"chart.x.num": "20002"}, "Error: chart.x.num: must be at most 20001 (got 20002)"),
+])
+def test_bad_values_one_line(runner, small_config, edit, line):
+    args = ["chart", str(small_config), "--no-plot", "-q"]
+    for key, value in edit.items():
+        args += ["--set", f"{key}={value}"]
+    code, out = run(runner, *args)
+    assert code == 2
+    assert out.strip() == line
+
+
+def test_missing_parameter(runner, tmp_path):
+    cfg = write(tmp_path, "form: zhang2018\nparameters: {a: 2.15, tau: 0.2}\nchart:\n"
+                          "  x: {name: P, start: 0, stop: 1, num: 3}\n"
+                          "  y: {name: A, start: 0, stop: 0.5, num: 3}\n")
+    code, out = run(runner, "chart", str(cfg), "-q")
+    assert code == 2
+    assert out.strip() == ("Error: parameters: missing a value for 'D', needed by form "
+                           "zhang2018: set it here, on a chart axis, or per panel")
+
+
+def test_panel_errors(runner, small_config):
+    code, out = run(runner, "chart", str(small_config), "-q",
+                    "--set", "chart.panels={name: A, values: [0.2, 1.5]}")
+    assert code == 2
+    assert out.strip().startswith("Error: chart.panels[1].A: A must satisfy |A| < 1")
+    code, out = run(runner, "chart", str(small_config), "-q",
+                    "--set", "chart.panels={name: P, values: [1, 2]}")
+    assert code == 2
+    assert out.strip() == ("Error: chart.panels.values[0]: 'P' is already swept on the chart "
+                           "axis chart.x")
+
+
+@pytest.mark.parametrize("content, line", [
+    ("", "Error: config file is empty: {p}"),
+    ("   \n\n", "Error: config file is empty: {p}"),
+    ("form: zhang2018\nchart: [\n  x: 1\n",
+     "Error: invalid YAML in {p} at line 4, column 1: expected ',' or ']', but got '<stream end>'"),
+    ("- 1\n- 2\n", "Error: config file {p} must hold a mapping of keys (got a list)"),
+    ("form: zhang2018\n", "Error: chart: missing (give at least chart.x and chart.y)"),
+])
+def test_bad_files(runner, tmp_path, content, line):
+    p = write(tmp_path, content)
+    code, out = run(runner, "chart", str(p), "-q")
+    assert code == 2
+    assert out.strip() == line.format(p=p)
+
+
+def test_missing_file_and_directory(runner, tmp_path):
+    code, out = run(runner, "chart", str(tmp_path / "nope.yaml"))
+    assert (code, out.strip()) == (2, f"Error: config file not found: {tmp_path / 'nope.yaml'}")
+    code, out = run(runner, "chart", str(tmp_path))
+    assert (code, out.strip()) == (2, f"Error: config path is a directory, not a file: {tmp_path}")
+
+
+def test_unwritable_output(runner, small_config, tmp_path):
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    code, out = run(runner, "chart", str(small_config), "-o", str(blocker / "sub" / "out.h5"))
+    assert code == 2
+    assert out.strip() == (f"Error: output: cannot create {blocker / 'sub'}: {blocker} is a file, "
+                           "not a directory")
+    code, out = run(runner, "chart", str(small_config), "-o", str(tmp_path))
+    assert code == 2
+    assert out.strip() == (f"Error: output: {tmp_path} is a directory; give a file name "
+                           "ending in .h5")
+
+
+def test_usage_errors_are_one_line(runner, small_config):
+    code, out = run(runner, "chart", str(small_config), "-j", "0")
+    assert code == 2
+    assert out.strip() == ("Error: Invalid value for '-j' / '--jobs': 0 is not in the range x>=1. "
+                           "(see 'balance chart --help')")
+    code, out = run(runner, "chart", str(small_config), "--set", "novalue")
+    assert (code, out.strip()) == (2, "Error: --set: expected KEY.PATH=VALUE (got 'novalue')")
+
+
+def test_chart_writes_h5_and_png(runner, small_config, tmp_path):
+    out = tmp_path / "res" / "small.h5"
+    code, text = run(runner, "chart", str(small_config), "-o", str(out), "-j", "1")
+    assert code == 0, text
+    assert out.is_file() and out.with_suffix(".png").is_file()
+    assert f"wrote {out} and {out.with_suffix('.png')}" in text
+    assert "713 points: 713 ok" in text
+    assert not (tmp_path / "res" / "small.h5.partial").exists()
+    # Redraw from the stored result, no recomputation.
+    png = tmp_path / "again.png"
+    code, text = run(runner, "plot", str(out), "-o", str(png))
+    assert code == 0, text
+    assert png.stat().st_size > 10_000
+
+
+def test_plot_errors(runner, tmp_path):
+    code, out = run(runner, "plot", str(tmp_path / "none.h5"))
+    assert (code, out.strip()) == (2, f"Error: RESULT.h5: no such file: {tmp_path / 'none.h5'}")
+    junk = tmp_path / "junk.h5"
+    junk.write_text("not hdf5")
+    code, out = run(runner, "plot", str(junk))
+    assert (code, out.strip()) == (2, f"Error: RESULT.h5: not an HDF5 file: {junk}")
+
+
+def test_default_output_mirrors_configs(tmp_path, monkeypatch):
+    from balancecli.config import default_output
+
+    assert default_output("configs/zhang2018/fig3.yaml") == Path("outputs/zhang2018/fig3.h5")
+    assert default_output("/x/configs/quick/a.yaml") == Path("/x/outputs/quick/a.h5")
+    assert default_output("elsewhere/my.yaml") == Path("outputs/my.h5")

@@ -1,0 +1,131 @@
+"""The shared runner: worker count does not change results; interrupted runs resume."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from click.testing import CliRunner
+
+from balancecli import chart, runner
+from balancecli.cli import main
+from balancecli.config import load_chart
+
+from .helpers import assert_same_h5
+
+# Many small tasks (2 rows of 2000 points each) so that a kill lands mid-run.
+RESUME_CHART = """\
+form: zhang2018
+preset: zhang2018
+parameters: {A: 0.6}
+chart:
+  x: {name: P, start: 0.0, stop: 40.0, num: 2048}
+  y: {name: D, start: 0.0, stop: 10.0, num: 40}
+"""
+
+
+def invoke(*args):
+    result = CliRunner().invoke(main, list(args), prog_name="balance")
+    assert result.exit_code == 0, result.output
+    return result.output
+
+
+def test_one_and_two_workers_agree(small_config, tmp_path):
+    a, b = tmp_path / "j1.h5", tmp_path / "j2.h5"
+    invoke("chart", str(small_config), "-o", str(a), "-j", "1", "--no-plot", "-q")
+    invoke("chart", str(small_config), "-o", str(b), "-j", "2", "--no-plot", "-q")
+    assert_same_h5(a, b)
+
+
+def test_serial_executor_matches_pool(small_config, tmp_path):
+    """The executor is an interface: the same tasks through two executors agree."""
+    _, spec = load_chart(small_config)
+    results = {}
+    for name, ex in (("serial", runner.SerialExecutor()), ("pool", runner.ProcessExecutor(2))):
+        store = runner.CheckpointStore(tmp_path / name, "fp")
+        runner.run(chart.solve, spec, chart.tasks(spec), store, ex, progress=False)
+        results[name] = {k: store.load(k) for k in store.done()}
+    assert results["serial"].keys() == results["pool"].keys()
+    for key, arrays in results["serial"].items():
+        for var, value in arrays.items():
+            assert np.array_equal(value, results["pool"][key][var], equal_nan=True), var
+
+
+def _start(cfg: Path, out: Path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "balancecli.cli", "chart", str(cfg), "-o",
+                             str(out), "-j", "1", "--no-plot", "-q"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_tasks(partial: Path, n: int, proc: subprocess.Popen, timeout: float = 120) -> None:
+    t0 = time.time()
+    while len(list(partial.glob("task-*.npz"))) < n:
+        assert proc.poll() is None, "finished before it could be interrupted"
+        assert time.time() - t0 < timeout
+        time.sleep(0.05)
+
+
+def test_killed_run_resumes_to_identical_file(tmp_path):
+    cfg = tmp_path / "resume.yaml"
+    cfg.write_text(RESUME_CHART)
+    reference = tmp_path / "reference.h5"
+    invoke("chart", str(cfg), "-o", str(reference), "-j", "2", "--no-plot", "-q")
+
+    out = tmp_path / "killed.h5"
+    partial = tmp_path / "killed.h5.partial"
+    proc = _start(cfg, out)
+    _wait_for_tasks(partial, 3, proc)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not out.exists(), "a half-written output must never appear"
+    saved = len(list(partial.glob("task-*.npz")))
+    assert 3 <= saved < 20
+
+    text = invoke("chart", str(cfg), "-o", str(out), "-j", "2", "--no-plot")
+    assert f"({saved} tasks resumed)" in text
+    assert not partial.exists()
+    assert_same_h5(reference, out)
+
+
+def test_ctrl_c_keeps_checkpoint(tmp_path):
+    cfg = tmp_path / "resume.yaml"
+    cfg.write_text(RESUME_CHART)
+    out = tmp_path / "int.h5"
+    partial = tmp_path / "int.h5.partial"
+    proc = _start(cfg, out)
+    _wait_for_tasks(partial, 2, proc)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "run the same command again to resume" in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert len(list(partial.glob("task-*.npz"))) >= 2
+    assert not out.exists()
+
+
+def test_changed_config_discards_checkpoint(tmp_path):
+    cfg = tmp_path / "resume.yaml"
+    cfg.write_text(RESUME_CHART)
+    out = tmp_path / "c.h5"
+    partial = tmp_path / "c.h5.partial"
+    proc = _start(cfg, out)
+    _wait_for_tasks(partial, 2, proc)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    result = CliRunner().invoke(main, ["chart", str(cfg), "-o", str(out), "--no-plot",
+                                       "--set", "chart.y.num=6"], prog_name="balance")
+    assert result.exit_code == 0
+    assert "note: the config changed since the interrupted run; started afresh" in result.output
+    assert "resumed" not in result.output
+
+
+def test_checkpoint_store_is_atomic(tmp_path):
+    store = runner.CheckpointStore(tmp_path / "s", "fp")
+    store.save("a", {"x": np.arange(3)})
+    assert store.done() == {"a"}
+    assert not list((tmp_path / "s").glob("*.tmp"))
+    assert (store.load("a")["x"] == np.arange(3)).all()
