@@ -52,6 +52,9 @@ LINE_CLEARANCE = 0.02
 BOUNDARY_TOL = 1e-10
 """A rightmost root with |Re s| below this (relative) lies on the stability boundary."""
 
+LENGTH_QUANTUM = 32
+"""Sample counts are rounded up to a multiple of this, so that points can share grids."""
+
 MAX_BLOCK = 1 << 15
 """Largest (points x samples) block evaluated at once, to bound memory."""
 
@@ -87,41 +90,54 @@ def newton(s0, alpha, beta, p, d, ka, maxiter: int = NEWTON_MAXITER):
     Returns ``(s, converged)``; a seed that diverges, stalls or leaves the region where
     roots can lie is reported as not converged (its ``s`` is NaN).
     """
-    s = np.array(np.broadcast_to(s0, np.broadcast_shapes(np.shape(s0), np.shape(alpha))),
-                 dtype=complex)
-    args = [np.broadcast_to(x, s.shape) for x in (alpha, beta, p, d, ka)]
-    alpha, beta, p, d, ka = args
-    active = np.ones(s.shape, dtype=bool)
-    done = np.zeros(s.shape, dtype=bool)
+    shape = np.broadcast_shapes(np.shape(s0), np.shape(alpha))
+    s = np.array(np.broadcast_to(s0, shape), dtype=complex).ravel()
+    coeffs = [np.ascontiguousarray(np.broadcast_to(x, shape), dtype=float).ravel()
+              for x in (alpha, beta, p, d, ka)]
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        _newton_loop(s, active, done, alpha, beta, p, d, ka, maxiter)
-        res = np.abs(characteristic(s, alpha, beta, p, d, ka))
-        scale = characteristic_terms(s, alpha, beta, p, d, ka)
+        done = _newton_loop(s, coeffs, maxiter)
+        res = np.abs(characteristic(s, *coeffs))
+        scale = characteristic_terms(s, *coeffs)
     converged = done & (res <= RESIDUAL_TOL * scale)
-    return np.where(converged, s, np.nan + 0j), converged
+    s = np.where(converged, s, np.nan + 0j)
+    return s.reshape(shape), converged.reshape(shape)
 
 
-def _newton_loop(s, active, done, alpha, beta, p, d, ka, maxiter):
-    """Newton steps in place on the still-active entries of ``s``."""
+def _newton_loop(s, coeffs, maxiter):
+    """Newton steps in place on the flat array ``s``; returns which entries converged.
+
+    The still-iterating entries are kept in compact arrays, re-gathered only when a
+    quarter of them has finished, so that converged seeds cost nothing more.
+    """
+    done = np.zeros(s.size, dtype=bool)
+    idx = np.nonzero(np.isfinite(s))[0]
+    sa = s[idx]
+    aa, ba, pa, da, kk = (c[idx] for c in coeffs)
+    live = np.ones(idx.size, dtype=bool)
     for _ in range(maxiter):
-        idx = np.nonzero(active)
-        if idx[0].size == 0:
+        if idx.size == 0:
             break
-        sa = s[idx]
-        aa, ba, pa, da, ka_ = (x[idx] for x in (alpha, beta, p, d, ka))
         e = np.exp(-sa)
-        q = pa + da * sa + ka_ * sa * sa
+        q = pa + da * sa + kk * sa * sa
         f = sa * sa + ba * sa - aa + q * e
-        fp = 2 * sa + ba + (da + 2 * ka_ * sa) * e - q * e
+        fp = 2 * sa + ba + (da + 2 * kk * sa) * e - q * e
         step = f / fp
-        snew = sa - step
-        small = np.abs(step) <= NEWTON_TOL * (1 + np.abs(snew))
-        bad = ~np.isfinite(snew) | (np.abs(snew) > 1e4) | (snew.real < -50)
-        s[idx] = snew
-        finished = small | bad
-        done[tuple(i[finished & ~bad] for i in idx)] = True
-        s[tuple(i[bad] for i in idx)] = np.nan
-        active[tuple(i[finished] for i in idx)] = False
+        sa = sa - step
+        small = np.abs(step) <= NEWTON_TOL * (1 + np.abs(sa))
+        bad = ~np.isfinite(sa) | (np.abs(sa) > 1e4) | (sa.real < -50)
+        finished = (small | bad) & live
+        if finished.any():
+            s[idx[finished]] = np.where(bad[finished], np.nan, sa[finished])
+            done[idx[finished & ~bad]] = True
+            live &= ~finished
+            if live.sum() < 0.75 * live.size:
+                idx, sa = idx[live], sa[live]
+                aa, ba, pa, da, kk = aa[live], ba[live], pa[live], da[live], kk[live]
+                live = np.ones(idx.size, dtype=bool)
+            if not live.any():
+                break
+    s[idx[live]] = np.nan
+    return done
 
 
 def line_length(sigma, alpha, beta, p, d, ka):
@@ -189,89 +205,104 @@ def _count_block(sigma, alpha, beta, p, d, ka, h, n_samples, n_seeds):
     re = re_D * re_Q + im_D * im_Q
     im = im_D * re_Q - re_D * im_Q
     neg_re, neg_im = re < 0, im < 0
-    q = (2 * neg_im.view(np.int8) + (neg_re != neg_im).view(np.int8))
-    dq = np.diff(q, axis=1) % 4
-    quarters = (dq == 1).sum(axis=1, dtype=np.int64) - (dq == 3).sum(axis=1, dtype=np.int64)
-    jump_rows, jump_cols = np.nonzero(dq == 2)
+    # Quadrant 0..3 (a Gray code of the two signs). Between samples F turns by less than
+    # a right angle except where a root passes close to the line; there (negative dot
+    # product of neighbours) the quadrant step (1, 2 or 3) is ambiguous in direction and
+    # is settled later. Elsewhere a step of 1 (3) is a quarter turn forward (back).
+    q = (neg_im.view(np.int8) << 1) + (neg_re ^ neg_im).view(np.int8)
+    dq = np.diff(q, axis=1) & 3
+    sharp = re[:, 1:] * re[:, :-1] + im[:, 1:] * im[:, :-1] < 0
+    jump_rows, jump_cols = np.nonzero(sharp)
+    step_dq = dq[jump_rows, jump_cols].astype(np.int64)
+    quarters = ((dq + 1) & 3).sum(axis=1, dtype=np.int64) - n_samples
+    np.subtract.at(quarters, jump_rows, ((step_dq + 1) & 3) - 1)
     D0 = re_D[:, 0]
     theta0 = np.where(D0 < 0, np.pi, 0.0)
     end = np.arctan2(im[:, -1], re[:, -1])
     scale = characteristic_terms(sigma + 0j, alpha, beta, p, d, ka)
     at_root = np.abs(D0) <= 1e-12 * scale
+    if n_seeds == 0:
+        seeds = np.empty((sigma.size, 0), dtype=complex)
+        return (quarters, theta0, end, w[-1], at_root, jump_rows, w[jump_cols] + h / 2,
+                step_dq, seeds)
     # Seeds for Newton: the deepest local minima of |D| / |s - sigma + 1|^2 along the line.
+    # (w = 0 counts as a minimum when |D| rises from it: a real root right of the line.)
     mag = (re_D * re_D + im_D * im_D) / (1 + w2) ** 2
-    inner = mag[:, 1:-1]
-    score = np.where((inner <= mag[:, :-2]) & (inner <= mag[:, 2:]), inner, np.inf)
+    padded = np.concatenate([mag[:, 1:2], mag], axis=1)
+    inner = padded[:, 1:-1]
+    score = np.where((inner <= padded[:, :-2]) & (inner <= padded[:, 2:]), inner, np.inf)
     k_take = min(n_seeds, score.shape[1])
     part = np.argpartition(score, k_take - 1, axis=1)[:, :k_take]
     picked = np.take_along_axis(score, part, axis=1)
-    seeds = np.where(np.isfinite(picked), sg + 1j * w[1:-1][part], np.nan)
+    seeds = np.where(np.isfinite(picked), sg + 1j * w[:-1][part], np.nan)
     if k_take < n_seeds:
         seeds = np.pad(seeds, ((0, 0), (0, n_seeds - k_take)), constant_values=np.nan)
-    return (quarters, theta0, end, w[-1], at_root, jump_rows, w[jump_cols] + h / 2, h,
+    return (quarters, theta0, end, w[-1], at_root, jump_rows, w[jump_cols] + h / 2, step_dq,
             seeds)
 
 
-def _resolve_jumps(sigma, w_mid, h, alpha, beta, p, d, ka):
-    """Quarter turns (+2 or -2, 0 if unresolved) of F across two-quadrant steps.
+def _resolve_jumps(sigma, w_mid, h, step_dq, alpha, beta, p, d, ka):
+    """Quarter turns of F across the sharp steps (neighbours more than 90 degrees apart).
 
-    Such a step means a root r lies within about h of the line near w_mid; F then turns
-    by about pi, clockwise (-2 quarters, as w grows) if Re r > sigma and anticlockwise
-    (+2) if Re r < sigma. Newton from sigma + i w_mid finds r; it must land within a
-    few steps h of the seed and off the line by more than rounding.
+    Such a step means a root r lies within about h of the line near w_mid: F turns by
+    more than a right angle, clockwise (as w grows) if Re r > sigma, anticlockwise if
+    Re r < sigma. Newton from sigma + i w_mid finds r (it must land within a few steps
+    of the seed and off the line by more than rounding); the exact quadrant step
+    ``step_dq`` (1, 2 or 3) then gives the turn: step_dq forward or step_dq - 4 back.
     """
     r, ok = newton(sigma + 1j * w_mid, alpha, beta, p, d, ka)
     near = ok & (np.abs(r - (sigma + 1j * w_mid)) <= 4 * h)
     side = r.real - sigma
-    decided = near & (np.abs(side) > BOUNDARY_TOL * (1 + np.abs(r)))
-    return np.where(decided, np.where(side > 0, -2, 2), 0), decided
+    decided = near & (np.abs(side) > BOUNDARY_TOL * (1 + np.abs(r))) & (step_dq != 0)
+    return np.where(decided, np.where(side > 0, step_dq - 4, step_dq), 0), decided
 
 
-def count_right_of(sigma, alpha, beta, p, d, ka, n_seeds: int = 4) -> LineCount:
+def count_right_of(sigma, alpha, beta, p, d, ka, n_seeds: int = 3) -> LineCount:
     """Number of roots of D with Re s > sigma, by the argument principle.
 
     The winding of F(sigma + i w)/(i w + 1)^2, F = D/(1 + ka e^{-s}), is followed for
     w in [0, W] (:func:`line_length`) by the quadrant of each sample, then fixed exactly
-    from the last sample; conjugate symmetry supplies w < 0. A step of two quadrants
-    between neighbouring samples (a root within about one step of the line) is settled
-    by locating that root with Newton (:func:`_resolve_jumps`); if it cannot be, or the
-    root lies on the line, the point is marked ambiguous. ``sigma`` must lie right of
+    from the last sample; conjugate symmetry supplies w < 0. A turn of more than a right
+    angle between neighbouring samples (a root within about one step of the line) is
+    settled by locating that root with Newton (:func:`_resolve_jumps`); if it cannot
+    be, or the root lies on the line, the point is marked ambiguous. ``sigma`` must lie right of
     the neutral chain, ``sigma > ln|ka|``.
     """
     sigma, alpha, beta, p, d, ka = (np.ravel(np.asarray(x, dtype=float)) for x in
                                     np.broadcast_arrays(sigma, alpha, beta, p, d, ka))
     npts = sigma.size
     W = line_length(sigma, alpha, beta, p, d, ka)
-    # Quantise the step to 0.1 / 2^k and the length to 2^m steps, and group points that
-    # share both so that each block evaluates one grid of samples.
-    level = np.ceil(np.log2(0.1 / sample_step(sigma, ka))).astype(int)
+    # Quantise the step to 0.1 / 2^k and the length to a multiple of LENGTH_QUANTUM
+    # steps, and group points that share both so that a block evaluates one grid.
+    level = np.ceil(np.log2(0.1 / sample_step(sigma, ka))).astype(np.int64)
     h = 0.1 / 2.0 ** level
-    length = np.ceil(np.log2(np.maximum(W / h, 16))).astype(int)
-    groups = level * 64 + length
+    length = np.ceil(W / h / LENGTH_QUANTUM).astype(np.int64)
+    groups = level * (1 << 32) + length
     quarters = np.zeros(npts, dtype=np.int64)
     theta0, end, w_end = np.zeros(npts), np.zeros(npts), np.zeros(npts)
     ambiguous = np.zeros(npts, dtype=bool)
     seeds = np.full((npts, n_seeds), np.nan + 0j)
-    jumps_at, jumps_w, jumps_h = [], [], []
+    jumps_at, jumps_w, jumps_h, jumps_dq = [], [], [], []
     for g in np.unique(groups):
         members = np.nonzero(groups == g)[0]
-        hg = 0.1 / 2.0 ** (g // 64)
-        ns = 1 << int(g % 64)
+        hg = 0.1 / 2.0 ** (g >> 32)
+        ns = int(g & 0xFFFFFFFF) * LENGTH_QUANTUM
         per_block = max(1, MAX_BLOCK // (ns + 1))
         for start in range(0, members.size, per_block):
             m = members[start:start + per_block]
-            (quarters[m], theta0[m], end[m], w_end[m], ambiguous[m], jr, jw, _,
+            (quarters[m], theta0[m], end[m], w_end[m], ambiguous[m], jr, jw, jdq,
              seeds[m]) = _count_block(sigma[m], alpha[m], beta[m], p[m], d[m], ka[m], hg,
                                       ns, n_seeds)
             jumps_at.append(m[jr])
             jumps_w.append(jw)
             jumps_h.append(np.full(jr.size, hg))
+            jumps_dq.append(jdq)
     if jumps_at:
         at = np.concatenate(jumps_at)
         if at.size:
             turn, decided = _resolve_jumps(sigma[at], np.concatenate(jumps_w),
-                                           np.concatenate(jumps_h), alpha[at], beta[at],
-                                           p[at], d[at], ka[at])
+                                           np.concatenate(jumps_h), np.concatenate(jumps_dq),
+                                           alpha[at], beta[at], p[at], d[at], ka[at])
             np.add.at(quarters, at, turn)
             ambiguous[at[~decided]] = True
     estimate = theta0 + quarters * (np.pi / 2)
@@ -284,12 +315,16 @@ def count_right_of(sigma, alpha, beta, p, d, ka, n_seeds: int = 4) -> LineCount:
     return LineCount(n, ambiguous, seeds)
 
 
-def _fixed_seeds(ka, n_chain: int = 4):
-    """Seeds that do not depend on sampling: real ones, low-frequency ones, the chain."""
+def _fixed_seeds(ka, n_chain: int = 2):
+    """Seeds that do not depend on sampling: real ones, low-frequency ones, the chain.
+
+    Chosen by coverage on the charts of both papers: every rightmost root there is
+    reached from at least two seeds of this set and the axis minima; a root that none
+    reaches is caught by the certification and searched for again.
+    """
     ka = np.ravel(ka)
-    real = np.array([3.0, 0.5, -0.5, -2.0], dtype=complex)
-    low = np.array([-0.3 + 1.5j, -0.3 + 4.5j, -0.3 + 8.0j])
-    base = np.broadcast_to(np.concatenate([real, low]), (ka.size, real.size + low.size))
+    base = np.array([3.0, 0.5, -2.0, -0.3 + 1.5j, -0.3 + 4.5j], dtype=complex)
+    base = np.broadcast_to(base, (ka.size, base.size))
     k = np.arange(n_chain)
     with np.errstate(divide="ignore"):
         re = np.log(np.abs(ka))[:, None] + 0.0 * k
@@ -403,14 +438,19 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3, fallback=None) -> Spectrum
         if todo.size == 0:
             break
         line[todo] = _certifying_line(found[todo], bl[todo])
-        cnt = count_right_of(line[todo], a[todo], b[todo], pp[todo], dd[todo], kk[todo])
+        cnt = count_right_of(line[todo], a[todo], b[todo], pp[todo], dd[todo], kk[todo],
+                             n_seeds=0)
         expect = _multiplicity_right_of(found[todo], line[todo])
         ok = (cnt.n == expect) & ~cnt.ambiguous
         certified[todo[ok]] = True
         retry = todo[~ok]
         if retry.size == 0 or attempt == rounds:
             break
-        more_seeds = cnt.seeds[~ok]
+        # Reseed from the minima of |D| on the line and from real points right of it.
+        more_seeds = np.concatenate([
+            count_right_of(line[retry], a[retry], b[retry], pp[retry], dd[retry], kk[retry],
+                           n_seeds=8).seeds,
+            line[retry, None] + np.array([0.5, 1.5, 3.0, 6.0])], axis=1)
         if attempt == rounds - 1 and fallback is not None:
             extra = [np.asarray(fallback(a[i], b[i], pp[i], dd[i], kk[i]), dtype=complex)
                      for i in retry]
