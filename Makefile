@@ -40,7 +40,7 @@ $(CHARTS): $(STAMP)
 
 ## bench: speed and memory figures -> bench/results.txt
 bench: $(STAMP)
-	$(BIN)/python bench/bench_chart.py --out bench/results.txt
+	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BIN)/python bench/bench_chart.py --out bench/results.txt
 
 clean:
 	rm -rf outputs/*/ outputs/*.h5 outputs/*.png .pytest_cache

@@ -1,0 +1,143 @@
+"""Benchmark of `balance chart` (make bench): speed against a dense baseline, memory.
+
+Figures, all measured in this run on this machine:
+
+1. Baseline: a straightforward per-point method of the same accuracy, one dense
+   eigenvalue problem per grid point (Chebyshev discretisation of the infinitesimal
+   generator, balancecli.generator, n = 48) then Newton polishing. Timed on a random
+   sample of the 2018 fig. 3 grid (401 x 401 per panel, six panels); the chart engine
+   is timed on the whole grid, serially. Ratio = baseline time per point / engine time
+   per point (target >= 20).
+2. Agreement on the sampled points: identical stability verdicts (target >= 99.9 %),
+   spectral abscissae within 1e-8 where both converge.
+3. The six-panel 401 x 401 chart through the CLI with -j 2 (target < 30 s).
+4. Peak memory of a 2001 x 2001 single-panel chart through the CLI (target < 2 GB).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from balancecli import chart, generator, roots
+from balancecli.config import load_chart
+
+ROOT = Path(__file__).resolve().parents[1]
+FIG3 = ROOT / "configs" / "zhang2018" / "fig3.yaml"
+
+
+def grid_points(spec):
+    """Scaled coefficients of every point of every panel, flattened in task order."""
+    parts = [chart.scaled_grid(spec, k) for k in range(len(spec.panels))]
+    return [np.concatenate([getattr(p, f).ravel() for p in parts])
+            for f in ("alpha", "beta", "p", "d", "ka", "tau")]
+
+
+def engine(spec):
+    """The chart engine as the runner drives it (task by task), serially."""
+    results = []
+    t0 = time.perf_counter()
+    for task in chart.tasks(spec):
+        results.append(chart.solve(spec, task))
+    elapsed = time.perf_counter() - t0
+    tau = float(spec.fixed["tau"])
+    abscissa = np.concatenate([r["spectral_abscissa"].ravel() for r in results]) * tau
+    n_unstable = np.concatenate([r["n_unstable"].ravel() for r in results])
+    status = np.concatenate([r["status"].ravel() for r in results])
+    return abscissa, n_unstable, status, elapsed
+
+
+def baseline(coeffs, idx):
+    alpha, beta, p, d, ka, _ = coeffs
+    out = np.empty(idx.size)
+    n_unstable = np.empty(idx.size, dtype=int)
+    t0 = time.perf_counter()
+    for j, i in enumerate(idx):
+        _, out[j], n_unstable[j] = generator.generator_spectrum(alpha[i], beta[i], p[i], d[i],
+                                                                ka[i], n=48)
+    return out, n_unstable, time.perf_counter() - t0
+
+
+def cli_run(args, tmp: Path):
+    """Run `balance` in a child process: wall time and the child's peak RSS [MB]."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "balancecli.cli", *args, "--no-plot", "-q"],
+                   check=True, cwd=tmp)
+    wall = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return wall, max(peak, before) / 1024
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results.txt")
+    ap.add_argument("--sample", type=int, default=3000, help="baseline points")
+    ap.add_argument("--quick", action="store_true", help="small grids (a smoke run)")
+    args = ap.parse_args()
+
+    over = ["chart.x.num=81", "chart.y.num=81"] if args.quick else []
+    _, spec = load_chart(FIG3, over)
+    lines = ["balance chart benchmark",
+             f"machine: {platform.machine()}, {platform.python_implementation()} "
+             f"{platform.python_version()}, numpy {np.__version__}"]
+    # The CLI runs come first, while this process is small: a child's peak RSS counts
+    # the forked image of its parent.
+    with tempfile.TemporaryDirectory() as tmp:
+        tmpd = Path(tmp)
+        cli_over = sum((["--set", o] for o in over), [])
+        wall, _ = cli_run(["chart", str(FIG3), "-o", "f3.h5", "-j", "2", *cli_over], tmpd)
+        lines.append(f"six-panel chart via CLI, -j 2:    {wall:8.2f} s   (target < 30 s)")
+        n_big = 401 if args.quick else 2001
+        big = ["chart", str(FIG3), "-o", "big.h5", "-j", "2", "--set", "chart.panels=null",
+               "--set", "parameters.A=0.6", "--set", f"chart.x.num={n_big}",
+               "--set", f"chart.y.num={n_big}"]
+        wall, peak = cli_run(big, tmpd)
+        lines.append(f"{n_big} x {n_big} single panel via CLI, -j 2: {wall:8.2f} s; peak RSS "
+                     f"of the largest process {peak:7.1f} MB, of all 3 at most "
+                     f"{3 * peak:7.1f} MB (target < 2048 MB)")
+    print("\n".join(lines), flush=True)
+
+    coeffs = grid_points(spec)
+    npts = coeffs[0].size
+    abscissa, n_unstable, status, t_engine = engine(spec)
+    rng = np.random.default_rng(2018)
+    idx = np.sort(rng.choice(npts, size=min(args.sample, npts), replace=False))
+    abscissa_b, n_b, t_base = baseline(coeffs, idx)
+
+    per_engine = t_engine / npts
+    per_base = t_base / idx.size
+    same = np.mean((n_unstable[idx] == 0) == (n_b == 0))
+    both = (status[idx] == roots.OK) & np.isfinite(abscissa_b)
+    diff = np.abs(abscissa[idx] - abscissa_b)[both]
+    more = [
+        f"grid: 2018 fig. 3, {len(spec.panels)} panels x {spec.y.num} x {spec.x.num} "
+        f"= {npts} points",
+        f"engine (serial, task by task):    {t_engine:8.2f} s  = {per_engine * 1e6:8.1f} us/point",
+        f"baseline (generator n=48 + Newton, {idx.size} sampled points): {t_base:8.2f} s "
+        f"= {per_base * 1e6:8.1f} us/point",
+        f"speed-up engine vs baseline:      {per_base / per_engine:8.1f} x   (target >= 20)",
+        f"identical stability verdicts:     {100 * same:8.3f} %  (target >= 99.9)",
+        f"spectral abscissa, both converged: {both.sum()} points, max |diff| = "
+        f"{diff.max() if diff.size else float('nan'):.2e} (units of 1/tau), "
+        f"{int((diff > 1e-8).sum())} above 1e-8",
+        f"engine status counts (ok, boundary, disagree, |A|=1, |A|>1): "
+        f"{np.bincount(status, minlength=5).tolist()}",
+    ]
+    print("\n".join(more), flush=True)
+    lines += more
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text("\n".join(lines) + "\n")
+    print(f"written to {args.out}")
+
+
+if __name__ == "__main__":
+    main()
