@@ -8,8 +8,10 @@ JOBS   ?= 2
 
 CHARTS := zhang2018-fig3 insperger2013-fig3 insperger2013-fig4 insperger2013-fig5 \
           insperger2013-fig7 insperger2013-fig8
+HOPF   := zhang2018-table2 zhang2018-fig4 zhang2018-fig5 zhang2018-fig6
+TAUCRIT := insperger2013-critical zhang2018-switches
 
-.PHONY: demo test test-slow lint figures bench clean $(CHARTS)
+.PHONY: demo test test-slow lint figures bench clean $(CHARTS) $(HOPF) $(TAUCRIT)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,10 +35,16 @@ lint: $(STAMP)
 	$(BIN)/mypy balancecli
 
 ## figures: every figure and table, one target each
-figures: $(CHARTS)
+figures: $(CHARTS) $(HOPF) $(TAUCRIT)
 
 $(CHARTS): $(STAMP)
 	$(BALANCE) chart configs/$(subst -,/,$@).yaml -j $(JOBS)
+
+$(HOPF): $(STAMP)
+	$(BALANCE) hopf configs/$(subst -,/,$@).yaml -j $(JOBS)
+
+$(TAUCRIT): $(STAMP)
+	$(BALANCE) tau-crit configs/$(subst -,/,$@).yaml
 
 ## bench: speed and memory figures -> bench/results.txt
 bench: $(STAMP)

@@ -7,7 +7,15 @@ the notebook API below.
 
 __version__ = "0.1.0"
 
-from .api import count_unstable, neutral_bound, rightmost_root, spectral_abscissa, status
+from .api import (
+    count_unstable,
+    critical_delays,
+    hopf,
+    neutral_bound,
+    rightmost_root,
+    spectral_abscissa,
+    status,
+)
 
-__all__ = ["count_unstable", "neutral_bound", "rightmost_root", "spectral_abscissa", "status",
-           "__version__"]
+__all__ = ["count_unstable", "critical_delays", "hopf", "neutral_bound", "rightmost_root",
+           "spectral_abscissa", "status", "__version__"]

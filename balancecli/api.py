@@ -54,3 +54,32 @@ def status(*, a, P, D, A=0.0, tau, b=0.0):
     """Status flag per point: 0 ok, 1 boundary, 2 methods disagree, 3 |A| = 1, 4 |A| > 1."""
     sp, _, shape = _spectrum(a, P, D, A, tau, b)
     return sp.status.reshape(shape)
+
+
+def critical_delays(*, a, P, D, A=0.0, b=0.0, tau_max):
+    """Every stability switch in the delay up to ``tau_max`` [s] for fixed gains.
+
+    Scalars in the 2018 parameters. Returns :class:`balancecli.hopf.Switches`: the
+    crossing delays ``tau`` [s], frequencies ``omega`` [rad/s], the ``direction`` (+1:
+    a pair crosses to the right as tau grows) and ``n_unstable`` just after each switch
+    (corrected 2018 eqs. 3.8-3.16, with damping).
+    """
+    from . import normal_form as _hopf
+
+    return _hopf.stability_switches(float(a), float(b), float(P), float(D), float(A),
+                                    float(tau_max))
+
+
+def hopf(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka, alpha):
+    """The first Hopf point of the saturated PDA model and its normal form.
+
+    Physical parameters (J [kg m^2], mgl [N m], k_t [N m/rad], b_t [N m s/rad], Kp, Kd,
+    Ka, alpha [N m]), arrays broadcast. Returns :class:`balancecli.hopf.HopfPoint` with
+    ``tau_c`` [s], ``omega_c`` [rad/s], ``gamma`` (complex d lambda/d tau [1/s^2]),
+    ``re_gamma_scaled``, ``re_delta_g``, ``re_delta_s``, ``re_delta`` (2018 table 2
+    convention), ``sense`` and ``amplitude_coefficient`` kappa [rad^2/s]:
+    max|phi| ~ sqrt(kappa (tau - tau_c)).
+    """
+    from . import normal_form as _hopf
+
+    return _hopf.hopf_point(J=J, mgl=mgl, k_t=k_t, b_t=b_t, Kp=Kp, Kd=Kd, Ka=Ka, alpha=alpha)

@@ -199,7 +199,6 @@ def compute(spec: ChartSpec, out_path, *, config_text: str, command: str, jobs: 
     interrupted run started again with the same spec resumes; the checkpoint is removed
     once the file is complete. Returns a summary (counts of statuses, tasks computed).
     """
-    import datetime
     from pathlib import Path
 
     from . import __version__, h5io, runner
@@ -220,16 +219,12 @@ def compute(spec: ChartSpec, out_path, *, config_text: str, command: str, jobs: 
                 statuses[:] += np.bincount(arrays["status"].ravel(), minlength=5)[:5]
                 yield t.panel, t.row_start, t.row_stop, arrays
 
-    now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    prov = h5io.provenance()
     attrs = {
-        "Conventions": "CF-1.8",
+        **prov,
         "title": spec.title or "stability chart",
-        "history": f"{now} {command}",
+        "history": f"{prov['created']} {command}",
         "source": f"balance {__version__} chart",
-        "references": "Insperger, Milton & Stepan 2013, J R Soc Interface 10:20120763; "
-                      "Zhang, Stepan & Insperger 2018, J R Soc Interface 20170771",
-        "balance_version": __version__,
-        "created": now,
         "config": config_text,
         "spec": spec_dict,
         "form": spec.form,

@@ -116,7 +116,7 @@ def chart(config_path: Path, output: Path | None, overrides: tuple[str, ...], jo
         raise BadInput(str(exc)) from None
     out = output or default_output(config_path)
     _check_writable(out)
-    command = shlex.join(["balance", *sys.argv[1:]]) if sys.argv else "balance chart"
+    command = _command()
     try:
         summary = chart_job.compute(spec, out, config_text=text, command=command, jobs=jobs,
                                     resume=resume, progress=None if not quiet else False)
@@ -140,6 +140,107 @@ def chart(config_path: Path, output: Path | None, overrides: tuple[str, ...], jo
                       if summary["computed"] < summary["tasks"] else ""))
 
 
+def _load(config_path: Path, overrides, builder):
+    from .analysis_config import load
+
+    try:
+        return load(config_path, list(overrides), builder)
+    except ConfigError as exc:
+        raise BadInput(str(exc)) from None
+
+
+def _command() -> str:
+    return shlex.join(["balance", *sys.argv[1:]])
+
+
+def common_options(f):
+    f = click.option("-q", "--quiet", is_flag=True, help="No progress bar or table.")(f)
+    f = click.option("--no-plot", is_flag=True, help="Write the HDF5 file only.")(f)
+    f = click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE",
+                     help="Override a config key (repeatable).")(f)
+    f = click.option("-o", "--output", type=click.Path(path_type=Path),
+                     help="HDF5 file to write [default: outputs/ mirroring configs/].")(f)
+    return click.argument("config_path", metavar="CONFIG", type=click.Path(path_type=Path))(f)
+
+
+@main.command("tau-crit")
+@common_options
+def tau_crit(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_plot: bool,
+             quiet: bool) -> None:
+    """Critical delays: stabilisability limits, and stability switches for fixed gains.
+
+    Stabilisability (Insperger et al. 2013, eqs. 4.1-4.12): a_crit and tau_crit for PD
+    and PDA, undamped and damped, for presets, each confirmed by a search over the
+    gains. For fixed gains: every stability switch in tau up to tau_max (closed form and
+    root tracking), the stable intervals, or tau_c along a sweep.
+
+    \b
+    Examples:
+      balance tau-crit configs/insperger2013/critical.yaml
+      balance tau-crit configs/zhang2018/switches.yaml --set switches.tau_max=3
+    """
+    from . import critical
+    from .analysis_config import tau_crit_spec
+
+    text, spec = _load(config_path, overrides, tau_crit_spec)
+    out = output or default_output(config_path)
+    _check_writable(out)
+    res = critical.compute(spec)
+    critical.write(spec, res, out, config_text=text, command=_command())
+    png = None
+    if not no_plot:
+        from .plotting import plot_tau_crit
+
+        png = plot_tau_crit(out, out.with_suffix(".png"))
+    if not quiet:
+        click.echo(critical.table(spec, res))
+        click.echo(f"wrote {out}" + (f" and {png}" if png else ""))
+
+
+@main.command()
+@common_options
+@jobs_option
+@click.option("--resume/--no-resume", default=True, show_default=True,
+              help="Reuse the tasks an interrupted run finished.")
+def hopf(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_plot: bool,
+         quiet: bool, jobs: int, resume: bool) -> None:
+    """The first Hopf point in the delay, its sense and the amplitude of its orbits.
+
+    Saturated PDA model with geometric nonlinearity (Zhang et al. 2018): tau_c,
+    omega_c, the root tendency gamma, the Poincare-Lyapunov constant split into its
+    geometric and saturation parts, the sense, and the amplitude law, from the
+    corrected closed forms and again numerically; along a sweep of one parameter, with
+    the degenerate points where the sense switches.
+
+    \b
+    Examples:
+      balance hopf configs/zhang2018/table2.yaml
+      balance hopf configs/zhang2018/fig4.yaml -j 2
+      balance hopf configs/zhang2018/fig5.yaml --set hopf.branches.num=101
+    """
+    from . import bifurcation
+    from .analysis_config import hopf_spec
+    from .runner import Interrupted
+
+    text, spec = _load(config_path, overrides, hopf_spec)
+    out = output or default_output(config_path)
+    _check_writable(out)
+    try:
+        res = bifurcation.compute(spec, out, config_text=text, command=_command(), jobs=jobs,
+                                  resume=resume, progress=None if not quiet else False)
+    except Interrupted as exc:
+        click.echo(f"Error: {exc}", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    png = None
+    if not no_plot:
+        from .plotting import plot_hopf
+
+        png = plot_hopf(out, out.with_suffix(".png"))
+    if not quiet:
+        click.echo(bifurcation.table(spec, res))
+        click.echo(f"wrote {out}" + (f" and {png}" if png else ""))
+
+
 @main.command()
 @click.argument("h5_path", metavar="RESULT.h5", type=click.Path(path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
@@ -153,8 +254,6 @@ def plot(h5_path: Path, output: Path | None) -> None:
     """
     import h5py
 
-    from .plotting import plot_chart
-
     if not h5_path.is_file():
         raise BadInput(f"RESULT.h5: no such file: {h5_path}")
     try:
@@ -162,11 +261,16 @@ def plot(h5_path: Path, output: Path | None) -> None:
             source = str(fh.attrs.get("source", ""))
     except OSError:
         raise BadInput(f"RESULT.h5: not an HDF5 file: {h5_path}") from None
-    if " chart" not in source:
-        raise BadInput(f"RESULT.h5: {h5_path} is not a balance chart result")
+    from . import plotting
+
+    kind = source.rsplit(" ", 1)[-1] if source.startswith("balance ") else ""
+    drawers = {"chart": plotting.plot_chart, "hopf": plotting.plot_hopf,
+               "tau-crit": plotting.plot_tau_crit}
+    if kind not in drawers:
+        raise BadInput(f"RESULT.h5: {h5_path} is not a balance result")
     out = output or h5_path.with_suffix(".png")
     _check_writable(out)
-    click.echo(f"wrote {plot_chart(h5_path, out)}")
+    click.echo(f"wrote {drawers[kind](h5_path, out)}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -72,6 +72,7 @@ def integrate_pda(*, g, k, b, P, D, A, tau, t_end, phi0, sat=0.0, geometric=True
         sum_v = np.zeros(shape)
         sum_a = np.zeros(shape)
         sp, sd = phi, dphi
+        kv = ka = sum_v  # set by stage 0 before later stages read them
         for i in range(4):
             if i:
                 sp = phi + coef[i] * h * kv

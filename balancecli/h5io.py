@@ -21,6 +21,20 @@ from typing import Any
 import h5py
 import numpy as np
 
+REFERENCES = ("Insperger, Milton & Stepan 2013, J R Soc Interface 10:20120763; "
+              "Zhang, Stepan & Insperger 2018, J R Soc Interface 20170771")
+
+
+def provenance() -> dict[str, str]:
+    """Attributes every output carries: conventions, references, version, time."""
+    import datetime
+
+    from . import __version__
+
+    now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    return {"Conventions": "CF-1.8", "references": REFERENCES, "balance_version": __version__,
+            "created": now}
+
 
 @contextmanager
 def atomic_h5(path: str | os.PathLike) -> Iterator[h5py.File]:
@@ -106,6 +120,24 @@ def _write_grid(g: h5py.Group, layout, extra, blocks) -> None:
     for panel, r0, r1, arrays in blocks:
         for name, ds in grid.items():
             ds[panel, r0:r1, :] = arrays[name]
+
+
+def write_tables(path: str | os.PathLike, groups: Mapping[str, tuple[Mapping, Mapping]],
+                 attrs: Mapping[str, Any]) -> None:
+    """Write small results atomically: ``groups`` maps a group name ("/" for the root)
+    to ``(dims, variables)``, dims ``{name: (values, attrs)}`` (coordinate variables)
+    and variables ``{name: (dim names, data, attrs)}``."""
+    with atomic_h5(path) as fh:
+        _set_attrs(fh, attrs)
+        for gname, (dims, variables) in groups.items():
+            g = fh.require_group(gname)
+            for name, (values, a) in dims.items():
+                write_dimension(g, name, np.asarray(values), a)
+            for name, (vdims, data, a) in variables.items():
+                data = np.asarray(data)
+                if data.dtype.kind == "U":
+                    data = data.astype(h5py.string_dtype())
+                create_variable(g, name, vdims, data.dtype, a, data)
 
 
 def read(path: str | os.PathLike, group: str = "/"):

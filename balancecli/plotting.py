@@ -139,3 +139,121 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
     plt.close(fig)
     os.replace(tmp, out)
     return out
+
+
+def _save(fig, png_path) -> Path:
+    out = Path(png_path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    os.replace(tmp, out)
+    return out
+
+
+def _sweep_axis(data, attrs):
+    """The swept values for plotting: A = Ka/J for a sweep of Ka."""
+    name = attrs["sweep"]
+    if name == "Ka" and "A" in data:
+        return data["A"], r"acceleration gain $A = K_a/J_A$ [1]", "A"
+    if name == "point":
+        return data[name], "", ""
+    par = models.PARAMETERS["physical"][name]
+    return data[name], f"{par.latex} [{unit_label(par.units)}]", name
+
+
+def plot_hopf(h5_path, png_path) -> Path:
+    """2018 figs 4-6 from a hopf result: amplitude branches, or tau_c and f_c versus A."""
+    data, attrs, _ = read(h5_path)
+    x, xlabel, short = _sweep_axis(data, attrs)
+    if "amplitude" in data:
+        fig, ax = plt.subplots(figsize=(5.2, 3.8), constrained_layout=True)
+        span = data["tau"][-1] - data["tau"][0]
+        distinct = np.all(np.diff(np.sort(data["tau_c"])) > 0.03 * span)
+        symbol = "$A$" if short == "A" else models.PARAMETERS["physical"].get(
+            short, models.PARAMETERS["physical"]["tau"]).latex if short else ""
+        for i, xi in enumerate(x):
+            stable = data["sense"][i] == 1
+            style: dict[str, Any] = ({"color": "k", "ls": "-"} if stable
+                                     else {"color": "crimson", "ls": "--"})
+            ax.plot(data["tau"], data["amplitude"][i], lw=1.2, **style)
+            ax.plot(data["tau_c"][i], 0, "o", color=style["color"], ms=3)
+            if not short:
+                continue
+            text = f"{symbol} = {xi:g}"
+            if distinct:  # at the Hopf point
+                ax.annotate(text, (data["tau_c"][i], 0), fontsize=7, xytext=(2, 6),
+                            textcoords="offset points", rotation=90)
+            else:  # at the end of the branch inside the window
+                y = data["amplitude"][i]
+                k = np.nonzero(np.isfinite(y))[0]
+                if k.size:
+                    j = k[0] if data["sense"][i] == -1 else k[-1]
+                    ax.annotate(text, (data["tau"][j], y[j]), fontsize=7, xytext=(3, 0),
+                                textcoords="offset points", va="center")
+        ax.plot([], [], "k-", label="stable orbits (supercritical)")
+        ax.plot([], [], color="crimson", ls="--", label="unstable orbits (subcritical)")
+        ax.set_xlabel(r"feedback delay $\tau$ [s]")
+        ax.set_ylabel(r"amplitude $\max|\varphi|$ [rad]")
+        ax.set_xlim(data["tau"][0], data["tau"][-1])
+        top = json.loads(attrs["spec"]).get("amplitude_max")
+        ax.set_ylim(0, top if top else None)
+        ax.legend(loc="upper right", frameon=False)
+    else:
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(5.0, 5.2), sharex=True,
+                                     constrained_layout=True)
+        for sense, colour, label in ((1, "k", "supercritical"), (-1, "crimson", "subcritical")):
+            m = data["sense"] == sense
+            a1.plot(np.where(m, x, np.nan), np.where(m, data["tau_c"], np.nan), color=colour,
+                    lw=2, label=label)
+        a1.set_ylabel(r"critical delay $\tau_c$ [s]")
+        a1.fill_between(x, 0, data["tau_c"], color="0.9", label="stable upright")
+        a1.set_ylim(bottom=0)
+        a1.legend(frameon=False, loc="upper left")
+        to_x = x[-1] / data[attrs["sweep"]][-1] if short == "A" else 1.0  # Ka -> A = Ka/J
+        for d in np.atleast_1d(attrs.get("degenerate", [])):
+            a1.axvline(d * to_x, color="0.5", ls=":", lw=1)
+        a2.plot(x, data["f_c"], "k-")
+        a2.set_ylabel(r"$\omega_c/2\pi$ [Hz]")
+        a2.set_xlabel(xlabel)
+    if attrs.get("title"):
+        fig.suptitle(attrs["title"], fontsize=9)
+    return _save(fig, png_path)
+
+
+def plot_tau_crit(h5_path, png_path) -> Path:
+    """Critical delays of a tau-crit result: per-system bars, switches, or a sweep."""
+    _, attrs, _ = read(h5_path)
+    groups = attrs["groups"]
+    fig, axes = plt.subplots(len(groups), 1, figsize=(6.0, 3.0 * len(groups)), squeeze=False,
+                             constrained_layout=True)
+    for ax, g in zip(axes[:, 0], groups):
+        data = read(h5_path, g)[0]
+        if g == "stabilisability":
+            labels = [f"{s.decode() if isinstance(s, bytes) else s}: "
+                      f"{c.decode() if isinstance(c, bytes) else c}"
+                      for s, c in zip(data["system"], data["case"])]
+            y = np.arange(len(labels))
+            ax.barh(y, data["tau_crit"], color="0.6", label="closed form")
+            ax.plot(data["tau_crit_numeric"], y, "k|", ms=10, label="gains search")
+            ax.set_yticks(y, labels, fontsize=6)
+            ax.invert_yaxis()
+            ax.set_xlabel(r"critical delay $\tau_{crit}$ [s]")
+            ax.legend(frameon=False, fontsize=7)
+        elif g == "switches":
+            t = np.concatenate([[0.0], data["tau"]])
+            n = np.concatenate([[data["n_unstable"][0] - 2 * data["direction"][0]]
+                                if data["tau"].size else [0], data["n_unstable"]])
+            ax.step(t, n, where="post", color="k")
+            ax.set_xlabel(r"feedback delay $\tau$ [s]")
+            ax.set_ylabel("unstable roots")
+        else:
+            name = [k for k in data if k not in ("tau_c", "f_c", "tau_c_numeric")][0]
+            ax.plot(data[name], data["tau_c"], "k-", label="closed form")
+            ax.plot(data[name], data["tau_c_numeric"], "r:", label="root tracking")
+            ax.set_xlabel(axis_label("physical", name))
+            ax.set_ylabel(r"$\tau_c$ [s]")
+            ax.legend(frameon=False)
+    if attrs.get("title"):
+        fig.suptitle(attrs["title"], fontsize=9)
+    return _save(fig, png_path)

@@ -46,6 +46,9 @@ NEWTON_MAXITER = 60
 RESIDUAL_TOL = 1e-10
 """A converged root has |D(s)| below this times the size of the terms of D."""
 
+NO_ROOT_LINE = -5.0
+"""Certifying line where Newton found no root right of an absent (ka = 0) chain."""
+
 LINE_CLEARANCE = 0.02
 """No found root may lie closer than this (in Re s) to a certifying line."""
 
@@ -368,6 +371,8 @@ def _certifying_line(found, bound):
     left = lead - CERTIFY_GAP >= bound + CHAIN_MARGIN
     base = np.where(left, lead - CERTIFY_GAP,
                     np.maximum(lead + LINE_CLEARANCE, bound + CHAIN_MARGIN / 2))
+    # No root found and no chain (Newton failed everywhere): a line that must count 0.
+    base = np.where(np.isfinite(base), base, NO_ROOT_LINE)
     offsets = LINE_CLEARANCE * np.array([0, -1, 1, -2, 2, -3, 3, 4, 5, 6, 8, 10])
     cand = base[:, None] + offsets[None, :]
     allowed = np.where(left[:, None], (cand <= lead[:, None] - LINE_CLEARANCE)
@@ -477,9 +482,11 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3, fallback=None) -> Spectrum
     n_ax = np.where(known, from_roots, axis.n)
     st = np.where(certified, OK, DISAGREE).astype(np.int8)
     st[known & ~axis.ambiguous & (axis.n != from_roots)] = DISAGREE
-    unresolved = ~known & axis.ambiguous
+    # The axis count is ambiguous only when a root sits on the axis (to rounding, or a
+    # multiple root Newton cannot place): then there is no count to certify.
     on_axis = (np.abs(found.real) <= BOUNDARY_TOL * (1 + np.abs(found))).any(axis=1)
-    st[unresolved | on_axis] = BOUNDARY  # a root on the axis: no count to certify
-    n_ax[unresolved | on_axis] = -1
+    boundary = axis.ambiguous | on_axis
+    st[boundary] = BOUNDARY
+    n_ax[boundary] = -1
     root[live], absabscissa[live], n_unstable[live], status[live] = r, abscissa, n_ax, st
     return Spectrum(root, absabscissa, n_unstable, status)

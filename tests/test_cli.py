@@ -158,3 +158,60 @@ def test_default_output_mirrors_configs(tmp_path, monkeypatch):
     assert default_output("configs/zhang2018/fig3.yaml") == Path("outputs/zhang2018/fig3.h5")
     assert default_output("/x/configs/quick/a.yaml") == Path("/x/outputs/quick/a.h5")
     assert default_output("elsewhere/my.yaml") == Path("outputs/my.h5")
+
+
+HOPF = """\
+preset: zhang2018
+parameters: {Kp: 1200.0, Kd: 200.0, alpha: 15.0}
+hopf:
+  sweep: {name: Ka, values: [0.0, 12.0]}
+"""
+
+
+@pytest.mark.parametrize("edit, line", [
+    ({"hopf.sweep.values": "[0, 66]"}, "Error: hopf.sweep: needs |Ka/J| < 1: |A| >= 1 never has "
+                                       "a stable upright position (got Ka/J = 1.1)"),
+    ({"parameters.Kp": "100"}, "Error: parameters.Kp: needs Kp > m g l - k_t = 129 N m/rad "
+                               "(P > a): below it a real root >= 0 stays for every delay "
+                               "(got 100)"),
+    ({"parameters.alpha": "0"}, "Error: parameters.alpha: alpha (the saturation torque) must "
+                                "be positive"),
+    ({"hopf.sweep": "{name: alpha, values: [15, -1]}"},
+     "Error: hopf.sweep.values: alpha (the saturation torque) must be positive"),
+    ({"hopf.sweep.name": "Kpp"}, "Error: hopf.sweep.name: must be one of Kp, Kd, Ka, alpha, "
+                                 "k_t, b_t, J, mgl (got 'Kpp'); did you mean 'Kp'?"),
+    ({"hopf.branches": "{tau: [0.3, 0.1]}"},
+     "Error: hopf.branches.tau: needs 0 < tau_min < tau_max (got [0.3, 0.1])"),
+    ({"parameters.k_t": "700"}, "Error: parameters: needs m g l > k_t (an upright position that "
+                                "is unstable without control; got m g l = 600, k_t = 700)"),
+    ({"published.tau_c": "[0.1]"}, "Error: published.tau_c: must be a list of 2 values (one "
+                                   "per point)"),
+])
+def test_hopf_bad_input(runner, tmp_path, edit, line):
+    cfg = write(tmp_path, HOPF)
+    args = ["hopf", str(cfg), "-q", "--no-plot"]
+    for key, value in edit.items():
+        args += ["--set", f"{key}={value}"]
+    code, out = run(runner, *args)
+    assert code == 2
+    assert out.strip() == line
+
+
+def test_tau_crit_bad_input(runner, tmp_path):
+    cfg = write(tmp_path, "stabilisability: {systems: [asai2009, loram]}\n")
+    code, out = run(runner, "tau-crit", str(cfg), "-q")
+    assert (code, out.strip()) == (2, "Error: stabilisability.systems[1]: must be one of "
+                                      "zhang2018, asai2009, loram-mean, loram-jr (got 'loram'); "
+                                      "did you mean 'loram-jr'?")
+    cfg = write(tmp_path, "title: nothing\n")
+    code, out = run(runner, "tau-crit", str(cfg), "-q")
+    assert (code, out.strip()) == (2, "Error: config: give stabilisability (limits for "
+                                      "presets), switches (for fixed gains), or both")
+    cfg = write(tmp_path, "stabilisability: {ka: [1.0]}\n")
+    code, out = run(runner, "tau-crit", str(cfg), "-q")
+    assert (code, out.strip()) == (2, "Error: stabilisability.ka[0]: must satisfy |ka| < 1 "
+                                      "(got 1)")
+    cfg = write(tmp_path, "switches: {preset: zhang2018, parameters: {Kp: 1200, Kd: 200}}\n")
+    code, out = run(runner, "tau-crit", str(cfg), "-q")
+    assert (code, out.strip()) == (2, "Error: switches.tau_max: missing (the largest delay to "
+                                      "scan, in s)")

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import h5py
 import pytest
 import xarray as xr
+import yaml
 from click.testing import CliRunner
 
 from balancecli.cli import main
@@ -13,20 +15,70 @@ from .conftest import CONFIGS
 ALL_CONFIGS = sorted(CONFIGS.rglob("*.yaml"))
 
 
-def test_there_is_a_config_per_reproduced_chart():
+def command_for(config) -> tuple[str, list[str]]:
+    """The subcommand a config is for, and overrides that make it a smoke run."""
+    doc = yaml.safe_load(config.read_text())
+    if "chart" in doc:
+        return "chart", ["--set", "chart.x.num=25", "--set", "chart.y.num=19"]
+    if "hopf" in doc:
+        small = ["--set", "hopf.branches.num=21"] if "branches" in doc["hopf"] else []
+        return "hopf", small
+    extra = ["--set", "stabilisability.numeric=false"] if "stabilisability" in doc else []
+    return "tau-crit", extra
+
+
+def test_there_is_a_config_per_reproduced_item():
     names = {str(p.relative_to(CONFIGS)) for p in ALL_CONFIGS}
     for fig in ("zhang2018/fig3.yaml", "insperger2013/fig3.yaml", "insperger2013/fig4.yaml",
-                "insperger2013/fig5.yaml", "insperger2013/fig7.yaml", "insperger2013/fig8.yaml"):
+                "insperger2013/fig5.yaml", "insperger2013/fig7.yaml", "insperger2013/fig8.yaml",
+                "zhang2018/table2.yaml", "zhang2018/fig4.yaml", "zhang2018/fig5.yaml",
+                "zhang2018/fig6.yaml", "insperger2013/critical.yaml"):
         assert fig in names
 
 
 @pytest.mark.parametrize("config", ALL_CONFIGS, ids=lambda p: str(p.relative_to(CONFIGS)))
 def test_config_smoke(config, tmp_path):
     out = tmp_path / "out.h5"
-    result = CliRunner().invoke(main, ["chart", str(config), "-o", str(out), "-q", "-j", "1",
-                                       "--set", "chart.x.num=25", "--set", "chart.y.num=19"],
-                                prog_name="balance")
+    command, extra = command_for(config)
+    args = [command, str(config), "-o", str(out), "-q", *extra]
+    if command != "tau-crit":
+        args += ["-j", "1"]
+    result = CliRunner().invoke(main, args, prog_name="balance")
     assert result.exit_code == 0, result.output
     assert out.with_suffix(".png").stat().st_size > 5000
-    with xr.open_dataset(out, engine="h5netcdf") as ds:
-        assert (ds["status"].values != 2).mean() > 0.99  # methods agree almost everywhere
+    with h5py.File(out) as fh:
+        groups = [g for g in fh if isinstance(fh[g], h5py.Group)] or ["/"]
+    for g in groups if command == "tau-crit" else ["/"]:
+        with xr.open_dataset(out, engine="h5netcdf", group=g) as ds:
+            for name in ds.data_vars:
+                assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name
+            if command == "chart":
+                assert (ds["status"].values != 2).mean() > 0.99  # methods agree
+
+
+def test_hopf_table_printed(tmp_path):
+    result = CliRunner().invoke(main, ["hopf", str(CONFIGS / "zhang2018" / "table2.yaml"),
+                                       "-o", str(tmp_path / "t.h5"), "--no-plot", "-j", "1"],
+                                prog_name="balance")
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert lines[0].split()[:3] == ["A", "tau_c", "[s]"]
+    assert lines[1].split()[:2] == ["0", "0.14012"]
+    assert "paper" in lines[2] and "(+0.1%)" in lines[2]
+    assert "Re Delta changes sign at A = 0.201569" in result.output
+    with xr.open_dataset(tmp_path / "t.h5", engine="h5netcdf") as ds:
+        assert ds["tau_c"].dims == ("Ka",)
+        assert list(ds["A"].values) == pytest.approx([0, 0.2, 0.4, 0.6, 0.8])
+        assert float(ds["method_difference"].max()) < 1e-8
+        assert list(ds["sense"].values) == [1, 1, -1, -1, -1]
+
+
+def test_tau_crit_table_printed(tmp_path):
+    result = CliRunner().invoke(main, ["tau-crit", str(CONFIGS / "zhang2018" / "switches.yaml"),
+                                       "-o", str(tmp_path / "s.h5"), "--no-plot"],
+                                prog_name="balance")
+    assert result.exit_code == 0, result.output
+    assert "stable for 0.000000 s < tau < 0.222701 s" in result.output
+    with xr.open_dataset(tmp_path / "s.h5", engine="h5netcdf", group="switches") as ds:
+        assert ds["tau"].dims == ("switch",)
+        assert ds["tau"].values[0] == pytest.approx(0.222701, abs=1e-6)

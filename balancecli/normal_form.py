@@ -69,7 +69,8 @@ def crossing_phase(omega, a, b, P, D, A):
 
     From exp(-i omega tau) = (omega^2 - i b omega + a) / (P + i D omega - A omega^2).
     """
-    z = (omega**2 - 1j * b * omega + a) / (P + 1j * D * omega - A * omega**2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        z = (omega**2 - 1j * b * omega + a) / (P + 1j * D * omega - A * omega**2)
     return np.mod(-np.angle(z), 2 * np.pi)
 
 
@@ -167,7 +168,8 @@ class HopfPoint(NamedTuple):
     def sense(self):
         """'supercritical' (stable orbits for tau > tau_c) or 'subcritical', per point."""
         s = np.where(self.amplitude_coefficient > 0, "supercritical", "subcritical")
-        return np.where(self.status == OK, s, "undefined")
+        s = np.where(self.status == OK, s, "undefined")
+        return str(s) if s.ndim == 0 else s
 
 
 def first_crossing(a, b, P, D, A):
@@ -238,8 +240,10 @@ def _normal_form(tau_c, omega_c, gamma, Lam, Ng, Ns, status) -> HopfPoint:
 def paper_closed_form(*, J, mgl, k_t, Kp, Kd, Ka, alpha, tau_c, omega_c):
     """2018 eqs. (3.17), (4.7), (4.8) as printed (b = 0; scaled time), for comparison.
 
-    Returns (gamma_scaled, delta_g, delta_s), complex. Eq. (3.17) is tau_c times our
-    physical gamma; the denominators of (4.7), (4.8) cancel the numerator of (3.17).
+    Returns (gamma_scaled, delta_g, delta_s), complex. Eq. (3.17) is the tendency of the
+    scaled root s = lambda tau, ds/dtau = i omega_c + tau_c gamma: its real part is
+    tau_c Re(gamma) (table 2), its imaginary part is not tau_c Im(gamma). The
+    denominators of (4.7), (4.8) cancel the numerator of (3.17).
     """
     a, P, D, A = (mgl - k_t) / J, Kp / J, Kd / J, Ka / J
     tc, w = tau_c, omega_c
@@ -337,31 +341,39 @@ def hopf_numeric(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka, alpha, tau_c, omega_c,
                         gamma, Lam, Ng, Ns, status)
 
 
-def critical_delay_numeric(a, b, P, D, A, tau_max: float, n_grid: int = 400):
+def critical_delay_numeric(a, b, P, D, A, tau_max, n_grid: int = 64):
     """The first destabilising delay by root tracking, independent of the closed forms.
 
-    Scans tau on a grid with the chart engine's certified unstable count and refines
-    the first change by Newton on D(i omega, tau) = 0 (two real equations in omega,
-    tau). Returns (tau_c, omega_c), NaN if no loss of stability up to ``tau_max``.
+    Vectorised over parameter arrays: scans tau on a grid in (0, tau_max] with the chart
+    engine's certified unstable count, then refines the first change by Newton on
+    D(i omega, tau) = 0 (two real equations in omega, tau) from the rightmost root
+    there. Returns (tau_c, omega_c), NaN where stability is not lost up to tau_max.
     """
-    tau = np.linspace(tau_max / n_grid, tau_max, n_grid)
-    sp = roots.rightmost(a * tau**2, b * tau, P * tau**2, D * tau, A + 0 * tau)
-    bad = np.nonzero(sp.n_unstable != 0)[0]
-    if bad.size == 0 or bad[0] == 0:
-        return np.nan, np.nan
-    j = bad[0]
-    r = sp.root[j] / tau[j]
-    t, w = tau[j], abs(r.imag)
-    for _ in range(50):
-        lam = 1j * w
-        E = np.exp(-lam * t)
-        q = P + D * lam + A * lam**2
-        F = lam**2 + b * lam - a + q * E
-        Lam, T = derivatives(w, t, a, b, P, D, A)
-        # dF = i Lam dw + T dt: solve the 2x2 real system.
-        M = np.array([[(1j * Lam).real, T.real], [(1j * Lam).imag, T.imag]])
-        dw, dt = np.linalg.solve(M, [-F.real, -F.imag])
-        w, t = w + dw, t + dt
-        if abs(dw) + abs(dt) < 1e-15 * (1 + abs(w)):
-            break
-    return t, w
+    a, b, P, D, A, tau_max = (np.ravel(x).astype(float) for x in
+                              np.broadcast_arrays(a, b, P, D, A, tau_max))
+    frac = np.arange(1, n_grid + 1) / n_grid
+    tau = tau_max[:, None] * frac
+    col = lambda x: x[:, None]  # noqa: E731
+    sp = roots.rightmost(col(a) * tau**2, col(b) * tau, col(P) * tau**2, col(D) * tau,
+                         col(A) + 0 * tau)
+    unstable = (sp.n_unstable != 0).reshape(tau.shape)
+    j = np.argmax(unstable, axis=1)
+    found = unstable.any(axis=1) & (j > 0)
+    rows = np.arange(a.size)
+    t = tau[rows, j]
+    w = np.abs((sp.root.reshape(tau.shape)[rows, j] / t).imag)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for _ in range(40):
+            lam = 1j * w
+            F = lam**2 + b * lam - a + (P + D * lam + A * lam**2) * np.exp(-lam * t)
+            Lam, T = derivatives(w, t, a, b, P, D, A)
+            # dF = i Lam dw + T dt; Cramer's rule on the 2x2 real system.
+            m11, m12, m21, m22 = (1j * Lam).real, T.real, (1j * Lam).imag, T.imag
+            det = m11 * m22 - m12 * m21
+            dw = (-F.real * m22 + F.imag * m12) / det
+            dt = (-F.imag * m11 + F.real * m21) / det
+            w, t = w + dw, t + dt
+            if np.all(~found | (np.abs(dw) + np.abs(dt) < 1e-14 * (1 + np.abs(w)))):
+                break
+    ok = found & np.isfinite(t) & (t > 0)
+    return np.where(ok, t, np.nan), np.where(ok, w, np.nan)

@@ -1,0 +1,286 @@
+"""Configs of ``balance tau-crit`` and ``balance hopf`` -> frozen specs.
+
+Both work with physical parameters (the nonlinear terms need m g l, J and alpha, not
+only their ratios): a ``preset`` and/or ``parameters`` in the names of the physical
+form (models.FORMS["physical"]). Errors name the key path, as in :mod:`config`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from . import models
+from .config import (
+    ConfigError,
+    _boolean,
+    _check_keys,
+    _choice_message,
+    _mapping,
+    _number,
+    _param_value,
+    _show,
+    _suggest,
+    read_yaml,
+)
+
+PHYSICAL = tuple(models.FORMS["physical"])
+SWEEPABLE = ("Kp", "Kd", "Ka", "alpha", "k_t", "b_t", "J", "mgl")
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Values of one physical parameter."""
+
+    name: str
+    values: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class System:
+    """Physical parameters of one body (and possibly gains), resolved."""
+
+    name: str
+    values: Mapping[str, float]
+
+
+def _system(raw: Mapping, path: str, need: tuple[str, ...], allow_missing=()) -> System:
+    """preset + parameters -> physical values, with m g l resolved."""
+    values: dict[str, float] = {"b_t": 0.0}
+    name = ""
+    preset = raw.get("preset")
+    if preset is not None:
+        if preset not in models.PRESETS:
+            raise ConfigError(f"{path}preset", _choice_message(preset, models.PRESETS))
+        values.update(models.physical_from_preset(preset))
+        name = preset
+    params = _mapping(raw.get("parameters", {}) or {}, f"{path}parameters")
+    for key, v in params.items():
+        if key not in PHYSICAL:
+            raise ConfigError(f"{path}parameters.{key}", _suggest(key, PHYSICAL))
+        values[str(key)] = _param_value(key, v, f"{path}parameters.{key}")
+    if ("m" in params or "l" in params) and "mgl" not in params:
+        values.pop("mgl", None)
+    if "mgl" not in values:
+        if not {"m", "l"} <= set(values):
+            if "mgl" not in allow_missing:
+                raise ConfigError(f"{path}parameters", "missing m and l (or mgl)")
+        else:
+            values["mgl"] = float(models.mgl_of(values))
+    for key in need:
+        if key not in values and key not in allow_missing:
+            raise ConfigError(f"{path}parameters", f"missing a value for '{key}'")
+    if "mgl" in values and "k_t" in values and values["mgl"] <= values["k_t"]:
+        raise ConfigError(f"{path}parameters", f"needs m g l > k_t (an upright position that "
+                                               f"is unstable without control; got m g l = "
+                                               f"{values['mgl']:g}, k_t = {values['k_t']:g})")
+    return System(name or "system", values)
+
+
+def _sweep(node, path: str) -> Sweep:
+    node = _mapping(node, path)
+    _check_keys(node, ("name", "values", "start", "stop", "num"), path)
+    name = node.get("name")
+    if name not in SWEEPABLE:
+        raise ConfigError(f"{path}.name", _choice_message(name, SWEEPABLE))
+    if "values" in node:
+        vals = node["values"]
+        if not isinstance(vals, list) or not vals:
+            raise ConfigError(f"{path}.values", "must be a non-empty list of numbers")
+        values = [_param_value(name, v, f"{path}.values[{i}]") for i, v in enumerate(vals)]
+    else:
+        for key in ("start", "stop", "num"):
+            if key not in node:
+                raise ConfigError(f"{path}.{key}", "missing (give values, or start, stop, num)")
+        start = _param_value(name, node["start"], f"{path}.start")
+        stop = _number(node["stop"], f"{path}.stop")
+        if stop <= start:
+            raise ConfigError(f"{path}.stop",
+                              f"must be greater than start ({start:g}) (got {stop:g})")
+        num = node["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 2 or num > 100000:
+            raise ConfigError(f"{path}.num", f"must be an integer from 2 to 100000 (got "
+                                             f"{_show(num)})")
+        values = list(np.linspace(start, stop, num))
+    if name == "alpha" and min(values) <= 0:
+        raise ConfigError(f"{path}.values" if "values" in node else f"{path}.start",
+                          "alpha (the saturation torque) must be positive")
+    return Sweep(str(name), tuple(float(v) for v in values))
+
+
+def _check_gain_ranges(system: System, sweep: Sweep | None, sweep_key: str,
+                       params: str) -> None:
+    """|A| < 1 and P > a at every point: otherwise there is no stable upright to lose."""
+    v = system.values
+    J = v["J"]
+    kas = sweep.values if sweep and sweep.name == "Ka" else (v.get("Ka", 0.0),)
+    for Ka in kas:
+        if abs(Ka / J) >= 1:
+            key = sweep_key if sweep and sweep.name == "Ka" else f"{params}parameters.Ka"
+            raise ConfigError(key, f"needs |Ka/J| < 1: |A| >= 1 never has a stable upright "
+                                   f"position (got Ka/J = {Ka / J:g})")
+    kps = sweep.values if sweep and sweep.name == "Kp" else (v.get("Kp"),)
+    for Kp in kps:
+        if Kp is not None and Kp <= v["mgl"] - v["k_t"]:
+            key = sweep_key if sweep and sweep.name == "Kp" else f"{params}parameters.Kp"
+            raise ConfigError(key, f"needs Kp > m g l - k_t = {v['mgl'] - v['k_t']:g} N m/rad "
+                                   f"(P > a): below it a real root >= 0 stays for every delay "
+                                   f"(got {Kp:g})")
+
+
+@dataclass(frozen=True)
+class HopfSpec:
+    """The first Hopf point, for one parameter set or along a sweep, and its branches."""
+
+    title: str
+    system: System
+    sweep: Sweep | None
+    branch_tau: tuple[float, float] | None
+    branch_num: int
+    published: Mapping[str, Any]
+    amplitude_max: float | None = None  # plot only: top of the amplitude axis [rad]
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["system"]["values"] = dict(self.system.values)
+        d["published"] = dict(self.published)
+        return d
+
+    def points(self) -> dict[str, np.ndarray]:
+        """Physical parameters at every sweep point, as arrays of one shape."""
+        n = len(self.sweep.values) if self.sweep else 1
+        out = {k: np.full(n, v) for k, v in self.system.values.items()}
+        if self.sweep:
+            out[self.sweep.name] = np.array(self.sweep.values)
+        return out
+
+
+PUBLISHED_KEYS = ("source", "tau_c", "f_c", "re_gamma_scaled", "re_delta_g", "re_delta_s",
+                  "re_delta", "sense")
+
+
+def hopf_spec(raw: Any) -> HopfSpec:
+    raw = _mapping(raw if raw is not None else {}, "config")
+    _check_keys(raw, ("title", "preset", "parameters", "hopf", "published"), "")
+    hop = _mapping(raw.get("hopf", {}) or {}, "hopf")
+    _check_keys(hop, ("sweep", "branches"), "hopf")
+    sweep = _sweep(hop["sweep"], "hopf.sweep") if "sweep" in hop else None
+    swept = (sweep.name,) if sweep else ()
+    system = _system(raw, "", need=("J", "k_t", "Kp", "Kd", "Ka", "alpha"), allow_missing=swept)
+    _check_gain_ranges(system, sweep, "hopf.sweep", "")
+    if "alpha" not in swept and system.values.get("alpha", 1.0) <= 0:
+        raise ConfigError("parameters.alpha", "alpha (the saturation torque) must be positive")
+    branch_tau, branch_num, amplitude_max = None, 0, None
+    if "branches" in hop:
+        br = _mapping(hop["branches"], "hopf.branches")
+        _check_keys(br, ("tau", "num", "amplitude_max"), "hopf.branches")
+        t = br.get("tau")
+        if not isinstance(t, list) or len(t) != 2:
+            raise ConfigError("hopf.branches.tau", "must be [tau_min, tau_max] in s")
+        t0, t1 = (_number(x, "hopf.branches.tau") for x in t)
+        if not 0 < t0 < t1:
+            raise ConfigError("hopf.branches.tau", f"needs 0 < tau_min < tau_max (got {t})")
+        num = br.get("num", 201)
+        if isinstance(num, bool) or not isinstance(num, int) or num < 2:
+            raise ConfigError("hopf.branches.num", f"must be an integer >= 2 (got {_show(num)})")
+        branch_tau, branch_num = (t0, t1), num
+        if "amplitude_max" in br:
+            amplitude_max = _number(br["amplitude_max"], "hopf.branches.amplitude_max")
+            if amplitude_max <= 0:
+                raise ConfigError("hopf.branches.amplitude_max", "must be positive (rad)")
+    published = _mapping(raw.get("published", {}) or {}, "published")
+    _check_keys(published, PUBLISHED_KEYS, "published")
+    n = len(sweep.values) if sweep else 1
+    for key, val in published.items():
+        if key == "source":
+            continue
+        if not isinstance(val, list) or len(val) != n:
+            raise ConfigError(f"published.{key}", f"must be a list of {n} values (one per point)")
+    title = raw.get("title", "")
+    if not isinstance(title, str):
+        raise ConfigError("title", f"must be text (got {_show(title)})")
+    return HopfSpec(title, system, sweep, branch_tau, branch_num, dict(published),
+                    amplitude_max)
+
+
+@dataclass(frozen=True)
+class TauCritSpec:
+    """Stabilisability limits for presets, and stability switches for fixed gains."""
+
+    title: str
+    systems: tuple[System, ...]
+    ka: tuple[float, ...]
+    numeric: bool
+    switches: System | None
+    tau_max: float
+    sweep: Sweep | None
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        for s in d["systems"]:
+            s["values"] = dict(s["values"])
+        if d["switches"]:
+            d["switches"]["values"] = dict(d["switches"]["values"])
+        return d
+
+
+def tau_crit_spec(raw: Any) -> TauCritSpec:
+    raw = _mapping(raw if raw is not None else {}, "config")
+    _check_keys(raw, ("title", "stabilisability", "switches"), "")
+    if "stabilisability" not in raw and "switches" not in raw:
+        raise ConfigError("config", "give stabilisability (limits for presets), switches "
+                                    "(for fixed gains), or both")
+    systems: tuple[System, ...] = ()
+    ka: tuple[float, ...] = ()
+    numeric = True
+    if "stabilisability" in raw:
+        st = _mapping(raw["stabilisability"], "stabilisability")
+        _check_keys(st, ("systems", "ka", "numeric"), "stabilisability")
+        names = st.get("systems", list(models.PRESETS))
+        if not isinstance(names, list) or not names:
+            raise ConfigError("stabilisability.systems", "must be a non-empty list of presets")
+        out = []
+        for i, name in enumerate(names):
+            if name not in models.PRESETS:
+                raise ConfigError(f"stabilisability.systems[{i}]",
+                                  _choice_message(name, models.PRESETS))
+            out.append(_system({"preset": name}, f"stabilisability.systems[{i}].",
+                               need=("J", "k_t")))
+        systems = tuple(out)
+        kas = st.get("ka", [])
+        if not isinstance(kas, list):
+            raise ConfigError("stabilisability.ka", "must be a list of acceleration gains")
+        for i, v in enumerate(kas):
+            x = _number(v, f"stabilisability.ka[{i}]")
+            if not -1 < x < 1:
+                raise ConfigError(f"stabilisability.ka[{i}]", f"must satisfy |ka| < 1 (got {x:g})")
+        ka = tuple(float(v) for v in kas)
+        numeric = _boolean(st.get("numeric", True), "stabilisability.numeric")
+    switches, tau_max, sweep = None, 0.0, None
+    if "switches" in raw:
+        sw = _mapping(raw["switches"], "switches")
+        _check_keys(sw, ("preset", "parameters", "tau_max", "sweep"), "switches")
+        sweep = _sweep(sw["sweep"], "switches.sweep") if "sweep" in sw else None
+        switches = _system(sw, "switches.", need=("J", "k_t", "Kp", "Kd"),
+                           allow_missing=(sweep.name,) if sweep else ())
+        if "Ka" not in switches.values and not (sweep and sweep.name == "Ka"):
+            switches = System(switches.name, {**switches.values, "Ka": 0.0})
+        _check_gain_ranges(switches, sweep, "switches.sweep", "switches.")
+        if "tau_max" not in sw:
+            raise ConfigError("switches.tau_max", "missing (the largest delay to scan, in s)")
+        tau_max = _number(sw["tau_max"], "switches.tau_max")
+        if tau_max <= 0:
+            raise ConfigError("switches.tau_max", f"must be positive (got {tau_max:g})")
+    title = raw.get("title", "")
+    return TauCritSpec(str(title), systems, ka, numeric, switches, tau_max, sweep)
+
+
+def load(path, overrides, builder):
+    """Read, override and validate a config with ``builder`` -> (text, spec)."""
+    from .config import apply_overrides
+
+    text, doc = read_yaml(path)
+    return text, builder(apply_overrides(doc, overrides or []))

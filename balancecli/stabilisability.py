@@ -1,0 +1,90 @@
+"""Limits of stabilisability: the critical system parameter and the critical delay.
+
+Insperger, Milton & Stepan 2013, section 4 (time scaled by the delay): no gains (kp, kd)
+stabilise eq. (3.7) once the dimensionless a = (m g l - k_t) tau^2 / J exceeds
+
+    a_crit = 2 + 2 ka + 2 b        (eqs. 4.1, 4.3, 4.7, 4.11; PD: ka = 0),
+
+and since |ka| < 1 the PDA limits are 4 and 4 + 2b. Solving a(tau) = a_crit(b(tau))
+for tau gives the critical delays (eqs. 4.2, 4.4, 4.8, 4.12)
+
+    tau_crit = b_t/(mgl - k_t) + sqrt(b_t^2/(mgl - k_t)^2 + c J/(mgl - k_t)),
+
+c = 2 (PD) or 4 (PDA). :func:`a_crit_numeric` confirms a_crit independently: a
+search over the gains (the chart
+engine, :func:`stabilisable`) finds stable gains below a_crit and none above.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import roots
+
+
+def a_crit(b=0.0, ka=0.0):
+    """Critical dimensionless system parameter 2 + 2 ka + 2 b (2013 section 4, A.3)."""
+    return 2 + 2 * np.asarray(ka, dtype=float) + 2 * np.asarray(b, dtype=float)
+
+
+def tau_crit(*, J, mgl, k_t, b_t=0.0, controller: str = "PD"):
+    """Critical delay [s] beyond which no gains stabilise (2013 eqs. 4.2, 4.4, 4.8, 4.12).
+
+    ``controller`` "PD" (ka = 0) or "PDA" (the limit |ka| -> 1). Requires mgl > k_t.
+    """
+    c = {"PD": 2.0, "PDA": 4.0}[controller]
+    m = np.asarray(mgl, dtype=float) - k_t
+    r = np.asarray(b_t, dtype=float) / m
+    return r + np.sqrt(r**2 + c * np.asarray(J, dtype=float) / m)
+
+
+def tau_crit_of_ka(*, J, mgl, k_t, b_t=0.0, ka=0.0):
+    """Critical delay for a given acceleration gain ka: a(tau) = 2 + 2 ka + 2 b(tau)."""
+    m = np.asarray(mgl, dtype=float) - k_t
+    r = np.asarray(b_t, dtype=float) / m
+    return r + np.sqrt(r**2 + (2 + 2 * np.asarray(ka, dtype=float)) * J / m)
+
+
+CORNER_OFFSET = 1e-7
+"""kp - alpha on the searched segment: just right of the D-curve of the zero root."""
+
+KD_OFFSETS = np.logspace(-6, 0.5, 240)
+"""kd - (alpha - beta) on the searched segment, dense near the corner."""
+
+
+def stabilisable(alpha, beta, ka):
+    """Whether some gains stabilise, by search along the edge of the stable domain.
+
+    Near a_crit the stable domain is a sliver beside the D-curve kp = alpha, ending at
+    the corner (kp, kd) = (alpha, alpha - beta) where that line meets the spiral (2013
+    appendix A.3; there D has a double root at 0, a triple one at a_crit). The search
+    runs the chart engine on the segment kp = alpha + 1e-7, kd = alpha - beta + KD_OFFSETS,
+    for all alphas at once. Returns (bool array, width of the stable kd-interval found).
+    """
+    alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
+    beta = np.broadcast_to(beta, alpha.shape).astype(float)
+    ka = np.broadcast_to(ka, alpha.shape).astype(float)
+    kd = (alpha - beta)[:, None] + KD_OFFSETS
+    col = lambda x: np.broadcast_to(x[:, None], kd.shape)  # noqa: E731
+    sp = roots.rightmost(col(alpha), col(beta), col(alpha + CORNER_OFFSET), kd, col(ka))
+    stable = ((sp.n_unstable == 0) & (sp.status == roots.OK)).reshape(kd.shape)
+    width = np.where(stable, kd, -np.inf).max(axis=1) - np.where(stable, kd, np.inf).min(axis=1)
+    return stable.any(axis=1), np.where(stable.any(axis=1), width, 0.0)
+
+
+def a_crit_numeric(b=0.0, ka=0.0, a_max: float = 8.0, rounds: int = 4, points: int = 17):
+    """a_crit from the gains search (:func:`stabilisable`), independent of the closed form.
+
+    Each round tests ``points`` values of a in the current bracket at once and keeps
+    the interval where stabilisability is lost; four rounds resolve a_crit to about
+    a_max / 16^4.
+    """
+    lo, hi = 0.0, a_max
+    for _ in range(rounds):
+        a = np.linspace(lo, hi, points)
+        ok, _ = stabilisable(np.maximum(a, 1e-9), b, ka)
+        lost = np.nonzero(~ok)[0]
+        if lost.size == 0 or lost[0] == 0:
+            return np.nan
+        lo, hi = a[lost[0] - 1], a[lost[0]]
+    return 0.5 * (lo + hi)
