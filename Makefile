@@ -49,6 +49,7 @@ $(TAUCRIT): $(STAMP)
 ## bench: speed and memory figures -> bench/results.txt
 bench: $(STAMP)
 	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BIN)/python bench/bench_chart.py --out bench/results.txt
+	$(BIN)/python bench/bench_hopf.py --out bench/results-hopf.txt
 
 clean:
 	rm -rf outputs/*/ outputs/*.h5 outputs/*.png .pytest_cache

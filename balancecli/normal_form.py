@@ -220,16 +220,18 @@ def hopf_point(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka, alpha) -> HopfPoint:
     a, b, P, D, A = (mgl - k_t) / J, b_t / J, Kp / J, Kd / J, Ka / J
     g, s3 = mgl / J, J**2 / (3 * alpha**2)
     tau_c, omega_c, status = first_crossing(a, b, P, D, A)
-    Lam, T = derivatives(omega_c, tau_c, a, b, P, D, A)
-    gamma = -T / Lam
-    Ng, Ns = cubic_harmonic(omega_c, tau_c, P, D, A, g, s3)
-    return _normal_form(tau_c, omega_c, gamma, Lam, Ng, Ns, status)
+    with np.errstate(invalid="ignore", divide="ignore"):  # NaN where there is no point
+        Lam, T = derivatives(omega_c, tau_c, a, b, P, D, A)
+        gamma = -T / Lam
+        Ng, Ns = cubic_harmonic(omega_c, tau_c, P, D, A, g, s3)
+        return _normal_form(tau_c, omega_c, gamma, Lam, Ng, Ns, status)
 
 
 def _normal_form(tau_c, omega_c, gamma, Lam, Ng, Ns, status) -> HopfPoint:
-    delta_g, delta_s = 8 * tau_c * Ng / Lam, 8 * tau_c * Ns / Lam
-    x = ((Ng + Ns) / Lam)
+    """Delta (2018 convention), kappa and the degenerate flag from N1 and Lambda."""
     with np.errstate(invalid="ignore", divide="ignore"):
+        delta_g, delta_s = 8 * tau_c * Ng / Lam, 8 * tau_c * Ns / Lam
+        x = (Ng + Ns) / Lam
         kappa = -gamma.real / (2 * x.real)
     degenerate = (status == OK) & (np.abs(x.real) <= DEGENERATE_TOL * np.abs(x))
     status = np.where(degenerate, DEGENERATE, status).astype(np.int8)
