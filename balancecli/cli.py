@@ -149,6 +149,16 @@ def _load(config_path: Path, overrides, builder):
         raise BadInput(str(exc)) from None
 
 
+def _finish(out: Path, kind: str, no_plot: bool, table: str | None) -> None:
+    """Draw the PNG beside the result (unless --no-plot) and report (unless -q)."""
+    from . import plotting
+
+    png = None if no_plot else plotting.DRAWERS[kind](out, out.with_suffix(".png"))
+    if table is not None:
+        click.echo(table)
+        click.echo(f"wrote {out}" + (f" and {png}" if png else ""))
+
+
 def _command() -> str:
     return shlex.join(["balance", *sys.argv[1:]])
 
@@ -187,14 +197,7 @@ def tau_crit(config_path: Path, output: Path | None, overrides: tuple[str, ...],
     _check_writable(out)
     res = critical.compute(spec)
     critical.write(spec, res, out, config_text=text, command=_command())
-    png = None
-    if not no_plot:
-        from .plotting import plot_tau_crit
-
-        png = plot_tau_crit(out, out.with_suffix(".png"))
-    if not quiet:
-        click.echo(critical.table(spec, res))
-        click.echo(f"wrote {out}" + (f" and {png}" if png else ""))
+    _finish(out, "tau-crit", no_plot, None if quiet else critical.table(spec, res))
 
 
 @main.command()
@@ -231,14 +234,7 @@ def hopf(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_
     except Interrupted as exc:
         click.echo(f"Error: {exc}", err=True)
         sys.exit(EXIT_INTERRUPTED)
-    png = None
-    if not no_plot:
-        from .plotting import plot_hopf
-
-        png = plot_hopf(out, out.with_suffix(".png"))
-    if not quiet:
-        click.echo(bifurcation.table(spec, res))
-        click.echo(f"wrote {out}" + (f" and {png}" if png else ""))
+    _finish(out, "hopf", no_plot, None if quiet else bifurcation.table(spec, res))
 
 
 @main.command()
@@ -264,13 +260,11 @@ def plot(h5_path: Path, output: Path | None) -> None:
     from . import plotting
 
     kind = source.rsplit(" ", 1)[-1] if source.startswith("balance ") else ""
-    drawers = {"chart": plotting.plot_chart, "hopf": plotting.plot_hopf,
-               "tau-crit": plotting.plot_tau_crit}
-    if kind not in drawers:
+    if kind not in plotting.DRAWERS:
         raise BadInput(f"RESULT.h5: {h5_path} is not a balance result")
     out = output or h5_path.with_suffix(".png")
     _check_writable(out)
-    click.echo(f"wrote {drawers[kind](h5_path, out)}")
+    click.echo(f"wrote {plotting.DRAWERS[kind](h5_path, out)}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -132,16 +132,11 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
         cb.set_label(rf"decay rate $-\max\,\mathrm{{Re}}\,\lambda$ [{rate_units}]")
     if attrs.get("title"):
         fig.suptitle(attrs["title"], fontsize=10)
-    out = Path(png_path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    os.replace(tmp, out)
-    return out
+    return _save(fig, png_path)
 
 
 def _save(fig, png_path) -> Path:
+    """Write the figure atomically (a temporary file renamed into place)."""
     out = Path(png_path)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp.png")
@@ -257,3 +252,7 @@ def plot_tau_crit(h5_path, png_path) -> Path:
     if attrs.get("title"):
         fig.suptitle(attrs["title"], fontsize=9)
     return _save(fig, png_path)
+
+
+DRAWERS = {"chart": plot_chart, "hopf": plot_hopf, "tau-crit": plot_tau_crit}
+"""The drawer for each kind of result (the last word of its ``source`` attribute)."""

@@ -71,6 +71,8 @@ def test_hopf_table_printed(tmp_path):
         assert list(ds["A"].values) == pytest.approx([0, 0.2, 0.4, 0.6, 0.8])
         assert float(ds["method_difference"].max()) < 1e-8
         assert list(ds["sense"].values) == [1, 1, -1, -1, -1]
+    redraw = CliRunner().invoke(main, ["plot", str(tmp_path / "t.h5")], prog_name="balance")
+    assert redraw.exit_code == 0 and (tmp_path / "t.png").stat().st_size > 5000
 
 
 def test_tau_crit_table_printed(tmp_path):
