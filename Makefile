@@ -10,8 +10,9 @@ CHARTS := zhang2018-fig3 insperger2013-fig3 insperger2013-fig4 insperger2013-fig
           insperger2013-fig7 insperger2013-fig8
 HOPF   := zhang2018-table2 zhang2018-fig4 zhang2018-fig5 zhang2018-fig6
 TAUCRIT := insperger2013-critical zhang2018-switches
+SIMS   := zhang2018-fig7 insperger2013-fig6
 
-.PHONY: demo test test-slow lint figures bench clean $(CHARTS) $(HOPF) $(TAUCRIT)
+.PHONY: demo test test-slow lint figures bench clean $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,7 +36,7 @@ lint: $(STAMP)
 	$(BIN)/mypy balancecli
 
 ## figures: every figure and table, one target each
-figures: $(CHARTS) $(HOPF) $(TAUCRIT)
+figures: $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS)
 
 $(CHARTS): $(STAMP)
 	$(BALANCE) chart configs/$(subst -,/,$@).yaml -j $(JOBS)
@@ -45,6 +46,9 @@ $(HOPF): $(STAMP)
 
 $(TAUCRIT): $(STAMP)
 	$(BALANCE) tau-crit configs/$(subst -,/,$@).yaml
+
+$(SIMS): $(STAMP)
+	$(BALANCE) simulate configs/$(subst -,/,$@).yaml -j $(JOBS)
 
 ## bench: speed and memory figures -> bench/results.txt
 bench: $(STAMP)

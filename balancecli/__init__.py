@@ -13,9 +13,10 @@ from .api import (
     hopf,
     neutral_bound,
     rightmost_root,
+    simulate,
     spectral_abscissa,
     status,
 )
 
 __all__ = ["count_unstable", "critical_delays", "hopf", "neutral_bound", "rightmost_root",
-           "spectral_abscissa", "status", "__version__"]
+           "simulate", "spectral_abscissa", "status", "__version__"]

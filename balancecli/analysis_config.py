@@ -284,3 +284,119 @@ def load(path, overrides, builder):
 
     text, doc = read_yaml(path)
     return text, builder(apply_overrides(doc, overrides or []))
+
+
+DEFAULT_FALL_ANGLE = 0.5
+"""rad (about 29 degrees): far beyond the small angles the analysis is about, yet well
+before the spurious equilibrium near 1.15 rad where the passive spring k_t phi balances
+m g l sin(phi) for the presets; growth past it is a fall."""
+
+MAX_SAMPLES = 5e8
+"""Samples (times x trajectories x 4 variables) above which a run is refused (~4 GB)."""
+
+
+@dataclass(frozen=True)
+class SimulateSpec:
+    """Time histories of the saturated or dead-zone PDA model for a batch of starts."""
+
+    title: str
+    system: System
+    t_end: float
+    steps_per_delay: int
+    dt_requested: float | None
+    phi0: tuple[float, ...]
+    dphi0: float
+    geometric: bool
+    deadzone: tuple[float, float, float] | None
+    fall_angle: float
+    method: str
+    every: int
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["system"]["values"] = dict(self.system.values)
+        return d
+
+    @property
+    def dt(self) -> float:
+        return self.system.values["tau"] / self.steps_per_delay
+
+
+def simulate_spec(raw: Any) -> SimulateSpec:
+    from .dde import METHODS
+
+    raw = _mapping(raw if raw is not None else {}, "config")
+    _check_keys(raw, ("title", "preset", "parameters", "simulate"), "")
+    system = _system(raw, "", need=("J", "k_t", "Kp", "Kd", "tau"))
+    v = dict(system.values)
+    v.setdefault("Ka", 0.0)
+    v.setdefault("alpha", float("inf"))
+    system = System(system.name, v)
+    if abs(v["Ka"] / v["J"]) >= 1:
+        raise ConfigError("parameters.Ka", f"needs |Ka/J| < 1: the neutral equation has "
+                                           f"infinitely many unstable roots otherwise (got "
+                                           f"Ka/J = {v['Ka'] / v['J']:g})")
+    if v["alpha"] <= 0:
+        raise ConfigError("parameters.alpha", "alpha (the saturation torque) must be positive")
+    sim = _mapping(raw.get("simulate", {}) or {}, "simulate")
+    keys = ("t_end", "dt", "steps_per_delay", "phi0", "dphi0", "geometric", "deadzone",
+            "fall_angle", "method", "every")
+    _check_keys(sim, keys, "simulate")
+    if "t_end" not in sim:
+        raise ConfigError("simulate.t_end", "missing (the end time, in s)")
+    t_end = _number(sim["t_end"], "simulate.t_end")
+    if t_end <= 0:
+        raise ConfigError("simulate.t_end", f"must be positive (got {t_end:g})")
+    tau = v["tau"]
+    dt = None
+    if "dt" in sim and "steps_per_delay" in sim:
+        raise ConfigError("simulate.dt", "give dt or steps_per_delay, not both")
+    if "dt" in sim:
+        dt = _number(sim["dt"], "simulate.dt")
+        if dt <= 0:
+            raise ConfigError("simulate.dt", f"must be positive (got {dt:g})")
+        if dt > tau:
+            raise ConfigError("simulate.dt", f"must not exceed the delay tau = {tau:g} s "
+                                             f"(got {dt:g})")
+        steps = max(1, round(tau / dt))
+    else:
+        steps = sim.get("steps_per_delay", 50)
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+            raise ConfigError("simulate.steps_per_delay",
+                              f"must be a positive integer (got {_show(steps)})")
+    phi0 = sim.get("phi0", [0.01])
+    phi0 = phi0 if isinstance(phi0, list) else [phi0]
+    if not phi0:
+        raise ConfigError("simulate.phi0", "must be a number or a non-empty list of numbers")
+    phi0 = [_number(x, f"simulate.phi0[{i}]") for i, x in enumerate(phi0)]
+    dphi0 = _number(sim.get("dphi0", 0.0), "simulate.dphi0")
+    geometric = _boolean(sim.get("geometric", True), "simulate.geometric")
+    deadzone = None
+    if sim.get("deadzone") is not None:
+        dz = _mapping(sim["deadzone"], "simulate.deadzone")
+        _check_keys(dz, ("phi", "dphi", "ddphi"), "simulate.deadzone")
+        vals = []
+        for key in ("phi", "dphi", "ddphi"):
+            x = _number(dz.get(key, 0.0), f"simulate.deadzone.{key}")
+            if x < 0:
+                raise ConfigError(f"simulate.deadzone.{key}",
+                                  f"a sensory threshold must be >= 0 (got {x:g})")
+            vals.append(x)
+        deadzone = (vals[0], vals[1], vals[2])
+    fall = _number(sim.get("fall_angle", DEFAULT_FALL_ANGLE), "simulate.fall_angle")
+    if fall <= 0:
+        raise ConfigError("simulate.fall_angle", f"must be positive (rad; got {fall:g})")
+    method = sim.get("method", "rk4")
+    if method not in METHODS:
+        raise ConfigError("simulate.method", _choice_message(method, METHODS))
+    every = sim.get("every", 1)
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        raise ConfigError("simulate.every", f"must be a positive integer (got {_show(every)})")
+    samples = (t_end / (tau / steps) / every + 1) * len(phi0) * 4
+    if samples > MAX_SAMPLES:
+        raise ConfigError("simulate", f"would store {samples:.3g} samples (about "
+                                      f"{samples * 8 / 2**30:.1f} GiB); raise simulate.every "
+                                      f"or shorten simulate.t_end")
+    title = raw.get("title", "")
+    return SimulateSpec(str(title), system, t_end, int(steps), dt, tuple(phi0), dphi0,
+                        geometric, deadzone, fall, str(method), int(every))

@@ -6,6 +6,8 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from . import models, roots
@@ -83,3 +85,42 @@ def hopf(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka, alpha):
     from . import normal_form as _hopf
 
     return _hopf.hopf_point(J=J, mgl=mgl, k_t=k_t, b_t=b_t, Kp=Kp, Kd=Kd, Ka=Ka, alpha=alpha)
+
+
+class SimulationResult(NamedTuple):
+    """:func:`simulate` output: arrays (n_t, *batch) except ``t`` (n_t,) [s]; ``torque`` in
+    N m; ``fall_time`` [s] None (scalar input) or NaN where the body did not fall."""
+
+    t: np.ndarray
+    phi: np.ndarray
+    dphi: np.ndarray
+    ddphi: np.ndarray
+    torque: np.ndarray
+    fall_time: object
+    status: np.ndarray
+
+
+def simulate(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka=0.0, tau, alpha=np.inf, phi0, t_end,
+             dt=None, deadzone=None, fall_angle=0.5, geometric=True, method="rk4"):
+    """Time history of the saturated (or dead-zone) PDA model from phi = phi0 on [-tau, 0].
+
+    Physical parameters; array-valued ``phi0`` or gains run a batch (all with the one
+    delay ``tau``). ``dt`` [s] is rounded so that it divides tau (default tau/50).
+    ``deadzone`` = (phi_s, dphi_s, ddphi_s). See :mod:`balancecli.dde`.
+    """
+    from . import dde
+
+    tau = float(tau)
+    if tau <= 0 or t_end <= 0:
+        raise ValueError("tau and t_end must be positive")
+    steps = 50 if dt is None else max(1, round(tau / float(dt)))
+    s = dde.simulate(g=np.asarray(mgl) / J, k=np.asarray(k_t) / J, b=np.asarray(b_t) / J,
+                     P=np.asarray(Kp) / J, D=np.asarray(Kd) / J, A=np.asarray(Ka) / J, tau=tau,
+                     t_end=t_end, phi0=phi0, sat=J / np.asarray(alpha, dtype=float),
+                     geometric=geometric, deadzone=deadzone, fall_angle=fall_angle,
+                     steps_per_delay=steps, method=method)
+    t = s.t.reshape(s.t.shape[0], -1)[:, 0]
+    fall = s.fall_time
+    if np.ndim(fall) == 0:
+        fall = None if np.isnan(fall) else float(fall)
+    return SimulationResult(t, s.phi, s.dphi, s.ddphi, s.torque * J, fall, s.status)

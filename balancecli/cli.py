@@ -238,6 +238,40 @@ def hopf(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_
 
 
 @main.command()
+@common_options
+@jobs_option
+@click.option("--resume/--no-resume", default=True, show_default=True,
+              help="Reuse the tasks an interrupted run finished.")
+def simulate(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_plot: bool,
+             quiet: bool, jobs: int, resume: bool) -> None:
+    """Time histories of the saturated or dead-zone PDA model, for a batch of leans.
+
+    The neutral equation integrated by the method of steps (RK4 with a step dividing
+    the delay, order 4) or the zeroth-order semi-discretisation; a trajectory stops
+    when |phi| exceeds the fall angle and its fall time is reported.
+
+    \b
+    Examples:
+      balance simulate configs/zhang2018/fig7.yaml
+      balance simulate configs/insperger2013/fig6.yaml --set simulate.t_end=20
+    """
+    from . import timehistory
+    from .analysis_config import simulate_spec
+    from .runner import Interrupted
+
+    text, spec = _load(config_path, overrides, simulate_spec)
+    out = output or default_output(config_path)
+    _check_writable(out)
+    try:
+        res = timehistory.compute(spec, out, config_text=text, command=_command(), jobs=jobs,
+                                  resume=resume, progress=None if not quiet else False)
+    except Interrupted as exc:
+        click.echo(f"Error: {exc}", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    _finish(out, "simulate", no_plot, None if quiet else timehistory.summary(spec, res))
+
+
+@main.command()
 @click.argument("h5_path", metavar="RESULT.h5", type=click.Path(path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
               help="PNG file to write [default: beside the result, .png].")

@@ -22,6 +22,7 @@ from __future__ import annotations
 import difflib
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -183,6 +184,8 @@ def _show(value) -> str:
 
 
 def _number(value, path: str) -> float:
+    if isinstance(value, str) and re.fullmatch(r"\s*[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+\s*", value):
+        value = float(value)  # YAML 1.1 reads 1e7 (no dot) as text; take it as the number
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ConfigError(path, f"must be a number (got {_show(value)})")
     if not math.isfinite(value):

@@ -254,5 +254,35 @@ def plot_tau_crit(h5_path, png_path) -> Path:
     return _save(fig, png_path)
 
 
-DRAWERS = {"chart": plot_chart, "hopf": plot_hopf, "tau-crit": plot_tau_crit}
+def plot_simulate(h5_path, png_path) -> Path:
+    """Time histories (phi, phi', phi'', Q) of a simulate result, dead zones shaded."""
+    data, attrs, _ = read(h5_path)
+    spec = json.loads(attrs["spec"])
+    t = data["time"]
+    rows = (("phi", r"$\varphi$ [rad]", 0), ("dphi", r"$\dot\varphi$ [rad s$^{-1}$]", 1),
+            ("ddphi", r"$\ddot\varphi$ [rad s$^{-2}$]", 2), ("torque", r"$Q$ [N m]", None))
+    fig, axes = plt.subplots(4, 1, figsize=(6.0, 6.8), sharex=True, constrained_layout=True)
+    dz = spec.get("deadzone")
+    for ax, (name, label, k) in zip(axes, rows):
+        if dz and k is not None and dz[k] > 0:
+            ax.axhspan(-dz[k], dz[k], color="0.85", lw=0)
+        for j in range(min(data[name].shape[1], 8)):
+            ax.plot(t, data[name][:, j], lw=0.8,
+                    label=rf"$\varphi_0$ = {data['phi0'][j]:g} rad")
+        ax.set_ylabel(label)
+    for ft in data["fall_time"][:8]:
+        if np.isfinite(ft):
+            for ax in axes:
+                ax.axvline(ft, color="crimson", ls=":", lw=0.8)
+            axes[0].annotate("fall", (ft, 0), color="crimson", fontsize=7)
+    axes[0].legend(frameon=False, fontsize=7)
+    axes[-1].set_xlabel("time $t$ [s]")
+    axes[-1].set_xlim(t[0], t[-1])
+    if attrs.get("title"):
+        fig.suptitle(attrs["title"], fontsize=9)
+    return _save(fig, png_path)
+
+
+DRAWERS = {"chart": plot_chart, "hopf": plot_hopf, "tau-crit": plot_tau_crit,
+           "simulate": plot_simulate}
 """The drawer for each kind of result (the last word of its ``source`` attribute)."""

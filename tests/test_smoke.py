@@ -20,6 +20,8 @@ def command_for(config) -> tuple[str, list[str]]:
     doc = yaml.safe_load(config.read_text())
     if "chart" in doc:
         return "chart", ["--set", "chart.x.num=25", "--set", "chart.y.num=19"]
+    if "simulate" in doc:
+        return "simulate", ["--set", "simulate.t_end=2.0"]
     if "hopf" in doc:
         small = ["--set", "hopf.branches.num=21"] if "branches" in doc["hopf"] else []
         return "hopf", small
@@ -32,7 +34,8 @@ def test_there_is_a_config_per_reproduced_item():
     for fig in ("zhang2018/fig3.yaml", "insperger2013/fig3.yaml", "insperger2013/fig4.yaml",
                 "insperger2013/fig5.yaml", "insperger2013/fig7.yaml", "insperger2013/fig8.yaml",
                 "zhang2018/table2.yaml", "zhang2018/fig4.yaml", "zhang2018/fig5.yaml",
-                "zhang2018/fig6.yaml", "insperger2013/critical.yaml"):
+                "zhang2018/fig6.yaml", "insperger2013/critical.yaml", "zhang2018/fig7.yaml",
+                "insperger2013/fig6.yaml"):
         assert fig in names
 
 
