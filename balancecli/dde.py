@@ -103,34 +103,36 @@ def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometri
     alive = np.ones(shape, dtype=bool)
     status = np.zeros(shape, dtype=np.int8)
     fall_time = np.full(shape, np.nan)
-    for n in range(n_steps + 1):
-        t = n * h
-        slot = n % N
-        if n < N:
-            delayed = [history(t + c * h - tau) for c in STAGE_NODES]
-        else:
-            delayed = [(ring[0, slot, i], ring[1, slot, i], ring[2, slot, i]) for i in range(4)]
-        new_phi, new_dphi, stages = step(phi, dphi, h, delayed, control, gravity, b)
-        for i, (sp, sd, sa) in enumerate(stages):
-            ring[0, slot, i], ring[1, slot, i], ring[2, slot, i] = sp, sd, sa
-        if n % every == 0:
-            j = n // every
-            out_t[j] = t
-            u0 = control(*delayed[0])
-            out[:, j] = np.where(alive, [phi, dphi, stages[0][2], u0], np.nan)
-        if n == n_steps:
-            break
-        bad = alive & ~(np.isfinite(new_phi) & np.isfinite(new_dphi))
-        fell = alive & ~bad & (np.abs(new_phi) > fall)
-        status[bad], status[fell] = NONFINITE, FELL
-        fall_time = np.where(fell, t + h, np.where(bad, t, fall_time))
-        alive &= ~(bad | fell)
-        phi = np.where(alive | fell, new_phi, phi)
-        dphi = np.where(alive | fell, new_dphi, dphi)
-        if not alive.any():
-            out = out[:, : n // every + 1]
-            out_t = out_t[: n // every + 1]
-            break
+    # Overflow is data here (status NONFINITE), not an error to warn about.
+    with np.errstate(over="ignore", invalid="ignore"):
+        for n in range(n_steps + 1):
+            t = n * h
+            slot = n % N
+            if n < N:
+                delayed = [history(t + c * h - tau) for c in STAGE_NODES]
+            else:
+                delayed = [(ring[0, slot, i], ring[1, slot, i], ring[2, slot, i]) for i in range(4)]
+            new_phi, new_dphi, stages = step(phi, dphi, h, delayed, control, gravity, b)
+            for i, (sp, sd, sa) in enumerate(stages):
+                ring[0, slot, i], ring[1, slot, i], ring[2, slot, i] = sp, sd, sa
+            if n % every == 0:
+                j = n // every
+                out_t[j] = t
+                u0 = control(*delayed[0])
+                out[:, j] = np.where(alive, [phi, dphi, stages[0][2], u0], np.nan)
+            if n == n_steps:
+                break
+            bad = alive & ~(np.isfinite(new_phi) & np.isfinite(new_dphi))
+            fell = alive & ~bad & (np.abs(new_phi) > fall)
+            status[bad], status[fell] = NONFINITE, FELL
+            fall_time = np.where(fell, t + h, np.where(bad, t, fall_time))
+            alive &= ~(bad | fell)
+            phi = np.where(alive | fell, new_phi, phi)
+            dphi = np.where(alive | fell, new_dphi, dphi)
+            if not alive.any():
+                out = out[:, : n // every + 1]
+                out_t = out_t[: n // every + 1]
+                break
     return Simulation(out_t, out[0], out[1], out[2], out[3], fall_time, status)
 
 
