@@ -20,6 +20,11 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+CROSS  := $(VENV)/.crosscheck-stamp
+$(CROSS): $(STAMP)
+	$(BIN)/pip install --quiet -e '.[test,crosscheck]'
+	touch $(CROSS)
+
 ## demo: the main job, a real stability chart (2018 fig. 3) -> outputs/zhang2018/fig3.{h5,png}
 demo: zhang2018-fig3
 
@@ -28,7 +33,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q -n $(JOBS) -p no:cacheprovider
 
 ## test-slow: long checks (fine grids, extra hypothesis examples)
-test-slow: $(STAMP)
+test-slow: $(CROSS)
 	$(BIN)/python -m pytest -q -n $(JOBS) -p no:cacheprovider -m slow
 
 lint: $(STAMP)
@@ -51,9 +56,10 @@ $(SIMS): $(STAMP)
 	$(BALANCE) simulate configs/$(subst -,/,$@).yaml -j $(JOBS)
 
 ## bench: speed and memory figures -> bench/results.txt
-bench: $(STAMP)
+bench: $(CROSS)
 	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BIN)/python bench/bench_chart.py --out bench/results.txt
 	$(BIN)/python bench/bench_hopf.py --out bench/results-hopf.txt
+	$(BIN)/python bench/bench_simulate.py --out bench/results-simulate.txt
 
 clean:
 	rm -rf outputs/*/ outputs/*.h5 outputs/*.png .pytest_cache

@@ -10,6 +10,7 @@ ends for both integrators and neither smooths them.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
 
 from balancecli import dde
@@ -49,5 +50,27 @@ def dop853_method_of_steps(g, k, b, P, D, A, tau, sat, phi0, t_end):
 def test_rk4_agrees_with_dop853_to_1e9():
     """phi(5 s) of the saturated model (sin, tanh) from a lean of 0.05 rad."""
     ref = dop853_method_of_steps(**SAT, phi0=0.05, t_end=5.0)
+    ours = dde.simulate(**SAT, t_end=5.0, phi0=0.05, steps_per_delay=400).phi[-1]
+    assert abs(ours - ref) < 1e-9, (ours, ref)
+
+
+@pytest.mark.slow
+def test_rk4_agrees_with_jitcdde(tmp_path, monkeypatch):
+    """JiTCDDE (Ansmann 2018; adaptive Bogacki-Shampine with Hermite interpolation of
+    the past, neutral term through dy) at tight tolerances, as SPEC.md asks: phi(5 s)."""
+    jitcdde = pytest.importorskip("jitcdde")
+    monkeypatch.chdir(tmp_path)  # its C build runs setuptools in the working directory
+    from symengine import sin, tanh
+
+    y, dy, t = jitcdde.y, jitcdde.dy, jitcdde.t
+    g, k, b, P, D, A, tau, sat = (SAT[x] for x in ("g", "k", "b", "P", "D", "A", "tau", "sat"))
+    c = P * y(0, t - tau) + D * y(1, t - tau) + A * dy(1, t - tau)
+    f = [y(1), -b * y(1) - k * y(0) + g * sin(y(0)) - tanh(sat * c) / sat]
+    solver = jitcdde.jitcdde(f, delays=[tau], max_delay=tau, verbose=False)
+    solver.constant_past([0.05, 0.0], time=0.0)
+    solver.compile_C(simplify=False, do_cse=False, verbose=False)
+    solver.set_integration_parameters(atol=1e-12, rtol=1e-12, first_step=1e-8,
+                                      max_step=0.01, min_step=1e-14)
+    ref = solver.integrate(5.0)[0]
     ours = dde.simulate(**SAT, t_end=5.0, phi0=0.05, steps_per_delay=400).phi[-1]
     assert abs(ours - ref) < 1e-9, (ours, ref)
