@@ -37,7 +37,11 @@ OK = 0
 FELL = 1  # |phi| exceeded the fall angle
 NONFINITE = 2  # the solution stopped being finite (stopped there)
 FLAG_MEANINGS = "ok fell nonfinite"
-METHODS = ("rk4", "semi-discretisation")
+METHODS = ("rk4", "semi-discretisation", "rk4-steps")
+INTERVAL_BATCH = 16
+"""Batches up to this size run rk4 by whole delay intervals (fastest for few
+trajectories); larger ones step by step, where numpy's per-call cost is shared."""
+"""rk4: by delay interval (fast); rk4-steps: the same scheme step by step (reference)."""
 
 
 class Simulation(NamedTuple):
@@ -93,7 +97,10 @@ def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometri
         """phi, phi', phi'' of the initial function at t <= 0."""
         return phi0 + dphi0 * t, dphi0, np.zeros_like(phi0)
 
-    step = _rk4_step if method == "rk4" else _sd_stepper(g, k, b, h, geometric)
+    if method == "rk4" and phi0.size <= INTERVAL_BATCH:
+        return _simulate_by_interval(g, k, b, P, D, A, tau, t_end, phi0, dphi0, sat, geometric,
+                                     deadzone, fall, N, every)
+    step = _rk4_step if method.startswith("rk4") else _sd_stepper(g, k, b, h, geometric)
     shape = phi0.shape
     ring = np.empty((3, N, 4) + shape)  # stage values of the last N steps: phi, phi', phi''
     n_out = n_steps // every + 1
@@ -112,13 +119,13 @@ def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometri
                 delayed = [history(t + c * h - tau) for c in STAGE_NODES]
             else:
                 delayed = [(ring[0, slot, i], ring[1, slot, i], ring[2, slot, i]) for i in range(4)]
+            u0 = control(*delayed[0])  # before the ring slot (its views) is overwritten
             new_phi, new_dphi, stages = step(phi, dphi, h, delayed, control, gravity, b)
             for i, (sp, sd, sa) in enumerate(stages):
                 ring[0, slot, i], ring[1, slot, i], ring[2, slot, i] = sp, sd, sa
             if n % every == 0:
                 j = n // every
                 out_t[j] = t
-                u0 = control(*delayed[0])
                 out[:, j] = np.where(alive, [phi, dphi, stages[0][2], u0], np.nan)
             if n == n_steps:
                 break
@@ -137,6 +144,8 @@ def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometri
 
 
 STAGE_NODES = (0.0, 0.5, 0.5, 1.0)
+FIXED_POINT_TOL = 1e-13
+"""Relative change of the geometric remainder at which the interval iteration stops."""
 _WEIGHTS = (1.0, 2.0, 2.0, 1.0)
 
 
@@ -201,3 +210,174 @@ def integrate_pda(*, g, k, b, P, D, A, tau, t_end, phi0, sat=0.0, geometric=True
     s = simulate(g=g, k=k, b=b, P=P, D=D, A=A, tau=tau, t_end=t_end, phi0=phi0, sat=sat,
                  geometric=geometric, steps_per_delay=steps_per_delay, every=every)
     return Trajectory(s.t, s.phi, s.dphi, s.ddphi)
+
+
+def _simulate_by_interval(g, k, b, P, D, A, tau, t_end, phi0, dphi0, sat, geometric,
+                          deadzone, fall, N, every) -> Simulation:
+    """:func:`simulate` for method rk4, through :func:`rk4_by_interval`."""
+    shape = phi0.shape
+    with np.errstate(over="ignore", invalid="ignore"):  # blow-ups are reported as status
+        phi, dphi, ddphi, u, fell_at, status = rk4_by_interval(
+            g=g, k=k, b=b, P=P, D=D, A=A, tau=tau, t_end=t_end, phi0=phi0, dphi0=dphi0,
+            sat=sat, geometric=geometric, deadzone=deadzone, fall_angle=fall,
+            steps_per_delay=N)
+    h = np.ravel(np.broadcast_to(tau, shape)) / N
+    last = phi.shape[0] - 1 if (fell_at < 0).any() else int(fell_at.max())
+    rows = np.arange(0, last + 1, every)
+    t = rows[:, None] * h[None, :]
+    fall_time = np.where(fell_at >= 0, fell_at * h, np.nan)
+    if (status == NONFINITE).any():
+        fall_time = np.where(status == NONFINITE, (fell_at - 1) * h, fall_time)
+    t_, phi_, dphi_, ddphi_, u_ = (x[rows].reshape((rows.size,) + shape)
+                                   for x in (t, phi, dphi, ddphi, u))
+    return Simulation(t_, phi_, dphi_, ddphi_, u_, fall_time.reshape(shape),
+                      status.reshape(shape))
+
+
+def rk4_by_interval(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0,
+                    geometric=True, deadzone=None, fall_angle=np.inf,
+                    steps_per_delay: int = 50, max_iterations: int = 50):
+    """The RK4 method of steps of :func:`simulate`, one delay interval at a time.
+
+    Within an interval the delayed terms are known, so u at every stage is known and
+    RK4 for x = (phi, phi'), x' = M x + (0, r(phi) - u), M = [[0, 1], [a, -b]],
+    a = g - k, r(phi) = g (G(phi) - phi), is the linear recurrence
+    x_{n+1} = R x_n + sum_i G_i f_i in the stage forcings f_i = r(Y_i) - u_i. It is
+    solved for all N steps at once in the eigenbasis of R (cumulative sums), and the
+    small geometric remainder r by fixed-point iteration over the interval; the fixed
+    point is the step-by-step RK4 solution (to about 1e-12). A trajectory that passes
+    ``fall_angle`` or stops being finite is frozen from that step on. Returns flat
+    arrays: phi, phi', phi'', u (the control per J at stage 1) at every step, shape
+    (n_steps + 1, batch), and per trajectory the index of the fall step (-1 if none)
+    and a status flag.
+    """
+    g, k, b, P, D, A, tau, phi0, dphi0, sat, fall = (
+        np.ravel(x).astype(float) for x in np.broadcast_arrays(g, k, b, P, D, A, tau, phi0,
+                                                               dphi0, sat, fall_angle))
+    B = phi0.size
+    N = int(steps_per_delay)
+    h = tau / N
+    n_steps = int(np.ceil(np.max(t_end / h)))
+    a = g - k
+    linear = sat == 0
+    safe = np.where(linear, 1.0, sat)
+    th = None if deadzone is None else [float(x) for x in deadzone]
+
+    def control(pt, dpt, ddpt):
+        if th is not None:
+            pt = np.where(np.abs(pt) >= th[0], pt, 0.0)
+            dpt = np.where(np.abs(dpt) >= th[1], dpt, 0.0)
+            ddpt = np.where(np.abs(ddpt) >= th[2], ddpt, 0.0)
+        c = P[:, None, None] * pt + D[:, None, None] * dpt + A[:, None, None] * ddpt
+        return np.where(linear[:, None, None], c, np.tanh(safe[:, None, None] * c)
+                        / safe[:, None, None])
+
+    # Affine maps of one RK4 step: stage states Y_i = S_i x + sum_j T_ij f_j and
+    # x' = R x + sum_i G_i f_i, found by applying the stage formulas to unit inputs.
+    M = np.zeros((B, 2, 2))
+    M[:, 0, 1], M[:, 1, 0], M[:, 1, 1] = 1.0, a, -b
+    e = np.array([0.0, 1.0])
+
+    def one_step(x, f):  # x (B, 2, m), f (B, 4, m) -> Y (B, 4, 2, m), x_next (B, 2, m)
+        Ys, Ks = [], []
+        hh = h[:, None, None]
+        for i, c in enumerate(STAGE_NODES):
+            Y = x if i == 0 else x + c * hh * Ks[-1]
+            K = np.einsum("bij,bjm->bim", M, Y) + e[None, :, None] * f[:, i][:, None, :]
+            Ys.append(Y)
+            Ks.append(K)
+        xn = x + hh / 6 * (Ks[0] + 2 * Ks[1] + 2 * Ks[2] + Ks[3])
+        return np.stack(Ys, axis=1), xn
+
+    zero_f = np.zeros((B, 4, 2))
+    S, R = one_step(np.broadcast_to(np.eye(2), (B, 2, 2)).copy(), zero_f)
+    unit = np.zeros((B, 4, 4))
+    unit[:, np.arange(4), np.arange(4)] = 1.0
+    T, G = one_step(np.zeros((B, 2, 4)), unit)  # T (B, 4 stages, 2, 4 inputs), G (B, 2, 4)
+    mu, V = np.linalg.eig(R)
+    Vinv = np.linalg.inv(V)
+
+    n_int = -(-n_steps // N)
+    phi = np.full((n_int * N + 1, B), np.nan)
+    dphi = np.full_like(phi, np.nan)
+    ddphi = np.full_like(phi, np.nan)
+    torque = np.full_like(phi, np.nan)
+    fell_at = np.full(B, -1)
+    status = np.zeros(B, dtype=np.int8)
+    alive = np.ones(B, dtype=bool)
+    x0 = np.stack([phi0, dphi0], axis=1)
+    prev = None  # stage values (phi, phi', phi'') of the previous interval, (B, N, 4)
+    j = np.arange(N)
+    powers = mu[:, None, :] ** (j[None, :, None] + 1)  # mu^(n+1), (B, N, 2)
+    # Batched matrix forms (matmul is much cheaper than einsum for these small shapes).
+    Gt = G.transpose(0, 2, 1)  # (B, 4, 2): c = f @ Gt
+    Vt, Vinvt = V.transpose(0, 2, 1), Vinv.transpose(0, 2, 1)
+    St = S.reshape(B, 8, 2).transpose(0, 2, 1)  # (B, 2, 8): Y = x @ St + f @ Tt
+    Tt = T.reshape(B, 8, 4).transpose(0, 2, 1)  # (B, 4, 8)
+    gg = g[:, None, None]
+
+    def solve_interval(f, x0):
+        c = np.matmul(f, Gt)
+        d = np.matmul(c, Vinvt)
+        z0 = np.matmul(x0[:, None, :], Vinvt)  # (B, 1, 2)
+        zs = powers * (z0 + np.cumsum(d / powers, axis=1))
+        xs = np.matmul(zs, Vt).real  # x_{n+1}
+        x_start = np.concatenate([x0[:, None, :], xs[:, :-1]], axis=1)
+        Y = (np.matmul(x_start, St) + np.matmul(f, Tt)).reshape(B, N, 4, 2)
+        return xs, x_start, Y
+
+    r_guess = np.zeros((B, N, 4))
+    for m in range(n_int):
+        if prev is None:
+            ts = ((j[:, None] + np.array(STAGE_NODES)[None, :]) * h[:, None, None]
+                  - tau[:, None, None])
+            u = control(phi0[:, None, None] + dphi0[:, None, None] * ts,
+                        dphi0[:, None, None] + 0 * ts, 0 * ts)
+        else:
+            u = control(*prev)
+        r = r_guess
+        xs, x_start, Y = solve_interval(r - u, x0)
+        if geometric:
+            # Each trajectory iterates until its own remainder settles and is then held,
+            # so a trajectory in a batch gets exactly what it gets alone.
+            todo = np.ones(B, dtype=bool)
+            for _ in range(max_iterations):
+                r_new = gg * (np.sin(Y[..., 0]) - Y[..., 0])
+                change = np.max(np.abs(r_new - r), axis=(1, 2))
+                settled = ~(change > FIXED_POINT_TOL * (1 + np.max(np.abs(r_new), axis=(1, 2))))
+                r = np.where(todo[:, None, None], r_new, r)
+                xs, x_start, Y = solve_interval(r - u, x0)
+                todo &= ~settled
+                if not todo.any():
+                    break
+        f = r - u
+        r_guess = r
+        acc_stage = a[:, None, None] * Y[..., 0] - b[:, None, None] * Y[..., 1] + f
+        sl = slice(m * N, (m + 1) * N)
+        phi[sl], dphi[sl], ddphi[sl] = x_start[..., 0].T, x_start[..., 1].T, acc_stage[..., 0].T
+        torque[sl] = u[:, :, 0].T
+        # Falls and blow-ups: freeze the trajectory (zero state, zero control) after them.
+        nxt = np.concatenate([xs[:, :, 0], xs[:, :, 1]], axis=1)
+        bad = ~np.isfinite(nxt).all(axis=1)
+        over = np.abs(xs[:, :, 0]) > fall[:, None]
+        stop = alive & (bad | over.any(axis=1))
+        if stop.any():
+            first = np.where(bad, np.argmax(~np.isfinite(xs[:, :, 0]), axis=1),
+                             np.argmax(over, axis=1))
+            fell_at[stop] = m * N + first[stop] + 1
+            status[stop & bad] = NONFINITE
+            status[stop & ~bad] = FELL
+            alive &= ~stop
+        x0 = np.where(alive[:, None], xs[:, -1], 0.0)
+        dead = ~alive[:, None, None]
+        prev = tuple(np.where(dead, 0.0, v) for v in (Y[..., 0], Y[..., 1], acc_stage))
+        r_guess = np.where(dead, 0.0, r_guess)
+        if not alive.any():
+            break
+    if alive.any():
+        phi[n_int * N], dphi[n_int * N] = x0[:, 0], x0[:, 1]
+    n = n_steps + 1
+    for i in np.nonzero(fell_at >= 0)[0]:
+        for arr in (phi, dphi, ddphi, torque):
+            arr[fell_at[i]:, i] = np.nan  # as the step-by-step loop: NaN from that sample
+    return phi[:n], dphi[:n], ddphi[:n], torque[:n], fell_at, status

@@ -57,7 +57,8 @@ def main() -> None:
     t_one = time.perf_counter() - t0
     n = 1000
     t0 = time.perf_counter()
-    dde.simulate(**SAT, t_end=60.0, phi0=np.linspace(0.01, 0.05, n), steps_per_delay=200)
+    dde.simulate(**SAT, t_end=60.0, phi0=np.linspace(0.01, 0.05, n), steps_per_delay=200,
+                 fall_angle=0.5)
     t_batch = time.perf_counter() - t0
     t_jit, t_compile, end = jitcdde_time(60.0)
     lines = [

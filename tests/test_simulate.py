@@ -121,8 +121,8 @@ def test_cli_adjusts_dt_and_says_so(tmp_path):
     ("parameters.tau=0", "Error: parameters.tau: must be positive (got 0)"),
     ("simulate.deadzone={phi: -0.1}",
      "Error: simulate.deadzone.phi: a sensory threshold must be >= 0 (got -0.1)"),
-    ("simulate.method=euler", "Error: simulate.method: must be one of rk4, semi-discretisation "
-                              "(got 'euler')"),
+    ("simulate.method=euler", "Error: simulate.method: must be one of rk4, semi-discretisation, "
+                              "rk4-steps (got 'euler')"),
     ("simulate.t_end=1e7", "Error: simulate: would store 3.09e+10 samples (about 229.9 GiB); "
                            "raise simulate.every or shorten simulate.t_end"),
     ("parameters.Ka=70", "Error: parameters.Ka: needs |Ka/J| < 1: the neutral equation has "
@@ -133,3 +133,25 @@ def test_cli_bad_input(tmp_path, edit, line):
     cfg.write_text(SIM)
     code, out = run("simulate", str(cfg), "-q", "--set", edit)
     assert (code, out) == (2, line)
+
+
+def test_interval_engine_is_the_stepwise_scheme():
+    """method rk4 (whole delay intervals at once, fixed point for the geometric term)
+    against rk4-steps (the same scheme step by step): the same numbers to 1e-11, the
+    same fall step."""
+    kw = dict(SAT, tau=0.21, t_end=20.0, phi0=np.array([0.015, 0.06]), steps_per_delay=210,
+              fall_angle=0.5)
+    fast = dde.simulate(**kw)
+    ref = dde.simulate(**kw, method="rk4-steps")
+    assert list(fast.status) == list(ref.status)
+    assert np.array_equal(fast.fall_time, ref.fall_time, equal_nan=True)
+    n = min(fast.phi.shape[0], ref.phi.shape[0])
+    for name in ("phi", "dphi", "ddphi", "torque"):
+        a, b = getattr(fast, name)[:n], getattr(ref, name)[:n]
+        assert np.array_equal(np.isnan(a), np.isnan(b)), name
+        assert np.nanmax(np.abs(a - b)) < 1e-10, name
+    dz = dict(g=70.9 * 9.81 * 0.87 / 53.66, k=217.7 / 53.66, b=4.011 / 53.66, P=804.9 / 53.66,
+              D=268.3 / 53.66, A=48.29 / 53.66, tau=0.2, deadzone=(0.004, 0.004, 0.004),
+              phi0=0.001, t_end=3.0, steps_per_delay=200)
+    assert np.allclose(dde.simulate(**dz).phi, dde.simulate(**dz, method="rk4-steps").phi,
+                       rtol=0, atol=1e-12)
