@@ -11,7 +11,9 @@ import numpy as np
 from . import dde
 from .analysis_config import SimulateSpec
 
-TRAJECTORIES_PER_TASK = 64
+TRAJECTORIES_PER_TASK = 2048
+"""Trajectories integrated together in one task: large, since a step costs numpy about
+the same for one trajectory as for thousands."""
 
 
 @dataclass(frozen=True)
