@@ -311,11 +311,21 @@ class SimulateSpec:
     fall_angle: float
     method: str
     every: int
+    vary: Sweep | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["system"]["values"] = dict(self.system.values)
         return d
+
+    def trajectories(self) -> dict[str, np.ndarray]:
+        """Per trajectory: phi0 and the varied parameter (outer product, phi0 fastest)."""
+        vals = self.vary.values if self.vary else (np.nan,)
+        grid_v, grid_p = np.meshgrid(np.array(vals), np.array(self.phi0), indexing="ij")
+        out = {"phi0": grid_p.ravel()}
+        if self.vary:
+            out[self.vary.name] = grid_v.ravel()
+        return out
 
     @property
     def dt(self) -> float:
@@ -340,7 +350,7 @@ def simulate_spec(raw: Any) -> SimulateSpec:
         raise ConfigError("parameters.alpha", "alpha (the saturation torque) must be positive")
     sim = _mapping(raw.get("simulate", {}) or {}, "simulate")
     keys = ("t_end", "dt", "steps_per_delay", "phi0", "dphi0", "geometric", "deadzone",
-            "fall_angle", "method", "every")
+            "fall_angle", "method", "every", "vary")
     _check_keys(sim, keys, "simulate")
     if "t_end" not in sim:
         raise ConfigError("simulate.t_end", "missing (the end time, in s)")
@@ -392,11 +402,16 @@ def simulate_spec(raw: Any) -> SimulateSpec:
     every = sim.get("every", 1)
     if isinstance(every, bool) or not isinstance(every, int) or every < 1:
         raise ConfigError("simulate.every", f"must be a positive integer (got {_show(every)})")
-    samples = (t_end / (tau / steps) / every + 1) * len(phi0) * 4
+    vary = _sweep(sim["vary"], "simulate.vary") if sim.get("vary") is not None else None
+    if vary is not None:
+        _check_gain_ranges(System(system.name, {**v, "Kp": v["Kp"]}), vary, "simulate.vary",
+                           "")
+    n_traj = len(phi0) * (len(vary.values) if vary else 1)
+    samples = (t_end / (tau / steps) / every + 1) * n_traj * 4
     if samples > MAX_SAMPLES:
         raise ConfigError("simulate", f"would store {samples:.3g} samples (about "
                                       f"{samples * 8 / 2**30:.1f} GiB); raise simulate.every "
                                       f"or shorten simulate.t_end")
     title = raw.get("title", "")
     return SimulateSpec(str(title), system, t_end, int(steps), dt, tuple(phi0), dphi0,
-                        geometric, deadzone, fall, str(method), int(every))
+                        geometric, deadzone, fall, str(method), int(every), vary)

@@ -27,7 +27,7 @@ class Task:
 
 
 def tasks(spec: SimulateSpec) -> list[Task]:
-    n = len(spec.phi0)
+    n = spec.trajectories()["phi0"].size
     return [Task(i, min(i + TRAJECTORIES_PER_TASK, n)) for i in range(0, n, TRAJECTORIES_PER_TASK)]
 
 
@@ -40,8 +40,9 @@ def model_arguments(v) -> dict[str, Any]:
 
 
 def solve(spec: SimulateSpec, task: Task) -> dict[str, np.ndarray]:
-    phi0 = np.array(spec.phi0[task.start:task.stop])
-    s = dde.simulate(**model_arguments(spec.system.values), t_end=spec.t_end, phi0=phi0,
+    traj = {k: v[task.start:task.stop] for k, v in spec.trajectories().items()}
+    values = {**spec.system.values, **{k: v for k, v in traj.items() if k != "phi0"}}
+    s = dde.simulate(**model_arguments(values), t_end=spec.t_end, phi0=traj["phi0"],
                      dphi0=spec.dphi0, geometric=spec.geometric, deadzone=spec.deadzone,
                      fall_angle=spec.fall_angle, steps_per_delay=spec.steps_per_delay,
                      every=spec.every, method=spec.method)
@@ -49,7 +50,7 @@ def solve(spec: SimulateSpec, task: Task) -> dict[str, np.ndarray]:
     pad = lambda x: np.pad(x, ((0, n - x.shape[0]), (0, 0)),  # noqa: E731
                            constant_values=np.nan)
     return {"phi": pad(s.phi), "dphi": pad(s.dphi), "ddphi": pad(s.ddphi),
-            "torque": pad(s.torque) * spec.system.values["J"], "fall_time": s.fall_time,
+            "torque": pad(s.torque) * values["J"], "fall_time": s.fall_time,
             "status": s.status}
 
 
@@ -70,12 +71,13 @@ def compute(spec: SimulateSpec, out_path, *, config_text: str, command: str, job
     res = {k: np.concatenate([p[k] for p in parts], axis=-1) for k in parts[0]}
     n = res["phi"].shape[0]
     time = np.arange(n) * spec.dt * spec.every
+    traj = spec.trajectories()
     dims = {"time": (time, {"units": "s", "long_name": "time"}),
-            "trajectory": (np.arange(len(spec.phi0), dtype=np.int32),
+            "trajectory": (np.arange(traj["phi0"].size, dtype=np.int32),
                            {"units": "1", "long_name": "trajectory index"})}
     td = ("time", "trajectory")
     variables: dict[str, Any] = {
-        "phi0": (("trajectory",), np.array(spec.phi0), {
+        "phi0": (("trajectory",), traj["phi0"], {
             "units": "rad", "long_name": "initial lean: constant history phi on [-tau, 0]"}),
         "phi": (td, res["phi"], {"units": "rad", "long_name": "body angle from upright"}),
         "dphi": (td, res["dphi"], {"units": "rad s-1", "long_name": "angular velocity"}),
@@ -88,6 +90,12 @@ def compute(spec: SimulateSpec, out_path, *, config_text: str, command: str, job
             "units": "1", "long_name": "status of the trajectory",
             "flag_values": np.arange(3, dtype=np.int8), "flag_meanings": dde.FLAG_MEANINGS}),
     }
+    if spec.vary is not None:
+        from . import models
+
+        par = models.PARAMETERS["physical"][spec.vary.name]
+        variables[spec.vary.name] = (("trajectory",), traj[spec.vary.name],
+                                     {"units": par.units, "long_name": par.long_name})
     attrs = {**prov, "title": spec.title or "time histories",
              "history": f"{prov['created']} {command}",
              "source": f"balance {prov['balance_version']} simulate",
@@ -101,13 +109,15 @@ def compute(spec: SimulateSpec, out_path, *, config_text: str, command: str, job
 
 def summary(spec: SimulateSpec, res: dict[str, Any]) -> str:
     lines = []
+    traj = spec.trajectories()
     if spec.dt_requested is not None and abs(spec.dt_requested - spec.dt) > 1e-15:
         lines.append(f"note: dt adjusted from {spec.dt_requested:g} s to {spec.dt:.6g} s so "
                      f"that it divides tau = {spec.system.values['tau']:g} s")
-    for i, p in enumerate(spec.phi0):
+    for i, p in enumerate(traj["phi0"]):
         ft = res["fall_time"][i]
         what = (f"falls at t = {ft:.3f} s" if res["status"][i] == dde.FELL else
                 f"stops (no longer finite) at t = {ft:.3f} s" if res["status"][i] == dde.NONFINITE
                 else f"stays up; |phi| at the end {np.abs(res['phi'][-1, i]):.3g} rad")
-        lines.append(f"phi0 = {p:g} rad: {what}")
+        extra = f", {spec.vary.name} = {traj[spec.vary.name][i]:g}" if spec.vary else ""
+        lines.append(f"phi0 = {p:g} rad{extra}: {what}")
     return "\n".join(lines)

@@ -155,3 +155,24 @@ def test_interval_engine_is_the_stepwise_scheme():
               phi0=0.001, t_end=3.0, steps_per_delay=200)
     assert np.allclose(dde.simulate(**dz).phi, dde.simulate(**dz, method="rk4-steps").phi,
                        rtol=0, atol=1e-12)
+
+
+def test_batch_over_parameter_sets(tmp_path):
+    """simulate.vary: each trajectory its own parameter value, equal to a run alone."""
+    cfg = tmp_path / "v.yaml"
+    cfg.write_text(SIM.replace("phi0: [0.01]}", "phi0: [0.01, 0.03], vary: {name: alpha, "
+                                                 "values: [10.0, 30.0]}}"))
+    out = tmp_path / "v.h5"
+    code, text = run("simulate", str(cfg), "-o", str(out), "--no-plot", "-j", "1")
+    assert code == 0, text
+    assert "phi0 = 0.03 rad, alpha = 30:" in text
+    import h5py
+
+    with h5py.File(out) as fh:
+        assert list(fh["alpha"][()]) == [10.0, 10.0, 30.0, 30.0]
+        assert list(fh["phi0"][()]) == [0.01, 0.03, 0.01, 0.03]
+        phi = fh["phi"][()]
+    alone = balancecli.simulate(J=60, mgl=600, k_t=471, Kp=1200, Kd=200, Ka=36, tau=0.21,
+                                alpha=30.0, phi0=0.03, t_end=1.0, dt=0.21 / 162)
+    n = alone.phi.shape[0]
+    assert np.allclose(phi[:n, 3], alone.phi, rtol=0, atol=1e-10)
