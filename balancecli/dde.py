@@ -144,7 +144,9 @@ def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometri
 
 
 STAGE_NODES = (0.0, 0.5, 0.5, 1.0)
-FIXED_POINT_TOL = 1e-13
+DENSE_STEPS = 40
+"""Up to this many steps per delay an interval is solved as one dense matrix product."""
+FIXED_POINT_TOL = 1e-12
 """Relative change of the geometric remainder at which the interval iteration stops."""
 _WEIGHTS = (1.0, 2.0, 2.0, 1.0)
 
@@ -326,6 +328,30 @@ def rk4_by_interval(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0,
         Y = (np.matmul(x_start, St) + np.matmul(f, Tt)).reshape(B, N, 4, 2)
         return xs, x_start, Y
 
+    if N <= DENSE_STEPS:
+        # Few steps per delay: the whole interval map (stage forcings, start state) ->
+        # (states, stage states) is one small matrix per trajectory, built once from unit
+        # inputs, so each fixed-point iteration is a single matrix-vector product.
+        K = 4 * N + 2
+        eye = np.eye(K)
+        fu = np.broadcast_to(eye[:, :4 * N].reshape(1, K, N, 4), (B, K, N, 4))
+        xu = np.broadcast_to(eye[:, 4 * N:].reshape(1, K, 2), (B, K, 2))
+        c = np.matmul(fu, Gt[:, None])
+        d = np.matmul(c, Vinvt[:, None])
+        z0 = np.matmul(xu[:, :, None, :], Vinvt[:, None])
+        pw = powers[:, None]
+        xs_u = np.matmul(pw * (z0 + np.cumsum(d / pw, axis=2)), Vt[:, None]).real
+        xst_u = np.concatenate([xu[:, :, None, :], xs_u[:, :, :-1]], axis=2)
+        Y_u = np.matmul(xst_u, St[:, None]) + np.matmul(fu, Tt[:, None])
+        maps = np.concatenate([xs_u.reshape(B, K, -1), xst_u.reshape(B, K, -1),
+                               Y_u.reshape(B, K, -1)], axis=2).transpose(0, 2, 1)
+
+        def solve_interval(f, x0):  # noqa: F811 - the same map, as one product
+            inp = np.concatenate([f.reshape(B, 4 * N), x0], axis=1)[..., None]
+            out = np.matmul(maps, inp)[..., 0]
+            return (out[:, :2 * N].reshape(B, N, 2), out[:, 2 * N:4 * N].reshape(B, N, 2),
+                    out[:, 4 * N:].reshape(B, N, 4, 2))
+
     r_guess = np.zeros((B, N, 4))
     for m in range(n_int):
         if prev is None:
@@ -357,23 +383,27 @@ def rk4_by_interval(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0,
         phi[sl], dphi[sl], ddphi[sl] = x_start[..., 0].T, x_start[..., 1].T, acc_stage[..., 0].T
         torque[sl] = u[:, :, 0].T
         # Falls and blow-ups: freeze the trajectory (zero state, zero control) after them.
-        nxt = np.concatenate([xs[:, :, 0], xs[:, :, 1]], axis=1)
-        bad = ~np.isfinite(nxt).all(axis=1)
-        over = np.abs(xs[:, :, 0]) > fall[:, None]
-        stop = alive & (bad | over.any(axis=1))
-        if stop.any():
+        # (A cheap global test first: most intervals have neither.)
+        if not (np.isfinite(xs).all() and np.abs(xs[:, :, 0]).max() <= fall.min()):
+            bad = ~np.isfinite(xs).all(axis=(1, 2))
+            over = np.abs(xs[:, :, 0]) > fall[:, None]
+            stop = alive & (bad | over.any(axis=1))
             first = np.where(bad, np.argmax(~np.isfinite(xs[:, :, 0]), axis=1),
                              np.argmax(over, axis=1))
             fell_at[stop] = m * N + first[stop] + 1
             status[stop & bad] = NONFINITE
             status[stop & ~bad] = FELL
             alive &= ~stop
-        x0 = np.where(alive[:, None], xs[:, -1], 0.0)
-        dead = ~alive[:, None, None]
-        prev = tuple(np.where(dead, 0.0, v) for v in (Y[..., 0], Y[..., 1], acc_stage))
-        r_guess = np.where(dead, 0.0, r_guess)
-        if not alive.any():
-            break
+            if not alive.any():
+                break
+        x0 = xs[:, -1]
+        prev = (Y[..., 0], Y[..., 1], acc_stage)
+        if not alive.all():
+            dead = ~alive[:, None, None]
+            x0 = np.where(alive[:, None], x0, 0.0)
+            prev = (np.where(dead, 0.0, prev[0]), np.where(dead, 0.0, prev[1]),
+                    np.where(dead, 0.0, prev[2]))
+            r_guess = np.where(dead, 0.0, r_guess)
     if alive.any():
         phi[n_int * N], dphi[n_int * N] = x0[:, 0], x0[:, 1]
     n = n_steps + 1
