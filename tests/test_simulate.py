@@ -135,11 +135,12 @@ def test_cli_bad_input(tmp_path, edit, line):
     assert (code, out) == (2, line)
 
 
-def test_interval_engine_is_the_stepwise_scheme():
+@pytest.mark.parametrize("steps", [21, 210])  # dense interval map / eigenbasis recurrence
+def test_interval_engine_is_the_stepwise_scheme(steps):
     """method rk4 (whole delay intervals at once, fixed point for the geometric term)
-    against rk4-steps (the same scheme step by step): the same numbers to 1e-11, the
+    against rk4-steps (the same scheme step by step): the same numbers to 1e-10, the
     same fall step."""
-    kw = dict(SAT, tau=0.21, t_end=20.0, phi0=np.array([0.015, 0.06]), steps_per_delay=210,
+    kw = dict(SAT, tau=0.21, t_end=20.0, phi0=np.array([0.015, 0.06]), steps_per_delay=steps,
               fall_angle=0.5)
     fast = dde.simulate(**kw)
     ref = dde.simulate(**kw, method="rk4-steps")
