@@ -353,6 +353,7 @@ def rk4_by_interval(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0,
                     out[:, 4 * N:].reshape(B, N, 4, 2))
 
     r_guess = np.zeros((B, N, 4))
+    fall_min = fall.min()
     for m in range(n_int):
         if prev is None:
             ts = ((j[:, None] + np.array(STAGE_NODES)[None, :]) * h[:, None, None]
@@ -368,10 +369,11 @@ def rk4_by_interval(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0,
             # so a trajectory in a batch gets exactly what it gets alone.
             todo = np.ones(B, dtype=bool)
             for _ in range(max_iterations):
-                r_new = gg * (np.sin(Y[..., 0]) - Y[..., 0])
-                change = np.max(np.abs(r_new - r), axis=(1, 2))
-                settled = ~(change > FIXED_POINT_TOL * (1 + np.max(np.abs(r_new), axis=(1, 2))))
-                r = np.where(todo[:, None, None], r_new, r)
+                yp = Y[..., 0]
+                r_new = gg * (np.sin(yp) - yp)
+                change = np.abs(r_new - r).max(axis=(1, 2))
+                settled = ~(change > FIXED_POINT_TOL * (1 + np.abs(r_new).max(axis=(1, 2))))
+                r = r_new if todo.all() else np.where(todo[:, None, None], r_new, r)
                 xs, x_start, Y = solve_interval(r - u, x0)
                 todo &= ~settled
                 if not todo.any():
@@ -384,7 +386,7 @@ def rk4_by_interval(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0,
         torque[sl] = u[:, :, 0].T
         # Falls and blow-ups: freeze the trajectory (zero state, zero control) after them.
         # (A cheap global test first: most intervals have neither.)
-        if not (np.isfinite(xs).all() and np.abs(xs[:, :, 0]).max() <= fall.min()):
+        if not (np.isfinite(xs).all() and np.abs(xs[:, :, 0]).max() <= fall_min):
             bad = ~np.isfinite(xs).all(axis=(1, 2))
             over = np.abs(xs[:, :, 0]) > fall[:, None]
             stop = alive & (bad | over.any(axis=1))

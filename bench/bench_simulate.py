@@ -79,7 +79,7 @@ def main() -> None:
     # Equal accuracy at phi(5 s): reference from a refined run of ours (checked against
     # DOP853 and JiTCDDE in the tests).
     ref = dde.simulate(**SAT, t_end=5.0, phi0=0.05, steps_per_delay=800).phi[-1]
-    for n in (10, 20, 25, 40, 50, 100, 200):
+    for n in (10, 12, 14, 16, 18, 20, 25, 40, 50, 100, 200):
         ours = dde.simulate(**SAT, t_end=5.0, phi0=0.05, steps_per_delay=n)
         if abs(ours.phi[-1] - ref) < 1e-9:
             break
