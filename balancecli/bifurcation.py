@@ -10,7 +10,6 @@ solve -> assemble, through the shared runner.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -18,6 +17,7 @@ from scipy import optimize
 
 from . import normal_form as hopf
 from .analysis_config import HopfSpec
+from .runner import RangeTask, range_tasks
 
 POINTS_PER_TASK = 100
 AGREEMENT_TOL = 1e-8
@@ -27,19 +27,9 @@ SCAN_FACTOR = 3.0
 """Root tracking scans tau up to this many times the largest closed-form tau_c."""
 
 
-@dataclass(frozen=True)
-class Task:
-    start: int
-    stop: int
-
-    @property
-    def key(self) -> str:
-        return f"{self.start:07d}"
-
-
-def tasks(spec: HopfSpec) -> list[Task]:
-    n = len(spec.sweep.values) if spec.sweep else 1
-    return [Task(i, min(i + POINTS_PER_TASK, n)) for i in range(0, n, POINTS_PER_TASK)]
+def tasks(spec: HopfSpec) -> list[RangeTask]:
+    """Consecutive blocks of POINTS_PER_TASK items."""
+    return range_tasks(len(spec.sweep.values) if spec.sweep else 1, POINTS_PER_TASK)
 
 
 def _reduced(v):
@@ -47,7 +37,7 @@ def _reduced(v):
         v["Kd"] / v["J"], v["Ka"] / v["J"]
 
 
-def solve(spec: HopfSpec, task: Task) -> dict[str, np.ndarray]:
+def solve(spec: HopfSpec, task: RangeTask) -> dict[str, np.ndarray]:
     """Both computations at the sweep points of one task."""
     v = {k: x[task.start:task.stop] for k, x in spec.points().items()}
     phys = {k: v[k] for k in ("J", "mgl", "k_t", "b_t", "Kp", "Kd", "Ka", "alpha")}

@@ -159,6 +159,23 @@ def _finish(out: Path, kind: str, no_plot: bool, table: str | None) -> None:
         click.echo(f"wrote {out}" + (f" and {png}" if png else ""))
 
 
+def _run_job(compute, report, builder, kind: str, config_path: Path, output: Path | None,
+             overrides, no_plot: bool, quiet: bool, jobs: int, resume: bool) -> None:
+    """Load a config, run a job through the shared runner, write, draw and report."""
+    from .runner import Interrupted
+
+    text, spec = _load(config_path, overrides, builder)
+    out = output or default_output(config_path)
+    _check_writable(out)
+    try:
+        res = compute(spec, out, config_text=text, command=_command(), jobs=jobs,
+                      resume=resume, progress=None if not quiet else False)
+    except Interrupted as exc:
+        click.echo(f"Error: {exc}", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    _finish(out, kind, no_plot, None if quiet else report(spec, res))
+
+
 def _command() -> str:
     return shlex.join(["balance", *sys.argv[1:]])
 
@@ -223,18 +240,9 @@ def hopf(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_
     """
     from . import bifurcation
     from .analysis_config import hopf_spec
-    from .runner import Interrupted
 
-    text, spec = _load(config_path, overrides, hopf_spec)
-    out = output or default_output(config_path)
-    _check_writable(out)
-    try:
-        res = bifurcation.compute(spec, out, config_text=text, command=_command(), jobs=jobs,
-                                  resume=resume, progress=None if not quiet else False)
-    except Interrupted as exc:
-        click.echo(f"Error: {exc}", err=True)
-        sys.exit(EXIT_INTERRUPTED)
-    _finish(out, "hopf", no_plot, None if quiet else bifurcation.table(spec, res))
+    _run_job(bifurcation.compute, bifurcation.table, hopf_spec, "hopf", config_path, output,
+             overrides, no_plot, quiet, jobs, resume)
 
 
 @main.command()
@@ -257,18 +265,9 @@ def simulate(config_path: Path, output: Path | None, overrides: tuple[str, ...],
     """
     from . import timehistory
     from .analysis_config import simulate_spec
-    from .runner import Interrupted
 
-    text, spec = _load(config_path, overrides, simulate_spec)
-    out = output or default_output(config_path)
-    _check_writable(out)
-    try:
-        res = timehistory.compute(spec, out, config_text=text, command=_command(), jobs=jobs,
-                                  resume=resume, progress=None if not quiet else False)
-    except Interrupted as exc:
-        click.echo(f"Error: {exc}", err=True)
-        sys.exit(EXIT_INTERRUPTED)
-    _finish(out, "simulate", no_plot, None if quiet else timehistory.summary(spec, res))
+    _run_job(timehistory.compute, timehistory.summary, simulate_spec, "simulate", config_path,
+             output, overrides, no_plot, quiet, jobs, resume)
 
 
 @main.command()

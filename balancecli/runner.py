@@ -17,6 +17,7 @@ import shutil
 import sys
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -62,6 +63,23 @@ class ProcessExecutor:
 def make_executor(jobs: int) -> Executor:
     """Serial for one job, a process pool otherwise."""
     return SerialExecutor() if jobs == 1 else ProcessExecutor(jobs)
+
+
+@dataclass(frozen=True)
+class RangeTask:
+    """Items ``start:stop`` of a job's list of points or trajectories."""
+
+    start: int
+    stop: int
+
+    @property
+    def key(self) -> str:
+        return f"{self.start:07d}"
+
+
+def range_tasks(n: int, per_task: int) -> list[RangeTask]:
+    """Split ``n`` items into consecutive tasks of ``per_task``."""
+    return [RangeTask(i, min(i + per_task, n)) for i in range(0, n, per_task)]
 
 
 class TaskError(RuntimeError):

@@ -3,32 +3,22 @@ solve -> assemble), through the shared runner. Numerics in :mod:`balancecli.dde`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from . import dde
 from .analysis_config import SimulateSpec
+from .runner import RangeTask, range_tasks
 
 TRAJECTORIES_PER_TASK = 2048
 """Trajectories integrated together in one task: large, since a step costs numpy about
 the same for one trajectory as for thousands."""
 
 
-@dataclass(frozen=True)
-class Task:
-    start: int
-    stop: int
-
-    @property
-    def key(self) -> str:
-        return f"{self.start:07d}"
-
-
-def tasks(spec: SimulateSpec) -> list[Task]:
-    n = spec.trajectories()["phi0"].size
-    return [Task(i, min(i + TRAJECTORIES_PER_TASK, n)) for i in range(0, n, TRAJECTORIES_PER_TASK)]
+def tasks(spec: SimulateSpec) -> list[RangeTask]:
+    """Consecutive blocks of TRAJECTORIES_PER_TASK items."""
+    return range_tasks(spec.trajectories()["phi0"].size, TRAJECTORIES_PER_TASK)
 
 
 def model_arguments(v) -> dict[str, Any]:
@@ -39,7 +29,7 @@ def model_arguments(v) -> dict[str, Any]:
             "sat": J / v.get("alpha", np.inf)}
 
 
-def solve(spec: SimulateSpec, task: Task) -> dict[str, np.ndarray]:
+def solve(spec: SimulateSpec, task: RangeTask) -> dict[str, np.ndarray]:
     traj = {k: v[task.start:task.stop] for k, v in spec.trajectories().items()}
     values = {**spec.system.values, **{k: v for k, v in traj.items() if k != "phi0"}}
     s = dde.simulate(**model_arguments(values), t_end=spec.t_end, phi0=traj["phi0"],

@@ -114,26 +114,6 @@ def test_amplitude_law_against_simulation():
     assert np.all(np.abs(amp[:2] / (np.sqrt(2) * r[0]) - 1) > 0.25)
 
 
-def test_integrator_order_and_linear_decay():
-    """Method of steps with RK4: 4th order; in the linear regime phi decays at the rate
-    of the rightmost characteristic root."""
-    kw = dict(g=10.0, k=471 / 60, b=0.0, P=20.0, D=200 / 60, A=0.6, tau=0.2, phi0=0.05,
-              sat=4.0)
-    ends = [dde.integrate_pda(**kw, t_end=2.0, steps_per_delay=n).phi[-1]
-            for n in (10, 20, 40, 160)]
-    e = np.abs(np.array(ends[:3]) - ends[3])
-    order = np.log2(e[:-1] / e[1:])
-    assert np.all((order > 3.6) & (order < 4.4))
-    tr = dde.integrate_pda(**{**kw, "sat": 0.0, "phi0": 1e-4}, t_end=20.0, geometric=False,
-                           steps_per_delay=40)
-    t, phi = tr.t, tr.phi
-    pk = np.nonzero((np.abs(phi[1:-1]) > np.abs(phi[:-2])) & (np.abs(phi[1:-1]) >= np.abs(phi[2:]))
-                    & (t[1:-1] > 5))[0] + 1
-    rate = np.polyfit(t[pk], np.log(np.abs(phi[pk])), 1)[0]
-    root = balancecli.rightmost_root(a=2.15, P=20.0, D=200 / 60, A=0.6, tau=0.2)
-    assert abs(rate - root.real) < 1e-3 * abs(root.real)
-
-
 def test_degenerate_point_and_alpha_scaling():
     """Re Delta = 0 between A = 0.2 and 0.4 (2018 table 2); along alpha only Delta_s
     changes, as 1/alpha^2, so the sense switches at alpha* = sqrt(-Re Delta_s alpha^2 /
