@@ -60,6 +60,7 @@ bench: $(CROSS)
 	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BIN)/python bench/bench_chart.py --out bench/results.txt
 	$(BIN)/python bench/bench_hopf.py --out bench/results-hopf.txt
 	$(BIN)/python bench/bench_simulate.py --out bench/results-simulate.txt
+	$(BIN)/python bench/bench_dask.py --out bench/results-dask.txt
 
 clean:
 	rm -rf outputs/*/ outputs/*.h5 outputs/*.png .pytest_cache

@@ -164,7 +164,7 @@ PUBLISHED_KEYS = ("source", "tau_c", "f_c", "re_gamma_scaled", "re_delta_g", "re
 
 def hopf_spec(raw: Any) -> HopfSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "preset", "parameters", "hopf", "published"), "")
+    _check_keys(raw, ("title", "preset", "parameters", "hopf", "published", "runner"), "")
     hop = _mapping(raw.get("hopf", {}) or {}, "hopf")
     _check_keys(hop, ("sweep", "branches"), "hopf")
     sweep = _sweep(hop["sweep"], "hopf.sweep") if "sweep" in hop else None
@@ -336,7 +336,7 @@ def simulate_spec(raw: Any) -> SimulateSpec:
     from .dde import METHODS
 
     raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "preset", "parameters", "simulate"), "")
+    _check_keys(raw, ("title", "preset", "parameters", "simulate", "runner"), "")
     system = _system(raw, "", need=("J", "k_t", "Kp", "Kd", "tau"))
     v = dict(system.values)
     v.setdefault("Ka", 0.0)

@@ -44,8 +44,46 @@ def _check_writable(path: Path, key: str = "output") -> None:
 
 
 def jobs_option(f):
-    return click.option("-j", "--jobs", type=click.IntRange(min=1), default=2, show_default=True,
-                        help="Worker processes.")(f)
+    f = click.option("--scheduler-timeout", type=click.FloatRange(min=0.1), default=10.0,
+                     show_default=True, help="Seconds to wait for the Dask scheduler.")(f)
+    f = click.option("--scheduler", metavar="ADDRESS",
+                     help="Run the tasks on Dask distributed: tcp://HOST:8786, or local:N "
+                          "for a local cluster of N workers (instead of -j).")(f)
+    return click.option("-j", "--jobs", type=click.IntRange(min=1), default=2,
+                        show_default=True, help="Worker processes.")(f)
+
+
+def _executor(jobs: int, scheduler: str | None, timeout: float, config_path: Path | None = None,
+              overrides=(), ctx_source=None):
+    """The runner's executor; an unreachable scheduler is one error line.
+
+    Options given on the command line win over the config's ``runner:`` section.
+    """
+    from .config import runner_options
+    from .runner import SchedulerUnreachable, make_executor
+
+    if config_path is not None:
+        try:
+            opts = runner_options(config_path, list(overrides))
+        except ConfigError as exc:
+            raise BadInput(str(exc)) from None
+        src = ctx_source or (lambda name: "commandline")
+        if scheduler is None:
+            scheduler = opts.get("scheduler")
+        if src("scheduler_timeout") != "commandline":
+            timeout = opts.get("timeout", timeout)
+        if src("jobs") != "commandline":
+            jobs = opts.get("jobs", jobs)
+
+    if scheduler and scheduler.startswith("local:"):
+        n = scheduler.split(":", 1)[1]
+        if not n.isdigit() or int(n) < 1:
+            raise BadInput(f"--scheduler: local:N needs a positive number of workers "
+                           f"(got {scheduler!r})")
+    try:
+        return make_executor(jobs, scheduler, timeout)
+    except SchedulerUnreachable as exc:
+        raise BadInput(f"--scheduler: {exc}") from None
 
 
 def quiet_option(f):
@@ -94,7 +132,8 @@ def main() -> None:
 @click.option("--no-plot", is_flag=True, help="Write the HDF5 file only.")
 @quiet_option
 def chart(config_path: Path, output: Path | None, overrides: tuple[str, ...], jobs: int,
-          resume: bool, no_plot: bool, quiet: bool) -> None:
+          scheduler: str | None, scheduler_timeout: float, resume: bool, no_plot: bool,
+          quiet: bool) -> None:
     """Linear stability chart over two parameters.
 
     At every grid point: the rightmost characteristic root, the spectral abscissa,
@@ -106,6 +145,7 @@ def chart(config_path: Path, output: Path | None, overrides: tuple[str, ...], jo
       balance chart configs/zhang2018/fig3.yaml
       balance chart configs/insperger2013/fig3.yaml --set chart.x.num=101 -j 1
       balance chart my.yaml -o outputs/my.h5 --no-plot -q
+      balance chart configs/zhang2018/fig3.yaml --scheduler tcp://HOST:8786
     """
     from . import chart as chart_job
     from .runner import Interrupted
@@ -119,7 +159,9 @@ def chart(config_path: Path, output: Path | None, overrides: tuple[str, ...], jo
     command = _command()
     try:
         summary = chart_job.compute(spec, out, config_text=text, command=command, jobs=jobs,
-                                    resume=resume, progress=None if not quiet else False)
+                                    resume=resume, progress=None if not quiet else False,
+                                    executor=_executor(jobs, scheduler, scheduler_timeout,
+                                                       config_path, overrides, _source()))
     except Interrupted as exc:
         click.echo(f"Error: {exc}", err=True)
         sys.exit(EXIT_INTERRUPTED)
@@ -160,7 +202,8 @@ def _finish(out: Path, kind: str, no_plot: bool, table: str | None) -> None:
 
 
 def _run_job(compute, report, builder, kind: str, config_path: Path, output: Path | None,
-             overrides, no_plot: bool, quiet: bool, jobs: int, resume: bool) -> None:
+             overrides, no_plot: bool, quiet: bool, jobs: int, resume: bool,
+             scheduler: str | None = None, timeout: float = 10.0) -> None:
     """Load a config, run a job through the shared runner, write, draw and report."""
     from .runner import Interrupted
 
@@ -169,11 +212,24 @@ def _run_job(compute, report, builder, kind: str, config_path: Path, output: Pat
     _check_writable(out)
     try:
         res = compute(spec, out, config_text=text, command=_command(), jobs=jobs,
-                      resume=resume, progress=None if not quiet else False)
+                      resume=resume, progress=None if not quiet else False,
+                      executor=_executor(jobs, scheduler, timeout, config_path, overrides,
+                                         _source()))
     except Interrupted as exc:
         click.echo(f"Error: {exc}", err=True)
         sys.exit(EXIT_INTERRUPTED)
     _finish(out, kind, no_plot, None if quiet else report(spec, res))
+
+
+def _source():
+    """Where each option's value came from (command line or default), for precedence."""
+    ctx = click.get_current_context()
+
+    def source(name):
+        src = ctx.get_parameter_source(name)
+        return "commandline" if src == click.core.ParameterSource.COMMANDLINE else "default"
+
+    return source
 
 
 def _command() -> str:
@@ -223,7 +279,8 @@ def tau_crit(config_path: Path, output: Path | None, overrides: tuple[str, ...],
 @click.option("--resume/--no-resume", default=True, show_default=True,
               help="Reuse the tasks an interrupted run finished.")
 def hopf(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_plot: bool,
-         quiet: bool, jobs: int, resume: bool) -> None:
+         quiet: bool, jobs: int, scheduler: str | None, scheduler_timeout: float,
+         resume: bool) -> None:
     """The first Hopf point in the delay, its sense and the amplitude of its orbits.
 
     Saturated PDA model with geometric nonlinearity (Zhang et al. 2018): tau_c,
@@ -242,7 +299,7 @@ def hopf(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_
     from .analysis_config import hopf_spec
 
     _run_job(bifurcation.compute, bifurcation.table, hopf_spec, "hopf", config_path, output,
-             overrides, no_plot, quiet, jobs, resume)
+             overrides, no_plot, quiet, jobs, resume, scheduler, scheduler_timeout)
 
 
 @main.command()
@@ -251,7 +308,8 @@ def hopf(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_
 @click.option("--resume/--no-resume", default=True, show_default=True,
               help="Reuse the tasks an interrupted run finished.")
 def simulate(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_plot: bool,
-             quiet: bool, jobs: int, resume: bool) -> None:
+             quiet: bool, jobs: int, scheduler: str | None, scheduler_timeout: float,
+             resume: bool) -> None:
     """Time histories of the saturated or dead-zone PDA model, for a batch of leans.
 
     The neutral equation integrated by the method of steps (RK4 with a step dividing
@@ -267,7 +325,7 @@ def simulate(config_path: Path, output: Path | None, overrides: tuple[str, ...],
     from .analysis_config import simulate_spec
 
     _run_job(timehistory.compute, timehistory.summary, simulate_spec, "simulate", config_path,
-             output, overrides, no_plot, quiet, jobs, resume)
+             output, overrides, no_plot, quiet, jobs, resume, scheduler, scheduler_timeout)
 
 
 @main.command()

@@ -135,7 +135,7 @@ DEFAULTS: dict[str, dict[str, float]] = {
 POSITIVE = {"J", "tau", "m", "l", "g"}
 """Parameters that must be > 0 wherever they are set."""
 
-TOP_KEYS = ("title", "form", "preset", "parameters", "chart", "plot")
+TOP_KEYS = ("title", "form", "preset", "parameters", "chart", "plot", "runner")
 CHART_KEYS = ("x", "y", "panels", "markers", "dcurves", "taylor", "zoom")
 AXIS_KEYS = ("name", "start", "stop", "num")
 PLOT_KEYS = ("style", "counts", "columns")
@@ -430,6 +430,37 @@ def _markers(node, path: str, x: Axis, y: Axis) -> tuple[Marker, ...]:
         out.append(Marker(str(m["label"]), _number(m[x.name], f"{p}.{x.name}"),
                           _number(m[y.name], f"{p}.{y.name}")))
     return tuple(out)
+
+
+RUNNER_KEYS = ("scheduler", "timeout", "jobs")
+
+
+def runner_options(path: str | os.PathLike, overrides: list[str] | None = None) -> dict:
+    """The optional ``runner:`` section of any config: scheduler address, timeout [s],
+    jobs. The command line's --scheduler, --scheduler-timeout and -j take precedence."""
+    _, doc = read_yaml(path)
+    node = apply_overrides(doc, overrides or []).get("runner")
+    if node is None:
+        return {}
+    node = _mapping(node, "runner")
+    _check_keys(node, RUNNER_KEYS, "runner")
+    out: dict[str, Any] = {}
+    if "scheduler" in node:
+        if not isinstance(node["scheduler"], str) or not node["scheduler"]:
+            raise ConfigError("runner.scheduler", "must be an address such as "
+                                                  "tcp://HOST:8786 or local:4")
+        out["scheduler"] = node["scheduler"]
+    if "timeout" in node:
+        t = _number(node["timeout"], "runner.timeout")
+        if t <= 0:
+            raise ConfigError("runner.timeout", f"must be positive (s; got {t:g})")
+        out["timeout"] = t
+    if "jobs" in node:
+        j = node["jobs"]
+        if isinstance(j, bool) or not isinstance(j, int) or j < 1:
+            raise ConfigError("runner.jobs", f"must be a positive integer (got {_show(j)})")
+        out["jobs"] = j
+    return out
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:

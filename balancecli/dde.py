@@ -224,14 +224,16 @@ def _simulate_by_interval(g, k, b, P, D, A, tau, t_end, phi0, dphi0, sat, geomet
             sat=sat, geometric=geometric, deadzone=deadzone, fall_angle=fall,
             steps_per_delay=N)
     h = np.ravel(np.broadcast_to(tau, shape)) / N
-    last = phi.shape[0] - 1 if (fell_at < 0).any() else int(fell_at.max())
+    last = phi.shape[0] - 1 if (fell_at < 0).any() else min(int(fell_at.max()),
+                                                             phi.shape[0] - 1)
     rows = np.arange(0, last + 1, every)
     t = rows[:, None] * h[None, :]
     fall_time = np.where(fell_at >= 0, fell_at * h, np.nan)
     if (status == NONFINITE).any():
         fall_time = np.where(status == NONFINITE, (fell_at - 1) * h, fall_time)
-    t_, phi_, dphi_, ddphi_, u_ = (x[rows].reshape((rows.size,) + shape)
-                                   for x in (t, phi, dphi, ddphi, u))
+    t_ = t.reshape((rows.size,) + shape)
+    phi_, dphi_, ddphi_, u_ = (x[rows].reshape((rows.size,) + shape)
+                               for x in (phi, dphi, ddphi, u))
     return Simulation(t_, phi_, dphi_, ddphi_, u_, fall_time.reshape(shape),
                       status.reshape(shape))
 
@@ -409,6 +411,8 @@ def rk4_by_interval(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0,
     if alive.any():
         phi[n_int * N], dphi[n_int * N] = x0[:, 0], x0[:, 1]
     n = n_steps + 1
+    late = fell_at > n_steps  # past t_end, inside the last interval: not within the run
+    fell_at[late], status[late] = -1, OK
     for i in np.nonzero(fell_at >= 0)[0]:
         for arr in (phi, dphi, ddphi, torque):
             arr[fell_at[i]:, i] = np.nan  # as the step-by-step loop: NaN from that sample

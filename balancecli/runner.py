@@ -10,6 +10,7 @@ run killed at any moment loses at most the tasks in flight and resumes from the 
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import multiprocessing as mp
 import os
@@ -60,8 +61,64 @@ class ProcessExecutor:
         self._pool.join()
 
 
-def make_executor(jobs: int) -> Executor:
-    """Serial for one job, a process pool otherwise."""
+class DaskExecutor:
+    """Tasks on a Dask distributed cluster (Dask does the scheduling, retries on worker
+    loss, and data transfer; this only feeds it a bounded window of futures).
+
+    ``address`` is a scheduler (``tcp://host:8786``) or ``local:N`` for a LocalCluster of
+    N single-threaded worker processes. Connecting fails after ``timeout`` seconds.
+    """
+
+    def __init__(self, address: str, timeout: float = 10.0, window: int | None = None):
+        from distributed import Client, LocalCluster
+
+        self._cluster = None
+        if address.startswith("local:"):
+            n = int(address.split(":", 1)[1])
+            # No nannies: nanny-managed workers ran these tasks about 2x slower here.
+            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                         dashboard_address=None, worker_class="distributed.Worker")
+            address = self._cluster.scheduler_address
+        try:
+            self._client = Client(address, timeout=f"{timeout}s", set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            if self._cluster is not None:
+                self._cluster.close()
+            raise SchedulerUnreachable(f"cannot reach the Dask scheduler at {address} within "
+                                       f"{timeout:g} s ({type(exc).__name__})") from None
+        workers = max(1, len(self._client.scheduler_info().get("workers", {})))
+        self._window = window or 4 * workers
+
+    def map_unordered(self, fn, items):
+        from distributed import as_completed
+
+        items = iter(items)
+        first = [self._client.submit(fn, item, pure=False)
+                 for item in itertools.islice(items, self._window)]
+        if not first:
+            return
+        pending = as_completed(first, loop=self._client.loop)
+        for future in pending:
+            result = future.result()
+            nxt = next(items, None)
+            if nxt is not None:
+                pending.add(self._client.submit(fn, nxt, pure=False))
+            yield result
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+class SchedulerUnreachable(RuntimeError):
+    """The distributed scheduler did not answer in time."""
+
+
+def make_executor(jobs: int, scheduler: str | None = None, timeout: float = 10.0) -> Executor:
+    """Serial for one job, a process pool otherwise, or a Dask cluster if one is named."""
+    if scheduler:
+        return DaskExecutor(scheduler, timeout)
     return SerialExecutor() if jobs == 1 else ProcessExecutor(jobs)
 
 

@@ -8,10 +8,13 @@ from pathlib import Path
 import balancecli
 
 PACKAGE = Path(balancecli.__file__).parent
-NUMERICS = ("roots.py", "generator.py", "dcurves.py", "models.py", "api.py")
-FORBIDDEN = {"click", "yaml", "h5py", "matplotlib", "tqdm", "multiprocessing", "concurrent"}
+NUMERICS = ("roots.py", "generator.py", "dcurves.py", "models.py", "api.py", "normal_form.py",
+            "stabilisability.py", "dde.py")
+FORBIDDEN = {"click", "yaml", "h5py", "matplotlib", "tqdm", "multiprocessing", "concurrent",
+             "distributed", "dask"}
 ONLY_IN = {"h5py": {"h5io.py", "cli.py"}, "matplotlib": {"plotting.py"},
-           "tqdm": {"runner.py"}, "multiprocessing": {"runner.py"}, "click": {"cli.py"}}
+           "tqdm": {"runner.py"}, "multiprocessing": {"runner.py"}, "click": {"cli.py"},
+           "distributed": {"runner.py"}, "dask": {"runner.py"}}
 
 
 def imports(path: Path) -> set[str]:

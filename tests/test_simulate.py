@@ -177,3 +177,13 @@ def test_batch_over_parameter_sets(tmp_path):
                                 alpha=30.0, phi0=0.03, t_end=1.0, dt=0.21 / 162)
     n = alone.phi.shape[0]
     assert np.allclose(phi[:n, 3], alone.phi, rtol=0, atol=1e-10)
+
+
+def test_all_fall_inside_the_last_interval():
+    """Every trajectory falls after the last sample but inside the last delay interval."""
+    kw = dict(SAT, tau=0.21, sat=4.0, phi0=np.array([0.06, 0.07]), steps_per_delay=21,
+              fall_angle=0.5)
+    full = dde.simulate(**kw, t_end=20.0)
+    t_cut = float(np.nanmax(full.fall_time)) - 0.005
+    s = dde.simulate(**kw, t_end=t_cut, every=5)
+    assert s.t.shape[0] == s.phi.shape[0]

@@ -1,0 +1,150 @@
+"""The runner on Dask distributed: a real scheduler and two workers on 127.0.0.1."""
+
+from __future__ import annotations
+
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from balancecli.cli import main
+
+from .helpers import assert_same_h5
+from .test_runner import RESUME_CHART
+
+distributed = pytest.importorskip("distributed")
+DASK = Path(sys.executable).with_name("dask")
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+class Cluster:
+    """A scheduler and worker processes started by hand, as a user would on a cluster."""
+
+    def __init__(self, n_workers: int = 2):
+        port = free_port()
+        self.address = f"tcp://127.0.0.1:{port}"
+        quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+        self.scheduler = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1",
+                                           "--port", str(port), "--no-dashboard"], **quiet)
+        self.workers = [subprocess.Popen([str(DASK), "worker", self.address, "--nthreads", "1",
+                                          "--no-nanny", "--host", "127.0.0.1", "--no-dashboard"],
+                                         **quiet)
+                        for _ in range(n_workers)]
+        client = distributed.Client(self.address, timeout="30s")
+        client.wait_for_workers(n_workers, timeout=60)
+        client.close()
+
+    def close(self) -> None:
+        for p in [*self.workers, self.scheduler]:
+            p.terminate()
+        for p in [*self.workers, self.scheduler]:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    c = Cluster(2)
+    yield c
+    c.close()
+
+
+def invoke(*args):
+    result = CliRunner().invoke(main, list(args), prog_name="balance")
+    assert result.exit_code == 0, result.output
+    return result.output
+
+
+def test_chart_on_dask_equals_local(cluster, small_config, tmp_path):
+    local, remote = tmp_path / "local.h5", tmp_path / "dask.h5"
+    invoke("chart", str(small_config), "-o", str(local), "-j", "2", "--no-plot", "-q")
+    invoke("chart", str(small_config), "-o", str(remote), "--scheduler", cluster.address,
+           "--no-plot", "-q")
+    assert_same_h5(local, remote)
+
+
+def test_batch_simulation_on_dask_equals_local(cluster, tmp_path):
+    cfg = tmp_path / "s.yaml"
+    cfg.write_text("preset: zhang2018\nparameters: {Kp: 1200.0, Kd: 200.0, Ka: 36.0, "
+                   "alpha: 15.0, tau: 0.21}\nsimulate: {t_end: 3.0, dt: 0.002, every: 5, "
+                   "phi0: [0.01, 0.02, 0.04, 0.06], vary: {name: alpha, values: [10, 20]}}\n")
+    local, remote = tmp_path / "local.h5", tmp_path / "dask.h5"
+    invoke("simulate", str(cfg), "-o", str(local), "-j", "2", "--no-plot", "-q")
+    invoke("simulate", str(cfg), "-o", str(remote), "--scheduler", cluster.address,
+           "--no-plot", "-q")
+    assert_same_h5(local, remote)
+
+
+def test_killed_worker_loses_nothing(tmp_path):
+    cfg = tmp_path / "r.yaml"
+    cfg.write_text(RESUME_CHART)
+    reference = tmp_path / "reference.h5"
+    invoke("chart", str(cfg), "-o", str(reference), "-j", "2", "--no-plot", "-q")
+    c = Cluster(2)
+    try:
+        out = tmp_path / "dask.h5"
+        proc = subprocess.Popen([sys.executable, "-m", "balancecli.cli", "chart", str(cfg),
+                                 "-o", str(out), "--scheduler", c.address, "--no-plot", "-q"])
+        partial = tmp_path / "dask.h5.partial"
+        t0 = time.time()
+        while len(list(partial.glob("task-*.npz"))) < 3:
+            assert proc.poll() is None and time.time() - t0 < 120
+            time.sleep(0.05)
+        c.workers[0].send_signal(signal.SIGKILL)
+        assert proc.wait(timeout=300) == 0
+        assert_same_h5(reference, out)
+    finally:
+        c.close()
+
+
+def test_unreachable_scheduler_is_one_line_and_bounded(small_config):
+    port = free_port()  # nothing listens there
+    t0 = time.time()
+    result = CliRunner().invoke(main, ["chart", str(small_config), "--scheduler",
+                                       f"tcp://127.0.0.1:{port}", "--scheduler-timeout", "2",
+                                       "-q"], prog_name="balance")
+    assert time.time() - t0 < 10
+    assert result.exit_code == 2
+    assert result.output.strip() == (f"Error: --scheduler: cannot reach the Dask scheduler at "
+                                     f"tcp://127.0.0.1:{port} within 2 s (OSError)")
+
+
+def test_runner_section_of_the_config(small_config):
+    port = free_port()
+    text = (small_config.read_text()
+            + f"runner: {{scheduler: 'tcp://127.0.0.1:{port}', timeout: 1}}\n")
+    small_config.write_text(text)
+    result = CliRunner().invoke(main, ["chart", str(small_config), "-q"], prog_name="balance")
+    assert (result.exit_code, result.output.strip()) == (
+        2, f"Error: --scheduler: cannot reach the Dask scheduler at tcp://127.0.0.1:{port} "
+           "within 1 s (OSError)")
+    small_config.write_text(text.replace("timeout: 1", "timout: 1"))
+    result = CliRunner().invoke(main, ["chart", str(small_config), "-q"], prog_name="balance")
+    assert (result.exit_code, result.output.strip()) == (
+        2, "Error: runner.timout: unknown key (valid: scheduler, timeout, jobs); did you mean "
+           "'timeout'?")
+
+
+def test_task_error_names_the_task(cluster, tmp_path):
+    """A task that raises on a worker: the error names the task (workers import only
+    balancecli, so the failing solve is one of its own, given no spec)."""
+    from balancecli import bifurcation, runner
+    from balancecli.runner import RangeTask, TaskError
+
+    store = runner.CheckpointStore(tmp_path / "s", "fp")
+    with pytest.raises(TaskError, match=r"task RangeTask\(start=3, stop=4\) failed: "
+                                        r"AttributeError"):
+        runner.run(bifurcation.solve, None, [RangeTask(3, 4)], store,
+                   runner.DaskExecutor(cluster.address), progress=False)
