@@ -148,3 +148,12 @@ def test_task_error_names_the_task(cluster, tmp_path):
                                         r"AttributeError"):
         runner.run(bifurcation.solve, None, [RangeTask(3, 4)], store,
                    runner.DaskExecutor(cluster.address), progress=False)
+
+
+def test_hopf_on_dask_equals_local(cluster, tmp_path):
+    cfg = Path(__file__).resolve().parents[1] / "configs" / "zhang2018" / "table2.yaml"
+    local, remote = tmp_path / "local.h5", tmp_path / "dask.h5"
+    invoke("hopf", str(cfg), "-o", str(local), "-j", "2", "--no-plot", "-q")
+    invoke("hopf", str(cfg), "-o", str(remote), "--scheduler", cluster.address, "--no-plot",
+           "-q")
+    assert_same_h5(local, remote)
