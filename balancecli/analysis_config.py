@@ -404,8 +404,7 @@ def simulate_spec(raw: Any) -> SimulateSpec:
         raise ConfigError("simulate.every", f"must be a positive integer (got {_show(every)})")
     vary = _sweep(sim["vary"], "simulate.vary") if sim.get("vary") is not None else None
     if vary is not None:
-        _check_gain_ranges(System(system.name, {**v, "Kp": v["Kp"]}), vary, "simulate.vary",
-                           "")
+        _check_gain_ranges(system, vary, "simulate.vary", "")
     n_traj = len(phi0) * (len(vary.values) if vary else 1)
     samples = (t_end / (tau / steps) / every + 1) * n_traj * 4
     if samples > MAX_SAMPLES:

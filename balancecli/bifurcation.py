@@ -197,5 +197,6 @@ def table(spec: HopfSpec, res: dict[str, np.ndarray]) -> str:
         lines.append(f"Re Delta changes sign at {label} = {d * scale:.6g} (degenerate Hopf point)")
     bad = np.nanmax(res["method_difference"]) if np.isfinite(res["method_difference"]).any() \
         else np.nan
-    lines.append(f"closed forms vs numerical methods: largest relative difference {bad:.1e}")
+    lines.append(f"closed forms vs numerical methods: largest relative difference {bad:.1e} "
+                 f"({'within' if bad <= AGREEMENT_TOL else 'BEYOND'} {AGREEMENT_TOL:g})")
     return "\n".join(lines)

@@ -82,7 +82,7 @@ def dcurve_lines(spec: ChartSpec, panel: int) -> dict[str, np.ndarray]:
     values = spec.point_values(panel)
     sc = models.to_scaled(spec.form, {**values, **{n: 0.0 for n in (spec.x.name, spec.y.name)}})
     alpha, beta, ka, tau = (float(v) for v in (sc.alpha, sc.beta, sc.ka, sc.tau))
-    P_name, D_name = models.GAINS[spec.form][:2]
+    P_name = models.GAINS[spec.form][0]
     # Draw the spiral as far as it can reach the chart. With |p| <= p_m, |d| <= d_m a
     # point needs |w sin w| <~ d_m + |beta| and |w^2 (cos w + ka)| <~ p_m + |alpha|:
     # either w <~ sqrt((p_m + |alpha|)/(1 - |ka|)) or cos w ~ -ka, |sin w| ~ sqrt(1 - ka^2).

@@ -53,8 +53,8 @@ def jobs_option(f):
                         show_default=True, help="Worker processes.")(f)
 
 
-def _executor(jobs: int, scheduler: str | None, timeout: float, config_path: Path | None = None,
-              overrides=(), ctx_source=None):
+def _executor(jobs: int, scheduler: str | None, timeout: float, config_path: Path,
+              overrides, source):
     """The runner's executor; an unreachable scheduler is one error line.
 
     Options given on the command line win over the config's ``runner:`` section.
@@ -62,18 +62,16 @@ def _executor(jobs: int, scheduler: str | None, timeout: float, config_path: Pat
     from .config import runner_options
     from .runner import SchedulerUnreachable, make_executor
 
-    if config_path is not None:
-        try:
-            opts = runner_options(config_path, list(overrides))
-        except ConfigError as exc:
-            raise BadInput(str(exc)) from None
-        src = ctx_source or (lambda name: "commandline")
-        if scheduler is None:
-            scheduler = opts.get("scheduler")
-        if src("scheduler_timeout") != "commandline":
-            timeout = opts.get("timeout", timeout)
-        if src("jobs") != "commandline":
-            jobs = opts.get("jobs", jobs)
+    try:
+        opts = runner_options(config_path, list(overrides))
+    except ConfigError as exc:
+        raise BadInput(str(exc)) from None
+    if scheduler is None:
+        scheduler = opts.get("scheduler")
+    if source("scheduler_timeout") != "commandline":
+        timeout = opts.get("timeout", timeout)
+    if source("jobs") != "commandline":
+        jobs = opts.get("jobs", jobs)
 
     if scheduler and scheduler.startswith("local:"):
         n = scheduler.split(":", 1)[1]
@@ -84,10 +82,6 @@ def _executor(jobs: int, scheduler: str | None, timeout: float, config_path: Pat
         return make_executor(jobs, scheduler, timeout)
     except SchedulerUnreachable as exc:
         raise BadInput(f"--scheduler: {exc}") from None
-
-
-def quiet_option(f):
-    return click.option("-q", "--quiet", is_flag=True, help="No progress bar or summary.")(f)
 
 
 class BalanceGroup(click.Group):
@@ -110,6 +104,24 @@ class BalanceGroup(click.Group):
         sys.exit(rv if isinstance(rv, int) else 0)
 
 
+def common_options(f):
+    f = click.option("-q", "--quiet", is_flag=True,
+                     help="No progress bar, table or summary.")(f)
+    f = click.option("--no-plot", is_flag=True, help="Write the HDF5 file only.")(f)
+    f = click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE",
+                     help="Override a config key, e.g. --set chart.x.num=101 (repeatable).")(f)
+    f = click.option("-o", "--output", type=click.Path(path_type=Path),
+                     help="HDF5 file to write [default: outputs/ mirroring configs/].")(f)
+    return click.argument("config_path", metavar="CONFIG", type=click.Path(path_type=Path))(f)
+
+
+def job_options(f):
+    """The options of every subcommand that runs through the shared runner."""
+    f = click.option("--resume/--no-resume", default=True, show_default=True,
+                     help="Reuse the tasks an interrupted run finished.")(f)
+    return common_options(jobs_option(f))
+
+
 @click.group(cls=BalanceGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="balance")
 def main() -> None:
@@ -121,16 +133,7 @@ def main() -> None:
 
 
 @main.command()
-@click.argument("config_path", metavar="CONFIG", type=click.Path(path_type=Path))
-@click.option("-o", "--output", type=click.Path(path_type=Path),
-              help="HDF5 file to write [default: outputs/ mirroring configs/].")
-@click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE",
-              help="Override a config key, e.g. --set chart.x.num=101 (repeatable).")
-@jobs_option
-@click.option("--resume/--no-resume", default=True, show_default=True,
-              help="Reuse the tasks an interrupted run finished.")
-@click.option("--no-plot", is_flag=True, help="Write the HDF5 file only.")
-@quiet_option
+@job_options
 def chart(config_path: Path, output: Path | None, overrides: tuple[str, ...], jobs: int,
           scheduler: str | None, scheduler_timeout: float, resume: bool, no_plot: bool,
           quiet: bool) -> None:
@@ -236,16 +239,6 @@ def _command() -> str:
     return shlex.join(["balance", *sys.argv[1:]])
 
 
-def common_options(f):
-    f = click.option("-q", "--quiet", is_flag=True, help="No progress bar or table.")(f)
-    f = click.option("--no-plot", is_flag=True, help="Write the HDF5 file only.")(f)
-    f = click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE",
-                     help="Override a config key (repeatable).")(f)
-    f = click.option("-o", "--output", type=click.Path(path_type=Path),
-                     help="HDF5 file to write [default: outputs/ mirroring configs/].")(f)
-    return click.argument("config_path", metavar="CONFIG", type=click.Path(path_type=Path))(f)
-
-
 @main.command("tau-crit")
 @common_options
 def tau_crit(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_plot: bool,
@@ -274,10 +267,7 @@ def tau_crit(config_path: Path, output: Path | None, overrides: tuple[str, ...],
 
 
 @main.command()
-@common_options
-@jobs_option
-@click.option("--resume/--no-resume", default=True, show_default=True,
-              help="Reuse the tasks an interrupted run finished.")
+@job_options
 def hopf(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_plot: bool,
          quiet: bool, jobs: int, scheduler: str | None, scheduler_timeout: float,
          resume: bool) -> None:
@@ -303,10 +293,7 @@ def hopf(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_
 
 
 @main.command()
-@common_options
-@jobs_option
-@click.option("--resume/--no-resume", default=True, show_default=True,
-              help="Reuse the tasks an interrupted run finished.")
+@job_options
 def simulate(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_plot: bool,
              quiet: bool, jobs: int, scheduler: str | None, scheduler_timeout: float,
              resume: bool) -> None:

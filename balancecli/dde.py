@@ -185,7 +185,7 @@ def _sd_stepper(g, k, b, h, geometric):
         E = expm(Maug * h[idx])
         Phi[idx], Gam[idx] = E[:2, :2], E[:2, 2]
 
-    def step(phi, dphi, h_, delayed, control, gravity, b_):
+    def step(phi, dphi, _h, delayed, control, gravity, b_):
         remainder = gravity(phi) - a * phi  # g (G(phi) - phi)
         f = remainder - control(*delayed[0])
         acc = a * phi - b_ * dphi + f
@@ -195,23 +195,6 @@ def _sd_stepper(g, k, b, h, geometric):
         return new_phi, new_dphi, [stage] * 4
 
     return step
-
-
-class Trajectory(NamedTuple):
-    """Time histories of :func:`integrate_pda` (kept for the tests of issue 3)."""
-
-    t: np.ndarray
-    phi: np.ndarray
-    dphi: np.ndarray
-    ddphi: np.ndarray
-
-
-def integrate_pda(*, g, k, b, P, D, A, tau, t_end, phi0, sat=0.0, geometric=True,
-                  steps_per_delay: int = 50, every: int = 1) -> Trajectory:
-    """:func:`simulate` with the default RK4 and a constant history (no fall angle)."""
-    s = simulate(g=g, k=k, b=b, P=P, D=D, A=A, tau=tau, t_end=t_end, phi0=phi0, sat=sat,
-                 geometric=geometric, steps_per_delay=steps_per_delay, every=every)
-    return Trajectory(s.t, s.phi, s.dphi, s.ddphi)
 
 
 def _simulate_by_interval(g, k, b, P, D, A, tau, t_end, phi0, dphi0, sat, geometric,

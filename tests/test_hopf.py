@@ -101,7 +101,7 @@ def test_amplitude_law_against_simulation():
     # Start each delay below and above the predicted orbit; both must converge to it.
     tau = np.repeat(h.tau_c + dts, 2)
     start = np.repeat(r, 2) * np.tile([0.8, 1.25], 2)
-    tr = dde.integrate_pda(g=10.0, k=471 / 60, b=0.0, P=20.0, D=200 / 60, A=0.0, tau=tau,
+    tr = dde.simulate(g=10.0, k=471 / 60, b=0.0, P=20.0, D=200 / 60, A=0.0, tau=tau,
                            t_end=800.0, phi0=start, sat=60 / 15, steps_per_delay=20)
     late = tr.t > tr.t[-1] - 10
     amp = np.array([np.abs(tr.phi[late[:, j], j]).max() for j in range(4)])

@@ -15,24 +15,24 @@ from balancecli.cli import main
 from .conftest import CONFIGS
 
 
-@pytest.fixture(scope="module")
-def zoom_chart(tmp_path_factory):
-    out = tmp_path_factory.mktemp("o") / "fig3.h5"
-    result = CliRunner().invoke(main, ["chart", str(CONFIGS / "insperger2013" / "fig3.yaml"),
-                                       "-o", str(out), "--set", "chart.x.num=41",
-                                       "--set", "chart.y.num=31", "-q"], prog_name="balance")
+def small_run(tmp_path_factory, config: str, nx: int, ny: int):
+    """A config of configs/ at reduced resolution; the path of its HDF5 file."""
+    out = tmp_path_factory.mktemp("o") / "out.h5"
+    result = CliRunner().invoke(main, ["chart", str(CONFIGS / config), "-o", str(out), "-q",
+                                       "--set", f"chart.x.num={nx}", "--set",
+                                       f"chart.y.num={ny}"], prog_name="balance")
     assert result.exit_code == 0, result.output
     return out
+
+
+@pytest.fixture(scope="module")
+def zoom_chart(tmp_path_factory):
+    return small_run(tmp_path_factory, "insperger2013/fig3.yaml", 41, 31)
 
 
 @pytest.fixture(scope="module")
 def panel_chart(tmp_path_factory):
-    out = tmp_path_factory.mktemp("o") / "fig3.h5"
-    result = CliRunner().invoke(main, ["chart", str(CONFIGS / "zhang2018" / "fig3.yaml"),
-                                       "-o", str(out), "--set", "chart.x.num=21",
-                                       "--set", "chart.y.num=17", "-q"], prog_name="balance")
-    assert result.exit_code == 0, result.output
-    return out
+    return small_run(tmp_path_factory, "zhang2018/fig3.yaml", 21, 17)
 
 
 def test_panel_chart_is_labelled_dataset(panel_chart):

@@ -69,18 +69,23 @@ def _wait_for_tasks(partial: Path, n: int, proc: subprocess.Popen, timeout: floa
         time.sleep(0.05)
 
 
-def test_killed_run_resumes_to_identical_file(tmp_path):
+def _interrupted(tmp_path: Path, name: str, n_tasks: int, sig) -> tuple:
+    """Start a run of RESUME_CHART, send ``sig`` once ``n_tasks`` are checkpointed."""
     cfg = tmp_path / "resume.yaml"
     cfg.write_text(RESUME_CHART)
+    out = tmp_path / f"{name}.h5"
+    partial = tmp_path / f"{name}.h5.partial"
+    proc = _start(cfg, out)
+    _wait_for_tasks(partial, n_tasks, proc)
+    proc.send_signal(sig)
+    return cfg, out, partial, proc
+
+
+def test_killed_run_resumes_to_identical_file(tmp_path):
+    cfg, out, partial, proc = _interrupted(tmp_path, "killed", 3, signal.SIGKILL)
+    proc.wait()
     reference = tmp_path / "reference.h5"
     invoke("chart", str(cfg), "-o", str(reference), "-j", "2", "--no-plot", "-q")
-
-    out = tmp_path / "killed.h5"
-    partial = tmp_path / "killed.h5.partial"
-    proc = _start(cfg, out)
-    _wait_for_tasks(partial, 3, proc)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
     assert not out.exists(), "a half-written output must never appear"
     saved = len(list(partial.glob("task-*.npz")))
     assert 3 <= saved < 20
@@ -92,13 +97,7 @@ def test_killed_run_resumes_to_identical_file(tmp_path):
 
 
 def test_ctrl_c_keeps_checkpoint(tmp_path):
-    cfg = tmp_path / "resume.yaml"
-    cfg.write_text(RESUME_CHART)
-    out = tmp_path / "int.h5"
-    partial = tmp_path / "int.h5.partial"
-    proc = _start(cfg, out)
-    _wait_for_tasks(partial, 2, proc)
-    proc.send_signal(signal.SIGINT)
+    _, out, partial, proc = _interrupted(tmp_path, "int", 2, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
     assert "run the same command again to resume" in err
@@ -108,13 +107,7 @@ def test_ctrl_c_keeps_checkpoint(tmp_path):
 
 
 def test_changed_config_discards_checkpoint(tmp_path):
-    cfg = tmp_path / "resume.yaml"
-    cfg.write_text(RESUME_CHART)
-    out = tmp_path / "c.h5"
-    partial = tmp_path / "c.h5.partial"
-    proc = _start(cfg, out)
-    _wait_for_tasks(partial, 2, proc)
-    proc.send_signal(signal.SIGKILL)
+    cfg, out, _, proc = _interrupted(tmp_path, "c", 2, signal.SIGKILL)
     proc.wait()
     result = CliRunner().invoke(main, ["chart", str(cfg), "-o", str(out), "--no-plot",
                                        "--set", "chart.y.num=6"], prog_name="balance")
