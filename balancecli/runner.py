@@ -44,14 +44,31 @@ class SerialExecutor:
         pass
 
 
+def _one_blas_thread() -> None:
+    """Worker initialiser: one BLAS thread per worker process. Each worker is meant to use
+    one core; threaded BLAS in every worker oversubscribes the cores (2 workers x 2
+    threads ran the orbit continuation 3x slower than this)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+
+
+def _single_threaded(fn, item):
+    """``fn(item)`` with one BLAS thread (for tasks on Dask workers)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return fn(item)
+
+
 class ProcessExecutor:
-    """A local pool of ``jobs`` worker processes."""
+    """A local pool of ``jobs`` worker processes, one BLAS thread each."""
 
     def __init__(self, jobs: int):
         if jobs < 1:
             raise ValueError(f"jobs must be a positive integer (got {jobs})")
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        self._pool = mp.get_context(method).Pool(jobs)
+        self._pool = mp.get_context(method).Pool(jobs, initializer=_one_blas_thread)
 
     def map_unordered(self, fn, items):
         return self._pool.imap_unordered(fn, items, chunksize=1)
@@ -93,7 +110,7 @@ class DaskExecutor:
         from distributed import as_completed
 
         items = iter(items)
-        first = [self._client.submit(fn, item, pure=False)
+        first = [self._client.submit(_single_threaded, fn, item, pure=False)
                  for item in itertools.islice(items, self._window)]
         if not first:
             return
@@ -102,7 +119,7 @@ class DaskExecutor:
             result = future.result()
             nxt = next(items, None)
             if nxt is not None:
-                pending.add(self._client.submit(fn, nxt, pure=False))
+                pending.add(self._client.submit(_single_threaded, fn, nxt, pure=False))
             yield result
 
     def close(self) -> None:

@@ -9,12 +9,12 @@ import balancecli
 
 PACKAGE = Path(balancecli.__file__).parent
 NUMERICS = ("roots.py", "generator.py", "dcurves.py", "models.py", "api.py", "normal_form.py",
-            "stabilisability.py", "dde.py")
+            "stabilisability.py", "dde.py", "orbits.py")
 FORBIDDEN = {"click", "yaml", "h5py", "matplotlib", "tqdm", "multiprocessing", "concurrent",
-             "distributed", "dask"}
+             "distributed", "dask", "threadpoolctl"}
 ONLY_IN = {"h5py": {"h5io.py", "cli.py"}, "matplotlib": {"plotting.py"},
            "tqdm": {"runner.py"}, "multiprocessing": {"runner.py"}, "click": {"cli.py"},
-           "distributed": {"runner.py"}, "dask": {"runner.py"}}
+           "distributed": {"runner.py"}, "dask": {"runner.py"}, "threadpoolctl": {"runner.py"}}
 
 
 def imports(path: Path) -> set[str]:
