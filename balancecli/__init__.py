@@ -8,6 +8,7 @@ the notebook API below.
 __version__ = "0.1.0"
 
 from .api import (
+    continue_orbits,
     count_unstable,
     critical_delays,
     hopf,
@@ -18,5 +19,5 @@ from .api import (
     status,
 )
 
-__all__ = ["count_unstable", "critical_delays", "hopf", "neutral_bound", "rightmost_root",
-           "simulate", "spectral_abscissa", "status", "__version__"]
+__all__ = ["continue_orbits", "count_unstable", "critical_delays", "hopf", "neutral_bound",
+           "rightmost_root", "simulate", "spectral_abscissa", "status", "__version__"]

@@ -132,6 +132,36 @@ def _check_gain_ranges(system: System, sweep: Sweep | None, sweep_key: str,
 
 
 @dataclass(frozen=True)
+class OrbitOptions:
+    """``hopf.branches.numerical``: continuation of the orbits (balancecli.orbits)."""
+
+    points: int = 50  # about this many points cover the plotted box
+    samples: int = 33  # initial phases per period (doubled as needed)
+    floquet_degree: int = 16
+    floquet_pieces: int = 4
+
+
+def _orbit_options(node, path: str) -> OrbitOptions | None:
+    if node is False or node is None:
+        return None
+    if node is True:
+        return OrbitOptions()
+    node = _mapping(node, path)
+    _check_keys(node, ("points", "samples", "floquet_degree", "floquet_pieces"), path)
+    limits = {"points": (5, 1000), "samples": (9, 1023), "floquet_degree": (4, 64),
+              "floquet_pieces": (1, 32)}
+    out = {}
+    for key, (lo, hi) in limits.items():
+        if key in node:
+            v = node[key]
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise ConfigError(f"{path}.{key}", f"must be an integer from {lo} to {hi} "
+                                                   f"(got {_show(v)})")
+            out[key] = v
+    return OrbitOptions(**out)
+
+
+@dataclass(frozen=True)
 class HopfSpec:
     """The first Hopf point, for one parameter set or along a sweep, and its branches."""
 
@@ -142,6 +172,7 @@ class HopfSpec:
     branch_num: int
     published: Mapping[str, Any]
     amplitude_max: float | None = None  # plot only: top of the amplitude axis [rad]
+    orbits: OrbitOptions | None = None  # numerical continuation of the periodic orbits
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -173,10 +204,11 @@ def hopf_spec(raw: Any) -> HopfSpec:
     _check_gain_ranges(system, sweep, "hopf.sweep", "")
     if "alpha" not in swept and system.values.get("alpha", 1.0) <= 0:
         raise ConfigError("parameters.alpha", "alpha (the saturation torque) must be positive")
-    branch_tau, branch_num, amplitude_max = None, 0, None
+    branch_tau, branch_num, amplitude_max, orbits = None, 0, None, None
     if "branches" in hop:
         br = _mapping(hop["branches"], "hopf.branches")
-        _check_keys(br, ("tau", "num", "amplitude_max"), "hopf.branches")
+        _check_keys(br, ("tau", "num", "amplitude_max", "numerical"), "hopf.branches")
+        orbits = _orbit_options(br.get("numerical"), "hopf.branches.numerical")
         t = br.get("tau")
         if not isinstance(t, list) or len(t) != 2:
             raise ConfigError("hopf.branches.tau", "must be [tau_min, tau_max] in s")
@@ -191,6 +223,9 @@ def hopf_spec(raw: Any) -> HopfSpec:
             amplitude_max = _number(br["amplitude_max"], "hopf.branches.amplitude_max")
             if amplitude_max <= 0:
                 raise ConfigError("hopf.branches.amplitude_max", "must be positive (rad)")
+        if orbits is not None and amplitude_max is None:
+            raise ConfigError("hopf.branches.amplitude_max", "missing: the numerical branches "
+                                                             "are followed up to it (rad)")
     published = _mapping(raw.get("published", {}) or {}, "published")
     _check_keys(published, PUBLISHED_KEYS, "published")
     n = len(sweep.values) if sweep else 1
@@ -203,7 +238,7 @@ def hopf_spec(raw: Any) -> HopfSpec:
     if not isinstance(title, str):
         raise ConfigError("title", f"must be text (got {_show(title)})")
     return HopfSpec(title, system, sweep, branch_tau, branch_num, dict(published),
-                    amplitude_max)
+                    amplitude_max, orbits)
 
 
 @dataclass(frozen=True)

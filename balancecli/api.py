@@ -124,3 +124,24 @@ def simulate(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka=0.0, tau, alpha=np.inf, phi0, t
     if np.ndim(fall) == 0:
         fall = None if np.isnan(fall) else float(fall)
     return SimulationResult(t, s.phi, s.dphi, s.ddphi, s.torque * J, fall, s.status)
+
+
+def continue_orbits(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka, alpha, parameter="tau",
+                    p_range=(0.1, 0.3), tau=None, amplitude_max=0.12, points=50):
+    """The branch of periodic orbits born at the first Hopf point, continued numerically.
+
+    Scalar physical parameters; ``parameter`` is ``"tau"`` (range in s) or ``"Ka"`` (at
+    the fixed delay ``tau``; range in N m s^2/rad). Full nonlinear equation (tanh, sin),
+    Fourier collocation with pseudo-arclength continuation, Floquet multipliers by
+    piecewise Chebyshev collocation of the monodromy operator (:mod:`balancecli.orbits`).
+    Returns :class:`balancecli.orbits.Branch`: arrays ``tau`` (or ``p``) [s], ``period``
+    [s], ``amplitude`` (max|phi|) and ``amplitude_h1`` [rad], ``multipliers``,
+    ``n_unstable``, ``stable``, accuracy checks, ``folds`` and a ``status``.
+    """
+    from . import orbits
+
+    values = {"J": J, "mgl": mgl, "k_t": k_t, "b_t": b_t, "Kp": Kp, "Kd": Kd, "Ka": Ka,
+              "alpha": alpha}
+    return orbits.hopf_branch({k: float(v) for k, v in values.items()}, parameter=parameter,
+                              p_range=p_range, tau=tau, amplitude_max=amplitude_max,
+                              points=points)

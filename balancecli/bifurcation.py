@@ -10,12 +10,14 @@ solve -> assemble, through the shared runner.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy import optimize
 
 from . import normal_form as hopf
+from . import orbits
 from .analysis_config import HopfSpec
 from .runner import RangeTask, range_tasks
 
@@ -27,9 +29,12 @@ SCAN_FACTOR = 3.0
 """Root tracking scans tau up to this many times the largest closed-form tau_c."""
 
 
-def tasks(spec: HopfSpec) -> list[RangeTask]:
-    """Consecutive blocks of POINTS_PER_TASK items."""
-    return range_tasks(len(spec.sweep.values) if spec.sweep else 1, POINTS_PER_TASK)
+def tasks(spec: HopfSpec) -> list:
+    """One task per numerical branch (the longest, so first), then consecutive blocks of
+    POINTS_PER_TASK sweep points."""
+    n = len(spec.sweep.values) if spec.sweep else 1
+    branches = [BranchTask(i) for i in range(n)] if spec.orbits is not None else []
+    return branches + range_tasks(n, POINTS_PER_TASK)
 
 
 def _reduced(v):
@@ -37,8 +42,10 @@ def _reduced(v):
         v["Kd"] / v["J"], v["Ka"] / v["J"]
 
 
-def solve(spec: HopfSpec, task: RangeTask) -> dict[str, np.ndarray]:
-    """Both computations at the sweep points of one task."""
+def solve(spec: HopfSpec, task) -> dict[str, np.ndarray]:
+    """Both computations at the sweep points of one task (or one numerical branch)."""
+    if isinstance(task, BranchTask):
+        return solve_branch(spec, task)
     v = {k: x[task.start:task.stop] for k, x in spec.points().items()}
     phys = {k: v[k] for k in ("J", "mgl", "k_t", "b_t", "Kp", "Kd", "Ka", "alpha")}
     closed = hopf.hopf_point(**phys)
@@ -91,6 +98,109 @@ def branches(spec: HopfSpec, tau_c, kappa) -> np.ndarray:
         return np.where(r2 >= 0, np.sqrt(r2), np.nan)
 
 
+@dataclass(frozen=True)
+class BranchTask:
+    """The numerical branch from the Hopf point of sweep point ``index``."""
+
+    index: int
+
+    @property
+    def key(self) -> str:
+        return f"orbits-{self.index:05d}"
+
+
+def solve_branch(spec: HopfSpec, task: BranchTask) -> dict[str, np.ndarray]:
+    """Continue the orbits of one sweep point in tau (balancecli.orbits)."""
+    assert spec.orbits is not None and spec.branch_tau is not None
+    assert spec.amplitude_max is not None
+    values = {k: float(x[task.index]) for k, x in spec.points().items()}
+    o = spec.orbits
+    phys = {k: values[k] for k in ("J", "mgl", "k_t", "b_t", "Kp", "Kd", "Ka", "alpha")}
+    hp = hopf.hopf_point(**phys)
+    tau_c, kappa = float(hp.tau_c), float(hp.amplitude_coefficient)
+    br = orbits.hopf_branch(values, parameter="tau", p_range=spec.branch_tau,
+                            amplitude_max=spec.amplitude_max, points=o.points,
+                            samples=o.samples, floquet_degree=o.floquet_degree,
+                            floquet_pieces=o.floquet_pieces)
+    with np.errstate(invalid="ignore"):
+        nf = np.sqrt(kappa * (br.p - tau_c))
+    return {"tau": br.p, "period": br.period, "amplitude": br.amplitude,
+            "amplitude_h1": br.amplitude_h1, "amplitude_normal_form": nf,
+            "multiplier_real": br.multipliers.real, "multiplier_imag": br.multipliers.imag,
+            "n_unstable": br.n_unstable, "trivial_multiplier_error": br.trivial_error,
+            "essential_radius": br.essential_radius, "residual": br.residual,
+            "discretisation_error": br.discretisation_error, "samples": br.samples,
+            "fold_tau": br.folds[:, 0], "fold_amplitude": br.folds[:, 1],
+            "status": np.array(br.status), "tau_c": np.array(tau_c)}
+
+
+ORBIT_VARIABLES = {
+    "tau": ("s", "feedback delay of the orbit"),
+    "period": ("s", "period of the orbit"),
+    "amplitude": ("rad", "amplitude max|phi| of the orbit"),
+    "amplitude_h1": ("rad", "first-harmonic amplitude of phi"),
+    "amplitude_normal_form": ("rad", "normal-form amplitude sqrt(kappa (tau - tau_c)) at the "
+                                     "orbit's delay"),
+    "multiplier_real": ("1", "real part of the leading nontrivial Floquet multipliers"),
+    "multiplier_imag": ("1", "imaginary part of the leading nontrivial Floquet multipliers"),
+    "trivial_multiplier_error": ("1", "|mu - 1| of the computed trivial multiplier "
+                                      "(accuracy check)"),
+    "essential_radius": ("1", "radius of the essential (neutral) spectrum of the "
+                              "monodromy operator"),
+    "residual": ("s-2", "max |R[phi]| of the orbit equation at the collocation phases"),
+    "discretisation_error": ("1", "size of the top third of the harmonics / max|phi|"),
+}
+
+
+def orbit_group(results: list[dict], name: str, coord, coord_attrs) -> tuple[dict, dict]:
+    """The branches padded into (sweep, point) arrays for the ``orbits`` group."""
+    n = max([r["tau"].size for r in results] + [1])
+    nf = max([r["fold_tau"].size for r in results] + [1])
+
+    def pad(key, width, fill, dtype=float):
+        out = np.full((len(results), width) + results[0][key].shape[1:], fill, dtype=dtype)
+        for i, r in enumerate(results):
+            out[i, :r[key].shape[0]] = r[key]
+        return out
+
+    dims = {name: (coord, coord_attrs),
+            "point": (np.arange(n, dtype=np.int32), {"units": "1",
+                                                     "long_name": "index along the branch"}),
+            "multiplier": (np.arange(orbits.N_LEADING, dtype=np.int32),
+                           {"units": "1", "long_name": "rank by modulus"}),
+            "fold": (np.arange(nf, dtype=np.int32), {"units": "1",
+                                                     "long_name": "index of the fold"})}
+    variables: dict[str, Any] = {}
+    for key, (units, long_name) in ORBIT_VARIABLES.items():
+        d = (name, "point", "multiplier") if key.startswith("multiplier") else (name, "point")
+        variables[key] = (d, pad(key, n, np.nan), {"units": units, "long_name": long_name,
+                                                    "_FillValue": np.nan})
+    n_unst = pad("n_unstable", n, -1, np.int32)
+    variables["n_unstable"] = ((name, "point"), n_unst, {
+        "units": "1", "long_name": "number of Floquet multipliers outside the unit circle "
+                                   "(trivial one excluded; -1: no point)", "_FillValue": -1})
+    variables["stable"] = ((name, "point"), np.where(n_unst < 0, -1, n_unst == 0).astype(np.int8),
+                           {"units": "1", "long_name": "orbit is stable", "_FillValue": -1,
+                            "flag_values": np.array([0, 1], dtype=np.int8),
+                            "flag_meanings": "unstable stable"})
+    variables["samples"] = ((name, "point"), pad("samples", n, 0, np.int32),
+                            {"units": "1", "long_name": "phases per period (Fourier collocation)"})
+    variables["fold_tau"] = ((name, "fold"), pad("fold_tau", nf, np.nan),
+                             {"units": "s", "long_name": "delay at a fold of cycles",
+                              "_FillValue": np.nan})
+    variables["fold_amplitude"] = ((name, "fold"), pad("fold_amplitude", nf, np.nan),
+                                   {"units": "rad", "long_name": "amplitude at a fold of cycles",
+                                    "_FillValue": np.nan})
+    variables["n_points"] = ((name,), np.array([r["tau"].size for r in results], dtype=np.int32),
+                             {"units": "1", "long_name": "points on the branch"})
+    variables["branch_status"] = ((name,), np.array([int(r["status"]) for r in results],
+                                                    dtype=np.int8),
+                                  {"units": "1", "long_name": "how the branch ended",
+                                   "flag_values": np.arange(5, dtype=np.int8),
+                                   "flag_meanings": orbits.FLAG_MEANINGS})
+    return dims, variables
+
+
 VARIABLES = {
     "tau_c": ("s", "critical delay of the first Hopf point"),
     "omega_c": ("rad s-1", "angular frequency at the Hopf point"),
@@ -125,8 +235,8 @@ def compute(spec: HopfSpec, out_path, *, config_text: str, command: str, jobs: i
     todo = tasks(spec)
     runner.run(solve, spec, todo, store, executor or runner.make_executor(jobs), progress,
                desc="hopf")
-    parts = [store.load(t.key) for t in todo]
-    res = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    parts = [store.load(t.key) for t in todo if isinstance(t, RangeTask)]
+    res: dict[str, Any] = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     res["f_c"] = res["omega_c"] / (2 * np.pi)
     res["degenerate"] = degenerate_points(spec, res["re_delta"])
     name = spec.sweep.name if spec.sweep else "point"
@@ -153,17 +263,58 @@ def compute(spec: HopfSpec, out_path, *, config_text: str, command: str, jobs: i
         variables["amplitude"] = ((name, "tau"), res["amplitude"], {
             "units": "rad", "long_name": "amplitude max|phi| of the bifurcating periodic "
                                          "orbits, normal form (NaN: no orbit)"})
+    groups: dict[str, Any] = {"/": (dims, variables)}
+    if spec.orbits is not None:
+        res["orbits"] = [store.load(t.key) for t in todo if isinstance(t, BranchTask)]
+        groups["orbits"] = orbit_group(res["orbits"], name, coord, dims[name][1])
     attrs = {**provenance(), "title": spec.title or "Hopf bifurcation",
              "history": f"{provenance()['created']} {command}",
              "source": f"balance {provenance()['balance_version']} hopf",
              "config": config_text, "spec": spec.to_dict(), "sweep": name,
              "degenerate": res["degenerate"]}
-    h5io.write_tables(out_path, {"/": (dims, variables)}, attrs)
+    h5io.write_tables(out_path, groups, attrs)
     store.remove()
     return res
 
 
-def table(spec: HopfSpec, res: dict[str, np.ndarray]) -> str:
+def agreement_limit(r: dict, tol: float) -> tuple[float, float]:
+    """(|tau - tau_c| [s], amplitude [rad]) up to which the normal-form amplitude stays
+    within ``tol`` (relative) of the continued orbits from the Hopf point on (NaN: not
+    even at the first point)."""
+    rel = np.abs(r["amplitude_normal_form"] / r["amplitude"] - 1)
+    bad = np.nonzero(~(rel <= tol))[0]
+    k = bad[0] if bad.size else rel.size
+    if k == 0:
+        return np.nan, np.nan
+    return float(abs(r["tau"][k - 1] - r["tau_c"])), float(r["amplitude"][k - 1])
+
+
+def orbit_table(results: list[dict], xs, label: str, scale: float) -> list[str]:
+    """One line per numerical branch: its extent, stability, folds, end, and how far
+    from tau_c the normal form stays within 1 % and 10 % of it."""
+    lines = ["numerical branches (Fourier collocation, Floquet multipliers):",
+             f"{label:>8}{'points':>8}{'tau range [s]':>20}{'max amp [rad]':>15}"
+             f"{'stable':>8}{'folds (tau, amp)':>22}   normal form within 1 % | 10 % up to "
+             f"|tau - tau_c| (amplitude)   end"]
+    for x, r in zip(xs, results):
+        n = r["tau"].size
+        st = orbits.STATUS_TEXT[int(r["status"])]
+        if not n:
+            lines.append(f"{x * scale:8.4g}{0:8d}{'':>20}{'':>15}{'':>8}{'':>22}   {'':>50}{st}")
+            continue
+        folds = ", ".join(f"({t:.5f}, {a:.4f})" for t, a in zip(r["fold_tau"], r["fold_amplitude"]))
+        lim = [agreement_limit(r, tol) for tol in (0.01, 0.1)]
+        agree = " | ".join("not at the first point" if np.isnan(d) else
+                           f"{d * 1e3:.2g} ms ({a:.3g} rad)" for d, a in lim)
+        stable = int(np.sum(r["n_unstable"] == 0))
+        span = f"{r['tau'].min():.4f}-{r['tau'].max():.4f}"
+        lines.append(f"{x * scale:8.4g}{n:8d}{span:>20}"
+                     f"{np.max(r['amplitude']):15.4f}{f'{stable}/{n}':>8}{folds or '-':>22}   "
+                     f"{agree:<50}{st}")
+    return lines
+
+
+def table(spec: HopfSpec, res: dict[str, Any]) -> str:
     """A readable table; with published values, each beside ours with the deviation."""
     name = spec.sweep.name if spec.sweep else "point"
     xs = spec.sweep.values if spec.sweep else (0.0,)
@@ -195,6 +346,8 @@ def table(spec: HopfSpec, res: dict[str, np.ndarray]) -> str:
         lines.append(f"paper: {pub['source']}; (deviation of balance from the printed value)")
     for d in res["degenerate"]:
         lines.append(f"Re Delta changes sign at {label} = {d * scale:.6g} (degenerate Hopf point)")
+    if "orbits" in res:
+        lines += orbit_table(res["orbits"], xs, label, scale)
     bad = np.nanmax(res["method_difference"]) if np.isfinite(res["method_difference"]).any() \
         else np.nan
     lines.append(f"closed forms vs numerical methods: largest relative difference {bad:.1e} "

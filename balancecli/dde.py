@@ -60,8 +60,12 @@ class Simulation(NamedTuple):
 
 def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometric=True,
              deadzone=None, fall_angle=np.inf, steps_per_delay: int = 50, every: int = 1,
-             method: str = "rk4") -> Simulation:
+             method: str = "rk4", history=None) -> Simulation:
     """Integrate from the history phi(t) = phi0 + dphi0 t on [-tau, 0] to ``t_end``.
+
+    ``history``: optional callable t -> (phi, phi', phi'') at times t < 0 (arrays of the
+    batch shape) replacing that line, while the state at t = 0 stays (phi0, dphi0)
+    (e.g. a push: upright history, dphi0 = v0). It runs the step-by-step loop.
 
     All parameters broadcast to the batch shape; each trajectory has its own step
     h = tau / steps_per_delay. ``deadzone`` = (phi_s, dphi_s, ddphi_s) thresholds
@@ -93,11 +97,13 @@ def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometri
     def gravity(phi):
         return g * (np.sin(phi) if geometric else phi) - k * phi
 
-    def history(t):
+    def line(t):
         """phi, phi', phi'' of the initial function at t <= 0."""
         return phi0 + dphi0 * t, dphi0, np.zeros_like(phi0)
 
-    if method == "rk4" and phi0.size <= INTERVAL_BATCH:
+    given = history
+    history = line if given is None else given
+    if method == "rk4" and phi0.size <= INTERVAL_BATCH and given is None:
         return _simulate_by_interval(g, k, b, P, D, A, tau, t_end, phi0, dphi0, sat, geometric,
                                      deadzone, fall, N, every)
     step = _rk4_step if method.startswith("rk4") else _sd_stepper(g, k, b, h, geometric)

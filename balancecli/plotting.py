@@ -157,6 +157,21 @@ def _sweep_axis(data, attrs):
     return data[name], f"{par.latex} [{unit_label(par.units)}]", name
 
 
+def _draw_orbits(ax, orb) -> None:
+    """The continued branches as circles: stable black, unstable open red; folds as x."""
+    for i in range(orb["n_points"].size):
+        n = orb["n_points"][i]
+        tau, amp, stable = orb["tau"][i, :n], orb["amplitude"][i, :n], orb["stable"][i, :n]
+        ax.plot(tau[stable == 1], amp[stable == 1], "o", color="k", ms=2.8, mew=0.6)
+        ax.plot(tau[stable == 0], amp[stable == 0], "o", mfc="none", mec="crimson", ms=3.2,
+                mew=0.7)
+        ax.plot(orb["fold_tau"][i], orb["fold_amplitude"][i], "x", color="tab:blue", ms=6)
+    ax.plot([], [], "o", color="k", ms=2.8, label="continuation: stable")
+    ax.plot([], [], "o", mfc="none", mec="crimson", ms=3.2, label="continuation: unstable")
+    if np.isfinite(orb["fold_tau"]).any():
+        ax.plot([], [], "x", color="tab:blue", ms=6, label="fold of cycles")
+
+
 def plot_hopf(h5_path, png_path) -> Path:
     """2018 figs 4-6 from a hopf result: amplitude branches, or tau_c and f_c versus A."""
     data, attrs, _ = read(h5_path)
@@ -188,6 +203,8 @@ def plot_hopf(h5_path, png_path) -> Path:
                                 textcoords="offset points", va="center")
         ax.plot([], [], "k-", label="stable orbits (supercritical)")
         ax.plot([], [], color="crimson", ls="--", label="unstable orbits (subcritical)")
+        if "orbits" in attrs["groups"]:
+            _draw_orbits(ax, read(h5_path, "orbits")[0])
         ax.set_xlabel(r"feedback delay $\tau$ [s]")
         ax.set_ylabel(r"amplitude $\max|\varphi|$ [rad]")
         ax.set_xlim(data["tau"][0], data["tau"][-1])

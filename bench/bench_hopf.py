@@ -1,9 +1,12 @@
-"""Benchmark of `balance hopf` (make bench): table 2 and a 1000-point sweep of A.
+"""Benchmark of `balance hopf` (make bench): table 2, a 1000-point sweep of A, and the
+numerical branches of 2018 fig 5.
 
 Targets (issue 3): 2018 table 2 (five Hopf points, both methods: closed forms and
 root tracking + numerical normal form) in under 1 s; a sweep of 1,000 values of A in
 under 5 s on 2 cores (through the CLI, -j 2). The baseline for the ratio is the same
-sweep with the closed forms alone, measured in this run.
+sweep with the closed forms alone, measured in this run. Issue 5: the five numerically
+continued branches of fig 5 (about 50 points each) in under 60 s on 2 cores, through the
+CLI with -j 2; the baseline is the same five branches computed serially in process.
 """
 
 from __future__ import annotations
@@ -45,8 +48,24 @@ def main() -> None:
                         "--set", "hopf.sweep.num=1000", "--no-plot", "-q", "-j", "2"],
                        check=True, cwd=tmp)
         t_sweep = time.perf_counter() - t0
+    _, spec5 = load(ROOT / "configs" / "zhang2018" / "fig5.yaml", [], hopf_spec)
+    t0 = time.perf_counter()
+    branches = [bifurcation.solve(spec5, t) for t in bifurcation.tasks(spec5)
+                if isinstance(t, bifurcation.BranchTask)]
+    t_serial = time.perf_counter() - t0
+    n_points = sum(b["tau"].size for b in branches)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "balancecli.cli", "hopf",
+                        str(ROOT / "configs" / "zhang2018" / "fig5.yaml"), "-o", "f5.h5",
+                        "-q", "-j", "2"], check=True, cwd=tmp)
+        t_fig5 = time.perf_counter() - t0
     lines = [
         "balance hopf benchmark",
+        f"fig 5 with 5 numerical branches ({n_points} orbits with Floquet multipliers), "
+        f"CLI -j 2 incl. PNG: {t_fig5:7.2f} s (target < 60 s)",
+        f"same five branches serially in process: {t_serial:7.2f} s "
+        f"({1e3 * t_serial / n_points:.0f} ms per orbit); speed-up {t_serial / t_fig5:.2f}x",
         f"table 2, five Hopf points, both methods (serial): {t_table:7.3f} s (target < 1 s)",
         f"sweep of 1000 values of A, both methods, CLI -j 2:  {t_sweep:7.3f} s (target < 5 s)",
         f"same sweep, closed forms only (in process):        {t_closed:7.4f} s; "

@@ -186,6 +186,14 @@ hopf:
                                 "is unstable without control; got m g l = 600, k_t = 700)"),
     ({"published.tau_c": "[0.1]"}, "Error: published.tau_c: must be a list of 2 values (one "
                                    "per point)"),
+    ({"hopf.branches": "{tau: [0.1, 0.3], numerical: true}"},
+     "Error: hopf.branches.amplitude_max: missing: the numerical branches are followed up "
+     "to it (rad)"),
+    ({"hopf.branches": "{tau: [0.1, 0.3], amplitude_max: 0.1, numerical: {points: 2}}"},
+     "Error: hopf.branches.numerical.points: must be an integer from 5 to 1000 (got 2)"),
+    ({"hopf.branches": "{tau: [0.1, 0.3], amplitude_max: 0.1, numerical: {pionts: 20}}"},
+     "Error: hopf.branches.numerical.pionts: unknown key (valid: points, samples, "
+     "floquet_degree, floquet_pieces); did you mean 'points'?"),
 ])
 def test_hopf_bad_input(runner, tmp_path, edit, line):
     cfg = write(tmp_path, HOPF)
@@ -215,3 +223,14 @@ def test_tau_crit_bad_input(runner, tmp_path):
     code, out = run(runner, "tau-crit", str(cfg), "-q")
     assert (code, out.strip()) == (2, "Error: switches.tau_max: missing (the largest delay to "
                                       "scan, in s)")
+
+
+def test_hopf_branch_without_a_hopf_point_in_range(runner, tmp_path):
+    """A = 0 has tau_c = 0.140 s: a tau window above it gives an empty branch, named."""
+    cfg = write(tmp_path, HOPF)
+    code, out = run(runner, "hopf", str(cfg), "--no-plot", "-j", "1", "-o",
+                    str(tmp_path / "h.h5"), "--set",
+                    "hopf.branches={tau: [0.2, 0.3], amplitude_max: 0.1, numerical: {points: 8}}",
+                    "--set", "hopf.sweep.values=[0.0]")
+    assert code == 0, out
+    assert "no Hopf point in range" in out

@@ -24,6 +24,8 @@ def command_for(config) -> tuple[str, list[str]]:
         return "simulate", ["--set", "simulate.t_end=2.0"]
     if "hopf" in doc:
         small = ["--set", "hopf.branches.num=21"] if "branches" in doc["hopf"] else []
+        if "numerical" in doc["hopf"].get("branches", {}):
+            small += ["--set", "hopf.branches.numerical.points=10"]
         return "hopf", small
     extra = ["--set", "stabilisability.numeric=false"] if "stabilisability" in doc else []
     return "tau-crit", extra
@@ -51,7 +53,7 @@ def test_config_smoke(config, tmp_path):
     assert out.with_suffix(".png").stat().st_size > 5000
     with h5py.File(out) as fh:
         groups = [g for g in fh if isinstance(fh[g], h5py.Group)] or ["/"]
-    for g in groups if command == "tau-crit" else ["/"]:
+    for g in groups if command in ("tau-crit", "hopf") else ["/"]:
         with xr.open_dataset(out, engine="h5netcdf", group=g) as ds:
             for name in ds.data_vars:
                 assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name

@@ -1,0 +1,573 @@
+"""Periodic orbits of the saturated PDA model: Fourier collocation, pseudo-arclength
+continuation from the Hopf point, and Floquet multipliers.
+
+The full nonlinear neutral equation, no Taylor truncation (Zhang, Stepan & Insperger
+2018, eqs. 2.4 and 2.6, divided by J):
+
+    R[phi](t) = phi'' + b phi' + k phi - g sin(phi) + u(c(t - tau)) = 0,
+    c = P phi + D phi' + A phi'',    u(c) = tanh(s c) / s,    s = J / alpha,
+
+with g = m g l / J, k = k_t / J, b = b_t / J, P, D, A = Kp, Kd, Ka over J.
+
+**Orbits.** A T-periodic solution, omega = 2 pi / T, is sampled at N (odd) equispaced
+phases theta_j = 2 pi j / N; derivatives and the delay act on its trigonometric
+interpolant exactly (multipliers i k omega and exp(-i k omega tau) on harmonic k), so
+for these analytic orbits the error falls exponentially with N. Unknowns: the samples,
+omega and the continuation parameter; equations: R = 0 at the N phases, the phase
+condition Im(phi_1) = 0 (phi ~ r cos(omega t) to first order), and the
+pseudo-arclength condition (or, at the first point, a fixed first-harmonic amplitude).
+Newton with the exact Jacobian in the samples. The discretisation error is estimated by
+the size of the top third of the harmonics and N doubled while it exceeds
+``DISCRETISATION_TOL``.
+
+**Floquet multipliers.** The variational equation about the orbit,
+
+    y'' + b y' + q(t) y + w(t) [P y + D y' + A y''](t - tau) = 0,
+    q = k - g cos(phi(t)),    w = u'(c(t - tau)) = sech^2(s c(t - tau)),
+
+is discretised by piecewise Chebyshev collocation on a mesh of ``pieces`` intervals per
+delay (so the delayed argument of one interval is exactly an earlier interval: the
+breakpoints t = k tau, where y'' jumps, are mesh points), y and y' continuous, the
+equation collocated at Gauss-Legendre points. The monodromy matrix maps the history
+segment on [-tau, 0] to the segment on [T - tau, T]; its eigenvalues approximate the
+multipliers (Breda, Maset & Vermiglio 2012 describe this kind of approximation for
+retarded equations). One multiplier is 1 (the orbit's own phase shift): it is found, its
+distance from 1 reported, and it is left out of the count. The neutral term gives an
+essential spectrum of radius about exp((1/tau) int_0^T ln|A w(t)| dt) (|A|^(T/tau) in
+the linear limit) < 1; the discretised essential spectrum clusters inside it and is
+never counted as unstable.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.polynomial import chebyshev as C
+from numpy.polynomial import legendre
+from scipy import linalg
+
+NEWTON_TOL = 1e-11
+"""Newton stops when the scaled update is below this."""
+RESIDUAL_TOL = 1e-9
+"""A point is accepted when max|R| [1/s^2] is below this (the terms are of order 1-10)."""
+DISCRETISATION_TOL = 1e-9
+"""Largest accepted size of the top third of the harmonics, relative to max|phi|."""
+MAX_SAMPLES = 1023
+STABILITY_TOL = 1e-6
+"""|mu| above 1 + this counts as unstable (the trivial multiplier is excluded)."""
+N_LEADING = 6
+"""Leading multipliers kept per point."""
+
+# Branch status
+COMPLETE = 0  # left the box (parameter range or amplitude limit) or reached max points
+NOT_CONVERGED = 1  # Newton failed at the smallest step
+RETURNED = 2  # came back to zero amplitude (another Hopf point)
+NO_HOPF = 3  # no Hopf point in the parameter range: nothing to continue
+LONG_PERIOD = 4  # the period passed PERIOD_LIMIT times its Hopf value (homoclinic approach)
+FLAG_MEANINGS = "complete not_converged returned_to_zero no_hopf_point period_unbounded"
+STATUS_TEXT = ("complete", "did not converge", "returned to zero amplitude",
+               "no Hopf point in range", "period growing without bound (a homoclinic orbit)")
+PERIOD_LIMIT = 6.0
+"""A branch stops when its period exceeds this many times the Hopf period 2 pi/omega_c:
+it is approaching an orbit homoclinic to the saddle equilibria where the saturated torque
+can no longer hold gravity (docs/method.md)."""
+
+
+class Model(NamedTuple):
+    """Parameters of R[phi] (per J): g, k, b [1/s^2, 1/s^2, 1/s], P, D, A, tau [s],
+    s = J/alpha [rad s^2]^-1 (0: linear actuator)."""
+
+    g: float
+    k: float
+    b: float
+    P: float
+    D: float
+    A: float
+    tau: float
+    s: float
+
+
+def model(v: dict, **override) -> Model:
+    """Model from physical values (J, mgl, k_t, b_t, Kp, Kd, Ka, alpha, tau)."""
+    v = {**v, **override}
+    J = v["J"]
+    return Model(v["mgl"] / J, v["k_t"] / J, v.get("b_t", 0.0) / J, v["Kp"] / J, v["Kd"] / J,
+                 v["Ka"] / J, v["tau"], J / v["alpha"] if np.isfinite(v["alpha"]) else 0.0)
+
+
+def _harmonics(n: int) -> np.ndarray:
+    return np.fft.fftfreq(n, 1.0 / n)
+
+
+def _u(c, s):
+    return np.tanh(s * c) / s if s else c
+
+
+def _du(c, s):
+    return 1.0 / np.cosh(s * c) ** 2 if s else np.ones_like(c)
+
+
+def control_argument(phi: np.ndarray, omega: float, m: Model) -> np.ndarray:
+    """c(t - tau) = (P phi + D phi' + A phi'')(t - tau) at the sample phases."""
+    kw = _harmonics(phi.size) * omega
+    mult = np.exp(-1j * kw * m.tau) * (m.P + 1j * m.D * kw - m.A * kw**2)
+    return np.fft.ifft(mult * np.fft.fft(phi)).real
+
+
+def residual(phi: np.ndarray, omega: float, m: Model) -> np.ndarray:
+    """R[phi] at the sample phases [1/s^2]."""
+    kw = _harmonics(phi.size) * omega
+    ph = np.fft.fft(phi)
+    d1 = np.fft.ifft(1j * kw * ph).real
+    d2 = np.fft.ifft(-kw**2 * ph).real
+    return d2 + m.b * d1 + m.k * phi - m.g * np.sin(phi) + _u(control_argument(phi, omega, m),
+                                                               m.s)
+
+
+def _circulant(mult: np.ndarray) -> np.ndarray:
+    """The real matrix acting as multiplier ``mult`` on each harmonic."""
+    return linalg.circulant(np.fft.ifft(mult).real)
+
+
+def jacobian(phi: np.ndarray, omega: float, m: Model) -> np.ndarray:
+    """dR/dphi (N x N), exact."""
+    kw = _harmonics(phi.size) * omega
+    lin = _circulant(-kw**2 + 1j * m.b * kw)
+    delayed = _circulant(np.exp(-1j * kw * m.tau) * (m.P + 1j * m.D * kw - m.A * kw**2))
+    c = control_argument(phi, omega, m)
+    return lin + np.diag(m.k - m.g * np.cos(phi)) + _du(c, m.s)[:, None] * delayed
+
+
+def resample(phi: np.ndarray, n: int) -> np.ndarray:
+    """The trigonometric interpolant of ``phi`` sampled at n phases (n odd)."""
+    ph = np.fft.fft(phi) / phi.size
+    M = (min(n, phi.size) - 1) // 2
+    out = np.zeros(n, dtype=complex)
+    out[:M + 1] = ph[:M + 1]
+    out[n - M:] = ph[phi.size - M:]
+    return np.fft.ifft(out * n).real
+
+
+def evaluate(phi: np.ndarray, theta: np.ndarray, derivative: int = 0) -> np.ndarray:
+    """The interpolant (or its derivative in theta) at arbitrary phases."""
+    k = _harmonics(phi.size)
+    ph = np.fft.fft(phi) / phi.size
+    return (np.exp(1j * np.outer(theta, k)) @ (ph * (1j * k) ** derivative)).real
+
+
+def first_harmonic(phi: np.ndarray) -> float:
+    """Amplitude of the first harmonic, 2 |phi_1| [rad]."""
+    return 2 * abs(np.fft.fft(phi)[1]) / phi.size
+
+
+def max_amplitude(phi: np.ndarray) -> float:
+    """max |phi| of the interpolant, refined by Newton on phi' = 0 [rad]."""
+    fine = resample(phi, 8 * phi.size + 1)
+    th = 2 * np.pi * np.array([np.argmax(fine), np.argmin(fine)]) / fine.size
+    for _ in range(6):
+        th = th - evaluate(phi, th, 1) / evaluate(phi, th, 2)
+    return float(np.max(np.abs(evaluate(phi, th))))
+
+
+def discretisation_error(phi: np.ndarray) -> float:
+    """Size of the top third of the harmonics relative to max|phi| (error estimate)."""
+    ph = np.abs(np.fft.fft(phi)[: (phi.size + 1) // 2]) * 2 / phi.size
+    top = ph[-max(1, len(ph) // 3):]
+    return float(top.sum() / max(np.max(np.abs(phi)), 1e-300))
+
+
+# --- Floquet multipliers --------------------------------------------------------------
+
+class Floquet(NamedTuple):
+    """Multipliers sorted by modulus (the trivial one removed), the trivial one's
+    distance from 1, the essential spectral radius and the unstable count."""
+
+    multipliers: np.ndarray
+    trivial_error: float
+    essential_radius: float
+    n_unstable: int
+
+
+def monodromy(q, w, *, b, P, D, A, tau, period, degree: int = 16, pieces: int = 4):
+    """Monodromy matrix of y'' + b y' + q(t) y + w(t)[P y + D y' + A y''](t - tau) = 0.
+
+    ``q``, ``w``: callables of t (arrays), ``period``-periodic. Piecewise Chebyshev
+    collocation of ``degree`` on ``pieces`` intervals per delay (see the module doc);
+    the state is the Chebyshev coefficients of y on each interval of [-tau, 0].
+    Returns the square matrix (pieces (degree + 1)).
+    """
+    n, m = degree, pieces
+    h = tau / m
+    dc = C.chebder(np.eye(n + 1), axis=0)
+    d1 = np.vstack([dc, np.zeros((1, n + 1))]) * (2 / h)
+    d2 = np.vstack([C.chebder(np.eye(n + 1), 2, axis=0), np.zeros((2, n + 1))]) * (2 / h) ** 2
+    xg, _ = legendre.leggauss(n - 1)
+    V, V1, V2 = (C.chebvander(xg, n) @ d for d in (np.eye(n + 1), d1, d2))
+    ends = C.chebvander(np.array([-1.0, 1.0]), n)
+    E0, E1 = ends @ np.eye(n + 1), ends @ d1
+    cont_new = np.vstack([E0[0], E1[0]])  # value and slope at the left end
+    cont_old = np.vstack([E0[1], E1[1]])  # ... equal those of the previous interval's right end
+    n_pieces = int(np.ceil(period / h - 1e-9))
+    dim = m * (n + 1)
+    coef = [np.eye(dim)[j * (n + 1):(j + 1) * (n + 1)] for j in range(m)]  # history pieces
+    times = (np.arange(n_pieces)[:, None] + (xg[None, :] + 1) / 2) * h
+    qs, ws = q(times.ravel()).reshape(times.shape), w(times.ravel()).reshape(times.shape)
+    for i in range(n_pieces):
+        L = np.vstack([cont_new, V2 + b * V1 + qs[i][:, None] * V])
+        rhs_delay = -ws[i][:, None] * (P * V + D * V1 + A * V2)
+        R = np.vstack([cont_old @ coef[-1], rhs_delay @ coef[-m]])
+        coef.append(np.linalg.solve(L, R))
+    # The segment [T - tau, T], re-expanded on each interval from Chebyshev-Lobatto values.
+    xl = np.cos(np.pi * np.arange(n, -1, -1) / n)
+    Vl_inv = np.linalg.inv(C.chebvander(xl, n))
+    rows = []
+    for j in range(m):
+        t = period - tau + j * h + h * (xl + 1) / 2
+        i = np.clip(np.floor(t / h + 1e-12).astype(int), -m, n_pieces - 1)
+        x = 2 * (t - i * h) / h - 1
+        vals = np.stack([C.chebvander(x[r], n)[0] @ coef[i[r] + m] for r in range(n + 1)])
+        rows.append(Vl_inv @ vals)
+    return np.vstack(rows)
+
+
+def floquet(phi: np.ndarray, omega: float, mdl: Model, *, degree: int = 16,
+            pieces: int = 4) -> Floquet:
+    """Floquet multipliers of the orbit (samples ``phi``, frequency ``omega``)."""
+    kw = _harmonics(phi.size) * omega
+    cmult = np.exp(-1j * kw * mdl.tau) * (mdl.P + 1j * mdl.D * kw - mdl.A * kw**2)
+    ph = np.fft.fft(phi) / phi.size
+
+    def series(mult, t):
+        return (np.exp(1j * omega * np.outer(t, _harmonics(phi.size))) @ (mult * ph)).real
+
+    def q(t):
+        return mdl.k - mdl.g * np.cos(series(1.0, t))
+
+    def w(t):
+        return _du(series(cmult, t), mdl.s)
+
+    T = 2 * np.pi / omega
+    mu = np.linalg.eigvals(monodromy(q, w, b=mdl.b, P=mdl.P, D=mdl.D, A=mdl.A, tau=mdl.tau,
+                                     period=T, degree=degree, pieces=pieces))
+    trivial = int(np.argmin(np.abs(mu - 1)))
+    err = float(abs(mu[trivial] - 1))
+    rest = np.delete(mu, trivial)
+    rest = rest[np.argsort(-np.abs(rest))]
+    grid = np.linspace(0, T, 512, endpoint=False)
+    with np.errstate(divide="ignore"):
+        r_ess = float(np.exp(T / mdl.tau * np.mean(np.log(np.abs(mdl.A) * w(grid)))))
+    n_unstable = int(np.sum(np.abs(rest) > 1 + STABILITY_TOL))
+    return Floquet(rest, err, r_ess, n_unstable)
+
+
+# --- continuation ---------------------------------------------------------------------
+
+class Point(NamedTuple):
+    """One converged orbit: samples, omega [rad/s], parameter value."""
+
+    phi: np.ndarray
+    omega: float
+    p: float
+
+
+class Branch(NamedTuple):
+    """A branch of periodic orbits; arrays over its points (see :func:`continue_orbits`)."""
+
+    parameter: str
+    p: np.ndarray  # continuation parameter (tau [s], Ka [N m s^2/rad] or alpha [N m])
+    period: np.ndarray  # [s]
+    amplitude: np.ndarray  # max |phi| [rad]
+    amplitude_h1: np.ndarray  # first-harmonic amplitude [rad]
+    multipliers: np.ndarray  # (points, N_LEADING) complex, the trivial one removed
+    n_unstable: np.ndarray
+    stable: np.ndarray
+    trivial_error: np.ndarray  # |mu_trivial - 1|
+    essential_radius: np.ndarray
+    residual: np.ndarray  # max |R| [1/s^2]
+    discretisation_error: np.ndarray
+    samples: np.ndarray  # N used per point
+    folds: np.ndarray  # (n_folds, 2): parameter and amplitude at each fold of cycles
+    status: int
+    points: list
+
+    @property
+    def tau(self) -> np.ndarray:
+        return self.p
+
+
+class _Scale(NamedTuple):
+    phi: float
+    omega: float
+    p: float
+
+
+def _pack(pt: Point, sc: _Scale) -> np.ndarray:
+    return np.concatenate([pt.phi / (sc.phi * np.sqrt(pt.phi.size)),
+                           [pt.omega / sc.omega, pt.p / sc.p]])
+
+
+def _system(pt: Point, build, sc: _Scale):
+    """Residual (N) + phase (1) and their Jacobian (N + 1, N + 2) in scaled unknowns."""
+    n = pt.phi.size
+    m = build(pt.p)
+    R = residual(pt.phi, pt.omega, m)
+    Jp = jacobian(pt.phi, pt.omega, m)
+    dw = 1e-6 * pt.omega
+    Jw = (residual(pt.phi, pt.omega + dw, m) - residual(pt.phi, pt.omega - dw, m)) / (2 * dw)
+    dp = 1e-6 * max(abs(pt.p), 1e-3)
+    Jq = (residual(pt.phi, pt.omega, build(pt.p + dp))
+          - residual(pt.phi, pt.omega, build(pt.p - dp))) / (2 * dp)
+    sin = np.sin(2 * np.pi * np.arange(n) / n)
+    F = np.append(R, pt.phi @ sin)
+    J = np.zeros((n + 1, n + 2))
+    J[:n, :n], J[:n, n], J[:n, n + 1] = Jp, Jw, Jq
+    J[n, :n] = sin
+    J = J * np.concatenate([np.full(n, sc.phi * np.sqrt(n)), [sc.omega, sc.p]])[None, :]
+    return F, J
+
+
+def _unpack(z: np.ndarray, n: int, sc: _Scale) -> Point:
+    return Point(z[:n] * sc.phi * np.sqrt(n), float(z[n] * sc.omega), float(z[n + 1] * sc.p))
+
+
+def _newton(pt: Point, build, sc: _Scale, extra, max_iter: int = 10):
+    """Solve R = 0, phase = 0 and extra(z) = (value, gradient) = 0 from ``pt``.
+
+    Returns (point, iterations) or (None, max_iter) on failure."""
+    n = pt.phi.size
+    z = _pack(pt, sc)
+    for it in range(1, max_iter + 1):
+        F, J = _system(_unpack(z, n, sc), build, sc)
+        e, grad = extra(z)
+        dz = np.linalg.solve(np.vstack([J, grad]), -np.append(F, e))
+        z = z + dz
+        if not np.all(np.isfinite(z)):
+            return None, it
+        if np.max(np.abs(dz)) < NEWTON_TOL:
+            new = _unpack(z, n, sc)
+            if np.max(np.abs(residual(new.phi, new.omega, build(new.p)))) < RESIDUAL_TOL:
+                return new, it
+            return None, it
+    return None, max_iter
+
+
+def correct(point: Point, build, samples: int | None = None) -> Point | None:
+    """The orbit at the fixed parameter value ``point.p`` by Newton from ``point``,
+    resampled to ``samples`` phases first (None if Newton fails)."""
+    n = (samples or point.phi.size) | 1
+    guess = Point(resample(point.phi, n), point.omega, point.p)
+    sc = _Scale(float(np.max(np.abs(guess.phi))), point.omega, abs(point.p))
+    fixed = np.eye(n + 2)[-1]
+    return _newton(guess, build, sc, lambda z: (z[-1] - point.p / sc.p, fixed))[0]
+
+
+def history(point: Point, scale: float = 1.0):
+    """t -> (phi, phi', phi'')(t) of the orbit times ``scale``: a start on (or beside) it
+    for :func:`balancecli.dde.simulate`."""
+    def f(t):
+        th = point.omega * np.asarray(t, dtype=float)
+        return tuple(scale * point.omega**d * evaluate(point.phi, np.atleast_1d(th), d)
+                     .reshape(np.shape(th)) for d in range(3))
+    return f
+
+
+def _tangent(pt: Point, build, sc: _Scale, previous: np.ndarray | None = None) -> np.ndarray:
+    """Unit null vector of the (N + 1) x (N + 2) Jacobian, oriented along ``previous``."""
+    _, J = _system(pt, build, sc)
+    if previous is None:
+        t = linalg.svd(J)[2][-1]
+    else:  # [J; previous] t = (0, 1): the null direction with a positive component along it
+        t = np.linalg.solve(np.vstack([J, previous]), np.eye(J.shape[1])[-1])
+        t /= np.linalg.norm(t)
+    return -t if previous is not None and t @ previous < 0 else t
+
+
+def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, amplitude_max,
+                    parameter: str = "tau", points: int = 50, samples: int = 33,
+                    floquet_degree: int = 16, floquet_pieces: int = 4,
+                    max_points: int | None = None) -> Branch:
+    """The branch of periodic orbits born at a Hopf point, by pseudo-arclength continuation.
+
+    ``build(p)`` -> :class:`Model` at parameter value p; the Hopf point is at p0 with
+    frequency omega0 and normal-form coefficient kappa (max|phi|^2 ~ kappa (p - p0)),
+    which gives the first guess only. The branch is followed while p stays in
+    ``p_range`` and max|phi| below ``amplitude_max``; the step is chosen so that about
+    ``points`` points cover that box, halved on Newton failure and grown after easy
+    steps. Folds of cycles (the parameter turning back, where a multiplier passes +1)
+    are located where dp/ds changes sign.
+    """
+    lo, hi = p_range
+    sc = _Scale(amplitude_max, omega0, hi - lo)
+    n = samples | 1
+    ds_max = 1.5 / points
+    ds_min = ds_max / 256
+    max_points = max_points or 4 * points
+
+    # First point: first-harmonic amplitude fixed at r0 (the normal form guesses p).
+    r0 = 0.25 * ds_max * amplitude_max
+    cos = np.cos(2 * np.pi * np.arange(n) / n)
+    grad = np.zeros(n + 2)
+    grad[:n] = 2 * cos / n * sc.phi * np.sqrt(n)
+    pt, _ = _newton(Point(r0 * cos, omega0, p0 + r0**2 / kappa), build, sc,
+                    lambda z: (grad @ z - r0, grad))
+    if pt is None:
+        return _assemble(parameter, [], [], NOT_CONVERGED, floquet_degree, floquet_pieces,
+                         build)
+    tan = _tangent(pt, build, sc)
+    if tan[:n] @ cos < 0:  # away from zero amplitude: the cosine component grows
+        tan = -tan
+    accepted, slopes = [pt], [tan[-1]]
+    ds, status = ds_max / 4, COMPLETE
+    while len(accepted) < max_points:
+        z1 = _pack(accepted[-1], sc)
+        new, iters = _newton(_unpack(z1 + ds * tan, n, sc), build, sc,
+                             lambda z, z1=z1, t1=tan, ds=ds: (t1 @ (z - z1) - ds, t1))
+        if new is None:
+            ds /= 2
+            if ds < ds_min:
+                status = NOT_CONVERGED
+                break
+            continue
+        if discretisation_error(new.phi) > DISCRETISATION_TOL and n < MAX_SAMPLES:
+            # Refine: resample the last point and its tangent and redo the step.
+            n = 2 * n + 1
+            old = correct(accepted[-1], build, n)
+            if old is None:
+                status = NOT_CONVERGED
+                break
+            accepted[-1] = old
+            tan = _tangent(old, build, sc, _resample_packed(tan, n))
+            continue
+        accepted.append(new)
+        tan = _tangent(new, build, sc, tan)
+        slopes.append(tan[-1])
+        if iters <= 3:
+            ds = min(1.5 * ds, ds_max)
+        elif iters >= 6:
+            ds = max(ds / 1.5, ds_min)
+        amp = max_amplitude(new.phi)
+        if not lo <= new.p <= hi or amp > amplitude_max:
+            break
+        if amp < 0.5 * r0:
+            status = RETURNED
+            break
+        if new.omega * PERIOD_LIMIT < omega0:
+            status = LONG_PERIOD
+            break
+    return _assemble(parameter, accepted, slopes, status, floquet_degree, floquet_pieces,
+                     build)
+
+
+def _resample_packed(z: np.ndarray, n: int) -> np.ndarray:
+    """A packed vector (samples scaled by 1/sqrt(N), omega, p) carried to n samples."""
+    m = z.size - 2
+    return np.concatenate([resample(z[:m], n) * np.sqrt(m / n), z[m:]])
+
+
+def _assemble(parameter, accepted, slopes, status, degree, pieces, build) -> Branch:
+    k = len(accepted)
+    mult = np.full((k, N_LEADING), np.nan + 0j)
+    n_unst = np.zeros(k, dtype=np.int32)
+    triv = np.full(k, np.nan)
+    ress = np.full(k, np.nan)
+    for i, pt in enumerate(accepted):
+        fl = floquet(pt.phi, pt.omega, build(pt.p), degree=degree, pieces=pieces)
+        j = min(N_LEADING, fl.multipliers.size)
+        mult[i, :j] = fl.multipliers[:j]
+        n_unst[i], triv[i], ress[i] = fl.n_unstable, fl.trivial_error, fl.essential_radius
+    p = np.array([pt.p for pt in accepted])
+    amp = np.array([max_amplitude(pt.phi) for pt in accepted])
+    s = np.sign(slopes)
+    folds = [_fold(p, amp, i) for i in np.nonzero(s[:-1] * s[1:] < 0)[0]]
+    return Branch(
+        parameter=parameter, p=p,
+        period=np.array([2 * np.pi / pt.omega for pt in accepted]),
+        amplitude=amp,
+        amplitude_h1=np.array([first_harmonic(pt.phi) for pt in accepted]),
+        multipliers=mult, n_unstable=n_unst, stable=n_unst == 0, trivial_error=triv,
+        essential_radius=ress,
+        residual=np.array([np.max(np.abs(residual(pt.phi, pt.omega, build(pt.p))))
+                           for pt in accepted]),
+        discretisation_error=np.array([discretisation_error(pt.phi) for pt in accepted]),
+        samples=np.array([pt.phi.size for pt in accepted]),
+        folds=np.array(folds).reshape(-1, 2), status=status, points=accepted)
+
+
+def _fold(p, amp, i):
+    """(p, amplitude) at the fold between points i and i + 1: the vertex of the parabola
+    p(amplitude) through the three points around it (amplitude is monotone there)."""
+    j = min(max(i, 1), len(p) - 2)
+    if len(p) < 3:
+        return float(p[i]), float(amp[i])
+    c = np.polyfit(amp[j - 1:j + 2], p[j - 1:j + 2], 2)
+    a_v = -c[1] / (2 * c[0])
+    return float(np.polyval(c, a_v)), float(a_v)
+
+
+PARAMETERS = ("tau", "Ka")
+"""Continuation parameters from a Hopf point (alpha has none: it leaves the
+linearisation, and so the Hopf point, unchanged)."""
+
+
+def hopf_branch(values: dict, *, parameter: str = "tau", p_range, amplitude_max: float,
+                tau: float | None = None, **options) -> Branch:
+    """The orbits born at the first Hopf point of the physical parameter set ``values``
+    (J, mgl, k_t, b_t, Kp, Kd, Ka, alpha), continued in ``parameter``.
+
+    In tau the Hopf point is the closed-form tau_c; in Ka at the fixed delay ``tau`` it
+    is the Ka with tau_c(Ka) = tau (Brent's method on the closed form) and the
+    normal-form coefficient becomes -kappa dtau_c/dKa. Returns a branch with status
+    NO_HOPF if there is no Hopf point inside ``p_range``.
+    """
+    from scipy import optimize
+
+    from . import normal_form
+
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {', '.join(PARAMETERS)} (got {parameter!r})")
+    lo, hi = p_range
+    if not lo < hi:
+        raise ValueError(f"empty parameter range [{lo:g}, {hi:g}]")
+    phys = {k: values[k] for k in ("J", "mgl", "k_t", "b_t", "Kp", "Kd", "Ka", "alpha")}
+
+    def point(**kw):
+        hp = normal_form.hopf_point(**{**phys, **kw})
+        ok = int(hp.status) == normal_form.OK
+        return (float(hp.tau_c), float(hp.omega_c), float(hp.amplitude_coefficient)) \
+            if ok else None
+
+    empty = _assemble(parameter, [], [], NO_HOPF, 0, 0, None)
+    if parameter == "tau":
+        hp = point()
+        if hp is None or not lo <= hp[0] <= hi:
+            return empty
+        p0, omega0, kappa = hp
+
+        def build(p):
+            return model(values, tau=p)
+    else:
+        if tau is None:
+            raise ValueError("continuation in Ka needs the fixed delay tau")
+        J = phys["J"]
+
+        def gap(ka):
+            hp = point(Ka=ka)
+            return np.nan if hp is None else hp[0] - tau
+
+        a, b = max(lo, -0.999 * J), min(hi, 0.999 * J)
+        grid = np.linspace(a, b, 41)
+        g = np.array([gap(x) for x in grid])
+        idx = np.nonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] <= 0))[0]
+        if not idx.size:
+            return empty
+        p0 = optimize.brentq(gap, grid[idx[0]], grid[idx[0] + 1], xtol=1e-13, rtol=1e-14)
+        tc, omega0, kappa_tau = point(Ka=p0)
+        d = 1e-4 * J
+        slope = (point(Ka=p0 + d)[0] - point(Ka=p0 - d)[0]) / (2 * d)
+        kappa = -kappa_tau * slope
+
+        def build(p):
+            return model(values, tau=tau, Ka=p)
+    return continue_orbits(build, p0=p0, omega0=omega0, kappa=kappa, p_range=p_range,
+                           amplitude_max=amplitude_max, parameter=parameter, **options)
