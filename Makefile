@@ -11,8 +11,9 @@ CHARTS := zhang2018-fig3 insperger2013-fig3 insperger2013-fig4 insperger2013-fig
 HOPF   := zhang2018-table2 zhang2018-fig4 zhang2018-fig5 zhang2018-fig6
 TAUCRIT := insperger2013-critical zhang2018-switches
 SIMS   := zhang2018-fig7 insperger2013-fig6
+BASINS := zhang2018-basin-tau-A zhang2018-basin-tau-alpha
 
-.PHONY: demo test test-slow lint figures bench clean $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS)
+.PHONY: demo test test-slow lint figures bench clean $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS) $(BASINS)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -41,7 +42,7 @@ lint: $(STAMP)
 	$(BIN)/mypy balancecli
 
 ## figures: every figure and table, one target each
-figures: $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS)
+figures: $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS) $(BASINS)
 
 $(CHARTS): $(STAMP)
 	$(BALANCE) chart configs/$(subst -,/,$@).yaml -j $(JOBS)
@@ -55,12 +56,17 @@ $(TAUCRIT): $(STAMP)
 $(SIMS): $(STAMP)
 	$(BALANCE) simulate configs/$(subst -,/,$@).yaml -j $(JOBS)
 
+# zhang2018-basin-tau-A -> configs/zhang2018/basin-tau-A.yaml (only the first - is a /)
+$(BASINS): $(STAMP)
+	$(BALANCE) basin configs/$(firstword $(subst -, ,$@))/$(patsubst $(firstword $(subst -, ,$@))-%,%,$@).yaml -j $(JOBS)
+
 ## bench: speed and memory figures -> bench/results.txt
 bench: $(CROSS)
 	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BIN)/python bench/bench_chart.py --out bench/results.txt
 	$(BIN)/python bench/bench_hopf.py --out bench/results-hopf.txt
 	$(BIN)/python bench/bench_simulate.py --out bench/results-simulate.txt
 	$(BIN)/python bench/bench_dask.py --out bench/results-dask.txt
+	$(BIN)/python bench/bench_basin.py --out bench/results-basin.txt
 
 clean:
 	rm -rf outputs/*/ outputs/*.h5 outputs/*.png .pytest_cache

@@ -449,3 +449,159 @@ def simulate_spec(raw: Any) -> SimulateSpec:
     title = raw.get("title", "")
     return SimulateSpec(str(title), system, t_end, int(steps), dt, tuple(phi0), dphi0,
                         geometric, deadzone, fall, str(method), int(every), vary)
+
+
+BASIN_AXES = SWEEPABLE + ("tau", "A")
+"""Parameters a basin map can span (A = Ka/J for convenience)."""
+PERTURBATIONS = {"lean": "rad", "push": "rad s-1", "pulse": "N m"}
+"""Shapes: a constant lean phi0 on [-tau, 0] (2018 fig 7); a push (upright history,
+initial angular velocity v0); an external torque pulse during quiet standing."""
+MIN_HORIZON_DELAYS = 10
+"""The horizon must span at least this many delays: a fall after one sway (fig 7) takes
+several, and the lingering near the unstable orbit many more."""
+DEFAULT_HORIZON = 60.0
+"""s. Near the basin boundary trajectories linger by the unstable orbit, escaping at its
+Floquet rate (about 0.09 1/s at 2018 fig 7's point): a horizon H misses falls slower
+than H, overestimating the critical size by about amplitude x exp(-rate H) (docs/method.md)."""
+
+
+@dataclass(frozen=True)
+class BasinSpec:
+    """Critical perturbation over a grid of two parameters (``balance basin``)."""
+
+    title: str
+    system: System
+    x: Any  # config.Axis
+    y: Any
+    shape: str
+    size_range: tuple[float, float]
+    tol: float
+    duration: float  # pulse length [s] (pulse only)
+    horizon: float
+    fall_angle: float
+    steps_per_delay: int
+    ladder: int
+    marker: tuple[float, float, str] | None
+    orbit_row: float | None  # y value of the row compared with the unstable orbit
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["system"]["values"] = dict(self.system.values)
+        return d
+
+    def points(self) -> dict[str, np.ndarray]:
+        """Physical parameters at every grid point, flattened with the delay axis (if
+        any) slowest, so that a task's trajectories share similar steps; plus the grid
+        indices ``iy``, ``ix``."""
+        ny, nx = self.y.num, self.x.num
+        gy, gx = np.meshgrid(np.arange(ny), np.arange(nx), indexing="ij")
+        if self.x.name == "tau":  # Fortran order: x (the delay) slowest
+            iy, ix = gy.ravel(order="F"), gx.ravel(order="F")
+        else:
+            iy, ix = gy.ravel(), gx.ravel()
+        out = {k: np.full(iy.size, v) for k, v in self.system.values.items()}
+        for axis, idx in ((self.x, ix), (self.y, iy)):
+            vals = axis.values()[idx]
+            if axis.name == "A":
+                out["Ka"] = vals * out["J"]
+            else:
+                out[axis.name] = vals
+        out["iy"], out["ix"] = iy, ix
+        return out
+
+
+def basin_spec(raw: Any) -> BasinSpec:
+    from .config import _axis
+
+    raw = _mapping(raw if raw is not None else {}, "config")
+    _check_keys(raw, ("title", "preset", "parameters", "basin", "runner"), "")
+    bas = _mapping(raw.get("basin", {}) or {}, "basin")
+    keys = ("x", "y", "perturbation", "horizon", "fall_angle", "steps_per_delay", "ladder",
+            "marker", "compare_orbits")
+    _check_keys(bas, keys, "basin")
+    for key in ("x", "y", "perturbation"):
+        if key not in bas:
+            raise ConfigError(f"basin.{key}", "missing (a basin map needs x, y and perturbation)")
+    x, y = _axis(bas["x"], "basin.x", BASIN_AXES), _axis(bas["y"], "basin.y", BASIN_AXES)
+    if x.name == y.name or {x.name, y.name} == {"A", "Ka"}:
+        raise ConfigError("basin.y.name", f"must differ from basin.x.name ({x.name})")
+    swept = tuple({x.name, y.name} | ({"Ka"} if "A" in (x.name, y.name) else set()))
+    system = _system(raw, "", need=("J", "k_t", "Kp", "Kd", "Ka", "alpha", "tau"),
+                     allow_missing=swept)
+    for axis, key in ((x, "basin.x"), (y, "basin.y")):
+        ka = axis.values() * (system.values["J"] if axis.name == "A" else 1.0)
+        if axis.name in ("A", "Ka") and np.max(np.abs(ka / system.values["J"])) >= 1:
+            raise ConfigError(f"{key}.stop", "needs |Ka/J| < 1 on the whole axis: |A| >= 1 "
+                                             "never has a stable upright position")
+        if axis.name == "alpha" and axis.start <= 0:
+            raise ConfigError(f"{key}.start", "alpha (the saturation torque) must be positive")
+    per = _mapping(bas["perturbation"], "basin.perturbation")
+    _check_keys(per, ("shape", "range", "tol", "duration"), "basin.perturbation")
+    shape = per.get("shape", "lean")
+    if shape not in PERTURBATIONS:
+        raise ConfigError("basin.perturbation.shape", _choice_message(shape, PERTURBATIONS))
+    units = PERTURBATIONS[shape]
+    rng = per.get("range")
+    if not isinstance(rng, list) or len(rng) != 2:
+        raise ConfigError("basin.perturbation.range", f"must be [smallest, largest] size to "
+                                                      f"try, in {units}")
+    lo, hi = (_number(v, "basin.perturbation.range") for v in rng)
+    if lo < 0 or hi <= lo:
+        raise ConfigError("basin.perturbation.range", f"needs 0 <= smallest < largest (got "
+                                                      f"[{lo:g}, {hi:g}] {units})")
+    tol = _number(per.get("tol", 1e-4 * (hi - lo) / 0.2), "basin.perturbation.tol")
+    if not 0 < tol < hi - lo:
+        raise ConfigError("basin.perturbation.tol", f"must be positive and below the range "
+                                                    f"width {hi - lo:g} (got {tol:g})")
+    duration = 0.0
+    if shape == "pulse":
+        if "duration" not in per:
+            raise ConfigError("basin.perturbation.duration", "missing: the pulse length in s")
+        duration = _number(per["duration"], "basin.perturbation.duration")
+        if duration <= 0:
+            raise ConfigError("basin.perturbation.duration", f"must be positive (got "
+                                                             f"{duration:g})")
+    elif "duration" in per:
+        raise ConfigError("basin.perturbation.duration", "only a pulse has a duration")
+    tau_max = max(x.stop if x.name == "tau" else 0, y.stop if y.name == "tau" else 0,
+                  system.values.get("tau", 0))
+    horizon = _number(bas.get("horizon", DEFAULT_HORIZON), "basin.horizon")
+    if horizon < MIN_HORIZON_DELAYS * tau_max:
+        raise ConfigError("basin.horizon", f"must be at least {MIN_HORIZON_DELAYS} delays "
+                                           f"({MIN_HORIZON_DELAYS * tau_max:g} s here): a fall "
+                                           f"takes several sways (got {horizon:g} s)")
+    if horizon < duration:
+        raise ConfigError("basin.horizon", f"must exceed the pulse duration {duration:g} s")
+    fall = _number(bas.get("fall_angle", DEFAULT_FALL_ANGLE), "basin.fall_angle")
+    if not 0 < fall < np.pi / 2:
+        raise ConfigError("basin.fall_angle", f"must be between 0 and pi/2 rad (got {fall:g})")
+    if shape == "lean" and hi >= fall:
+        raise ConfigError("basin.perturbation.range", f"the largest lean must be below the "
+                                                      f"fall angle {fall:g} rad (got {hi:g})")
+    ints = {}
+    for key, default, lo_i, hi_i in (("steps_per_delay", 20, 4, 400), ("ladder", 4, 1, 64)):
+        v = bas.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or not lo_i <= v <= hi_i:
+            raise ConfigError(f"basin.{key}", f"must be an integer from {lo_i} to {hi_i} "
+                                              f"(got {_show(v)})")
+        ints[key] = v
+    marker = None
+    if "marker" in bas:
+        mk = _mapping(bas["marker"], "basin.marker")
+        _check_keys(mk, ("x", "y", "label"), "basin.marker")
+        marker = (_number(mk.get("x"), "basin.marker.x"), _number(mk.get("y"), "basin.marker.y"),
+                  str(mk.get("label", "")))
+    orbit_row = None
+    if "compare_orbits" in bas:
+        co = _mapping(bas["compare_orbits"], "basin.compare_orbits")
+        _check_keys(co, ("y",), "basin.compare_orbits")
+        if x.name != "tau" or shape != "lean":
+            raise ConfigError("basin.compare_orbits", "needs x = tau and a lean perturbation "
+                                                      "(the orbits are continued in tau)")
+        orbit_row = _number(co.get("y"), "basin.compare_orbits.y")
+        if not y.start <= orbit_row <= y.stop:
+            raise ConfigError("basin.compare_orbits.y", f"must lie on the y axis "
+                                                        f"[{y.start:g}, {y.stop:g}]")
+    title = raw.get("title", "")
+    return BasinSpec(str(title), system, x, y, str(shape), (lo, hi), tol, duration, horizon,
+                     fall, ints["steps_per_delay"], ints["ladder"], marker, orbit_row)

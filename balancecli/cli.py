@@ -316,6 +316,33 @@ def simulate(config_path: Path, output: Path | None, overrides: tuple[str, ...],
 
 
 @main.command()
+@job_options
+def basin(config_path: Path, output: Path | None, overrides: tuple[str, ...], no_plot: bool,
+          quiet: bool, jobs: int, scheduler: str | None, scheduler_timeout: float,
+          resume: bool) -> None:
+    """Fall-risk maps: the smallest perturbation that makes the body fall.
+
+    Over a grid of two parameters (tau, A, alpha, gains, ...): the critical constant
+    lean, push (initial angular velocity) or torque pulse at which the saturated PDA
+    model falls within the horizon, by vectorised bisection to the stated tolerance;
+    0 where the upright position is linearly unstable, flagged where no fall is found.
+    Writes the map with its brackets and, with compare_orbits, the unstable periodic
+    orbit along tau beside the critical lean.
+
+    \b
+    Examples:
+      balance basin configs/zhang2018/basin-tau-A.yaml -j 2
+      balance basin configs/zhang2018/basin-tau-alpha.yaml --set basin.x.num=21
+      balance basin configs/zhang2018/basin-tau-A.yaml --set basin.perturbation.shape=push
+    """
+    from . import basin as job
+    from .analysis_config import basin_spec
+
+    _run_job(job.compute, job.summary, basin_spec, "basin", config_path, output, overrides,
+             no_plot, quiet, jobs, resume, scheduler, scheduler_timeout)
+
+
+@main.command()
 @click.argument("h5_path", metavar="RESULT.h5", type=click.Path(path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
               help="PNG file to write [default: beside the result, .png].")

@@ -60,12 +60,15 @@ class Simulation(NamedTuple):
 
 def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometric=True,
              deadzone=None, fall_angle=np.inf, steps_per_delay: int = 50, every: int = 1,
-             method: str = "rk4", history=None) -> Simulation:
+             method: str = "rk4", history=None, pulse=None) -> Simulation:
     """Integrate from the history phi(t) = phi0 + dphi0 t on [-tau, 0] to ``t_end``.
 
     ``history``: optional callable t -> (phi, phi', phi'') at times t < 0 (arrays of the
     batch shape) replacing that line, while the state at t = 0 stays (phi0, dphi0)
-    (e.g. a push: upright history, dphi0 = v0). It runs the step-by-step loop.
+    (e.g. a push: upright history, dphi0 = v0). ``pulse`` = (f, duration): an external
+    torque per J, f [1/s^2] (broadcast), added on 0 <= t < duration [s]; in the step
+    that contains the pulse's end it acts with the fraction of the step it covers, so
+    the impulse f duration is exact. Both run the step-by-step loop.
 
     All parameters broadcast to the batch shape; each trajectory has its own step
     h = tau / steps_per_delay. ``deadzone`` = (phi_s, dphi_s, ddphi_s) thresholds
@@ -103,7 +106,10 @@ def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometri
 
     given = history
     history = line if given is None else given
-    if method == "rk4" and phi0.size <= INTERVAL_BATCH and given is None:
+    if pulse is not None:
+        f_pulse, pulse_end = (np.broadcast_to(np.asarray(x, dtype=float), phi0.shape)
+                              for x in pulse)
+    if method == "rk4" and phi0.size <= INTERVAL_BATCH and given is None and pulse is None:
         return _simulate_by_interval(g, k, b, P, D, A, tau, t_end, phi0, dphi0, sat, geometric,
                                      deadzone, fall, N, every)
     step = _rk4_step if method.startswith("rk4") else _sd_stepper(g, k, b, h, geometric)
@@ -126,7 +132,13 @@ def simulate(*, g, k, b, P, D, A, tau, t_end, phi0, dphi0=0.0, sat=0.0, geometri
             else:
                 delayed = [(ring[0, slot, i], ring[1, slot, i], ring[2, slot, i]) for i in range(4)]
             u0 = control(*delayed[0])  # before the ring slot (its views) is overwritten
-            new_phi, new_dphi, stages = step(phi, dphi, h, delayed, control, gravity, b)
+            force = gravity
+            if pulse is not None and n * np.min(h) < np.max(pulse_end):
+                on = f_pulse * np.clip((pulse_end - t) / h, 0.0, 1.0)
+
+                def force(x, on=on):
+                    return gravity(x) + on
+            new_phi, new_dphi, stages = step(phi, dphi, h, delayed, control, force, b)
             for i, (sp, sd, sa) in enumerate(stages):
                 ring[0, slot, i], ring[1, slot, i], ring[2, slot, i] = sp, sd, sa
             if n % every == 0:

@@ -17,6 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 from scipy import ndimage  # noqa: E402
 
 from . import models  # noqa: E402
@@ -300,6 +301,78 @@ def plot_simulate(h5_path, png_path) -> Path:
     return _save(fig, png_path)
 
 
+def plot_basin(h5_path, png_path) -> Path:
+    """A fall-risk map: critical perturbation over two parameters, with the linear
+    stability boundary, a marked point and (if stored) the unstable orbit beside it."""
+    data, attrs, var_attrs = read(h5_path)
+    spec = json.loads(attrs["spec"])
+    xn, yn = spec["x"]["name"], spec["y"]["name"]
+    x, y = data[xn], data[yn]
+    units = var_attrs["critical_size"]["units"]
+    angle = units in ("rad", "rad s-1")
+    scale = 180 / np.pi if angle else 1.0
+    unit = {"rad": "deg", "rad s-1": r"deg s$^{-1}$"}.get(units, unit_label(units))
+    what = {"lean": r"critical lean $\varphi_0$", "push": r"critical push $v_0$",
+            "pulse": "critical torque pulse"}[attrs["perturbation"]]
+    with_orbits = "orbits" in attrs["groups"]
+    fig, axes = plt.subplots(1, 2 if with_orbits else 1, figsize=(9.6 if with_orbits else 5.4,
+                             4.0), constrained_layout=True, squeeze=False)
+    ax = axes[0, 0]
+    crit = data["critical_size"] * scale
+    st = data["status"]
+    field = np.where(st == 0, crit, np.nan)
+    top = np.nanmax(field) if np.isfinite(field).any() else 1.0
+    levels = MaxNLocator(nbins=10).tick_values(0, top)
+    cmap = plt.get_cmap("magma_r").with_extremes(bad="none")
+    mesh = ax.pcolormesh(x, y, field, cmap=cmap, vmin=0, vmax=levels[-1], shading="nearest",
+                         rasterized=True)
+    cs = ax.contour(x, y, field, levels=levels[1:-1], colors="k", linewidths=0.4)
+    ax.clabel(cs, fontsize=6, fmt="%.3g")
+    fig.colorbar(mesh, ax=ax, label=f"{what} [{unit}]", ticks=levels)
+    grey = ListedColormap(["0.82"]).with_extremes(bad="none")
+    ax.pcolormesh(x, y, np.where(st == 1, 1.0, np.nan), cmap=grey, shading="nearest",
+                  rasterized=True)
+    if (st == 2).any():  # no fall in the range tried
+        ax.pcolormesh(x, y, np.where(st == 2, 1.0, np.nan), cmap=ListedColormap(["tab:cyan"]),
+                      shading="nearest", rasterized=True)
+        ax.plot([], [], "s", color="tab:cyan", label="no fall in the range tried")
+    if "tau_c" in data:
+        ax.plot(data["tau_c"], y, "-", color="tab:blue", lw=1.5,
+                label=r"linear stability boundary $\tau_c$")
+    if (st == 1).any():  # at the middle of the unstable region
+        iy, ix = np.nonzero(st == 1)
+        ax.text(np.mean(x[ix]), np.mean(y[iy]), "linearly\nunstable", ha="center",
+                va="center", fontsize=8)
+    if spec.get("marker"):
+        mx, my, label = spec["marker"]
+        ax.plot(mx, my, "*", color="tab:green", ms=10, mec="k", mew=0.5, label=label or None)
+    ax.set_xlabel(_basin_axis_label(xn))
+    ax.set_ylabel(_basin_axis_label(yn))
+    ax.legend(loc="upper right", frameon=True, fontsize=7)
+    if with_orbits:
+        orb = read(h5_path, "orbits")[0]
+        row = attrs["orbit_row"]
+        k = int(np.argmin(np.abs(y - row)))
+        a2 = axes[0, 1]
+        mask = st[k] == 0
+        a2.plot(x[mask], crit[k][mask], "k.-", ms=3, lw=0.8,
+                label=f"critical initial lean ({yn} = {y[k]:g})")
+        a2.plot(orb["tau"], orb["amplitude"] * scale, "--", color="crimson", lw=1.2,
+                label="unstable periodic orbit, max" + r"$|\varphi|$")
+        a2.set_xlabel(_basin_axis_label(xn))
+        a2.set_ylabel(f"lean, amplitude [{unit}]")
+        a2.set_xlim(x[0], x[-1])
+        a2.set_ylim(bottom=0)
+        a2.legend(frameon=False, fontsize=7)
+    if attrs.get("title"):
+        fig.suptitle(attrs["title"], fontsize=9)
+    return _save(fig, png_path)
+
+
+def _basin_axis_label(name: str) -> str:
+    return r"acceleration gain $A$ [1]" if name == "A" else axis_label("physical", name)
+
+
 DRAWERS = {"chart": plot_chart, "hopf": plot_hopf, "tau-crit": plot_tau_crit,
-           "simulate": plot_simulate}
+           "simulate": plot_simulate, "basin": plot_basin}
 """The drawer for each kind of result (the last word of its ``source`` attribute)."""

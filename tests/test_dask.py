@@ -157,3 +157,15 @@ def test_hopf_on_dask_equals_local(cluster, tmp_path):
     invoke("hopf", str(cfg), "-o", str(remote), "--scheduler", cluster.address, "--no-plot",
            "-q")
     assert_same_h5(local, remote)
+
+
+def test_basin_on_dask_equals_local(cluster, tmp_path):
+    from .test_basin import BASIN
+
+    cfg = tmp_path / "b.yaml"
+    cfg.write_text(BASIN)
+    local, remote = tmp_path / "local.h5", tmp_path / "dask.h5"
+    invoke("basin", str(cfg), "-o", str(local), "-j", "2", "--no-plot", "-q")
+    invoke("basin", str(cfg), "-o", str(remote), "--scheduler", cluster.address,
+           "--no-plot", "-q")
+    assert_same_h5(local, remote)

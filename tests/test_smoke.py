@@ -20,6 +20,9 @@ def command_for(config) -> tuple[str, list[str]]:
     doc = yaml.safe_load(config.read_text())
     if "chart" in doc:
         return "chart", ["--set", "chart.x.num=25", "--set", "chart.y.num=19"]
+    if "basin" in doc:
+        return "basin", ["--set", "basin.x.num=4", "--set", "basin.y.num=3",
+                         "--set", "basin.perturbation.tol=0.005"]
     if "simulate" in doc:
         return "simulate", ["--set", "simulate.t_end=2.0"]
     if "hopf" in doc:
@@ -37,7 +40,8 @@ def test_there_is_a_config_per_reproduced_item():
                 "insperger2013/fig5.yaml", "insperger2013/fig7.yaml", "insperger2013/fig8.yaml",
                 "zhang2018/table2.yaml", "zhang2018/fig4.yaml", "zhang2018/fig5.yaml",
                 "zhang2018/fig6.yaml", "insperger2013/critical.yaml", "zhang2018/fig7.yaml",
-                "insperger2013/fig6.yaml"):
+                "insperger2013/fig6.yaml", "zhang2018/basin-tau-A.yaml",
+                "zhang2018/basin-tau-alpha.yaml"):
         assert fig in names
 
 
@@ -53,7 +57,7 @@ def test_config_smoke(config, tmp_path):
     assert out.with_suffix(".png").stat().st_size > 5000
     with h5py.File(out) as fh:
         groups = [g for g in fh if isinstance(fh[g], h5py.Group)] or ["/"]
-    for g in groups if command in ("tau-crit", "hopf") else ["/"]:
+    for g in groups if command in ("tau-crit", "hopf", "basin") else ["/"]:
         with xr.open_dataset(out, engine="h5netcdf", group=g) as ds:
             for name in ds.data_vars:
                 assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name

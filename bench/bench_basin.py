@@ -1,0 +1,78 @@
+"""Benchmark of `balance basin` (make bench): the 101 x 101 (tau, A) fall-risk map.
+
+Target (issue 7): configs/zhang2018/basin-tau-A.yaml at 101 x 101 points, tolerance
+1e-4 rad, horizon 60 s, in under 10 minutes on 2 cores (CLI, -j 2). Reported against a
+baseline measured in the same run: one scalar 60 s trajectory at the same step
+(tau/10), as time per simulated trajectory-second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from balancecli import dde, h5io
+from balancecli.analysis_config import basin_spec, load
+from balancecli.timehistory import model_arguments
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "configs" / "zhang2018" / "basin-tau-A.yaml"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results-basin.txt")
+    args = ap.parse_args()
+    _, spec = load(CONFIG, [], basin_spec)
+    values = {**spec.system.values, "Ka": 36.0, "tau": 0.21}
+    scalar = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        dde.simulate(**model_arguments(values), t_end=spec.horizon, phi0=0.016,
+                     steps_per_delay=spec.steps_per_delay, fall_angle=spec.fall_angle)
+        scalar.append(time.perf_counter() - t0)
+    t_scalar = min(scalar) / spec.horizon
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "balancecli.cli", "basin", str(CONFIG), "-o",
+                        "b.h5", "-q", "--no-plot", "-j", "2"], check=True, cwd=tmp)
+        wall = time.perf_counter() - t0
+        data, _, _ = h5io.read(Path(tmp) / "b.h5")
+        # The same map at half the step: how much of the tolerance the step uses.
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "balancecli.cli", "basin", str(CONFIG), "-o",
+                        "f.h5", "-q", "--no-plot", "-j", "2", "--set",
+                        f"basin.steps_per_delay={2 * spec.steps_per_delay}"], check=True, cwd=tmp)
+        wall_fine = time.perf_counter() - t0
+        fine, _, _ = h5io.read(Path(tmp) / "f.h5")
+    diff = np.abs(fine["critical_size"] - data["critical_size"])
+    traj_seconds = float(data["simulations"].sum()) * spec.horizon
+    per = wall / traj_seconds
+    st = data["status"]
+    lines = [
+        "balance basin benchmark",
+        f"101 x 101 (tau, A) map, tol {spec.tol:g} rad, horizon {spec.horizon:g} s, step "
+        f"tau/{spec.steps_per_delay}, CLI -j 2: {wall:7.1f} s (target < 600 s)",
+        f"  {int(np.sum(st == 0))} points bisected, {int(np.sum(st == 1))} linearly unstable "
+        f"(not simulated); {int(data['simulations'].sum())} trajectories, "
+        f"{traj_seconds:.3g} trajectory-seconds",
+        f"  wall time per simulated trajectory-second (2 cores): {per * 1e6:.2f} us",
+        f"same map at step tau/{2 * spec.steps_per_delay}: {wall_fine:.1f} s; critical lean "
+        f"differs by at most {np.nanmax(diff):.2g} rad ({int(np.sum(diff > spec.tol))} points "
+        f"beyond the tolerance)",
+        f"baseline, one scalar 60 s trajectory (interval engine): {t_scalar * 1e6:.1f} us per "
+        f"trajectory-second; the batched bisection is {t_scalar / per:.0f}x faster per "
+        f"trajectory-second",
+    ]
+    print("\n".join(lines))
+    args.out.write_text("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()

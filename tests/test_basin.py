@@ -1,0 +1,150 @@
+"""balance basin: critical perturbations against the unstable orbit, physical limits,
+monotonicity, the horizon's bias, and the job's plumbing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from balancecli import basin, orbits
+from balancecli.cli import main
+
+from .helpers import assert_same_h5
+
+M_POINT = dict(J=60.0, mgl=600.0, k_t=471.0, b_t=0.0, Kp=1200.0, Kd=200.0, alpha=15.0,
+               Ka=36.0, tau=0.21)
+SIM = dict(horizon=60.0, fall_angle=0.5, steps_per_delay=10)
+
+
+def points(**vary):
+    n = max([np.size(v) for v in vary.values()] + [1])
+    out = {k: np.full(n, v, dtype=float) for k, v in M_POINT.items()}
+    out.update({k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+                for k, v in vary.items()})
+    return out
+
+
+def test_fig7_point_lies_between_the_two_leans_and_at_the_unstable_orbit():
+    """A = 0.6, tau = 0.21 s, alpha = 15 N m: 0.015 rad recovers and 0.06 rad falls
+    (2018 fig 7), and the critical constant lean is close to the unstable orbit's
+    max|phi| (the orbit bounds the basin; a constant history is not on the orbit, so
+    only close: 0.7 % here)."""
+    r = basin.critical_sizes(points(), "lean", (0.0, 0.15), 1e-4, **SIM)
+    crit = float(r["critical"][0])
+    assert r["status"][0] == basin.OK
+    assert 0.015 < crit < 0.06
+    assert r["upper"][0] - r["lower"][0] <= 1e-4
+    br = orbits.hopf_branch(M_POINT, p_range=(0.1, 0.3), amplitude_max=0.12)
+    amp = float(np.interp(0.21, br.p[::-1], br.amplitude[::-1]))
+    assert crit == pytest.approx(amp, rel=0.03)
+
+
+def test_monotone_in_alpha_and_vanishing_at_tau_c():
+    r = basin.critical_sizes(points(alpha=[10.0, 15.0, 20.0, 30.0]), "lean", (0.0, 0.4), 1e-4,
+                             **SIM)
+    assert (r["status"] == basin.OK).all() and np.all(np.diff(r["critical"]) > 0)
+    taus = [0.19, 0.20, 0.21, 0.22, 0.2225]  # tau_c = 0.22270 s
+    r = basin.critical_sizes(points(tau=taus), "lean", (0.0, 0.15), 1e-4, **SIM)
+    assert (r["status"] == basin.OK).all() and np.all(np.diff(r["critical"]) < 0)
+    # Near tau_c the orbit (0.0017 rad at 0.2225 s) repels ever more slowly, so the
+    # horizon's bias grows there (docs/method.md): the lean found is larger than it.
+    assert r["critical"][-1] < 0.3 * r["critical"][2]
+
+
+def test_lean_beyond_the_saddle_angle_always_falls():
+    """Far below tau_c the basin reaches the saddle where the saturated torque can no
+    longer hold gravity: m g l sin(phi) - k_t phi = alpha tanh(Kp phi / alpha)."""
+    from scipy.optimize import brentq
+
+    saddle = brentq(lambda f: 600 * np.sin(f) - 471 * f - 15 * np.tanh(80 * f), 0.05, 0.5)
+    r = basin.critical_sizes(points(tau=0.12, Ka=0.0), "lean", (0.0, 0.15), 1e-4, **SIM)
+    assert r["critical"][0] == pytest.approx(saddle, abs=1e-4)
+
+
+def test_linearly_unstable_points_have_size_zero():
+    r = basin.critical_sizes(points(tau=[0.23, 0.21]), "lean", (0.0, 0.15), 1e-4, **SIM)
+    assert list(r["status"]) == [basin.UNSTABLE, basin.OK]
+    assert r["critical"][0] == 0 and r["n_unstable"][0] == 2 and r["simulations"][0] == 0
+
+
+def test_no_fall_in_range_is_flagged_not_a_number():
+    r = basin.critical_sizes(points(), "lean", (0.0, 0.01), 1e-4, **SIM)
+    assert r["status"][0] == basin.NO_FALL and np.isnan(r["critical"][0])
+    assert r["lower"][0] == 0.01 and np.isinf(r["upper"][0])
+
+
+def test_horizon_bias():
+    """Near the boundary trajectories linger by the unstable orbit and escape at its
+    Floquet rate, so a short horizon misses slow falls: the critical lean decreases
+    with the horizon and converges (about geometrically)."""
+    crit = [float(basin.critical_sizes(points(), "lean", (0.0, 0.15), 1e-6,
+                                       **{**SIM, "horizon": h})["critical"][0])
+            for h in (20.0, 40.0, 80.0)]
+    assert crit[0] > crit[1] > crit[2]
+    assert crit[1] - crit[2] < 0.2 * (crit[0] - crit[1])
+
+
+@pytest.mark.slow  # about 35 s: three bisections at h = tau/40 over 60 s
+def test_short_pulse_tends_to_a_push_of_the_same_impulse():
+    """A torque pulse Q over d gives the velocity Q d / J as d -> 0: the critical pulse
+    times d / J tends to the critical push, the difference proportional to d (h = tau/40
+    resolves the pulses)."""
+    sim = {**SIM, "steps_per_delay": 40}
+    push = basin.critical_sizes(points(), "push", (0.0, 0.5), 1e-5, **sim)["critical"][0]
+    dev = []
+    for d in (0.0105, 0.00525):
+        pulse = basin.critical_sizes(points(), "pulse", (0.0, 4000.0), 2e-2, duration=d,
+                                     **sim)["critical"][0]
+        dev.append(pulse * d / M_POINT["J"] / push - 1)
+    assert 0 < dev[1] < dev[0] < 0.03
+    assert dev[0] / dev[1] == pytest.approx(2, rel=0.15)
+
+
+BASIN = """\
+preset: zhang2018
+parameters: {Kp: 1200.0, Kd: 200.0, alpha: 15.0}
+basin:
+  x: {name: tau, start: 0.19, stop: 0.24, num: 3}
+  y: {name: A, start: 0.5, stop: 0.7, num: 3}
+  perturbation: {shape: lean, range: [0.0, 0.15], tol: 1.0e-3}
+  horizon: 30.0
+"""
+
+
+def invoke(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], prog_name="balance")
+
+
+def test_basin_j1_equals_j2(tmp_path):
+    cfg = tmp_path / "b.yaml"
+    cfg.write_text(BASIN)
+    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
+    for out, j in ((a, "1"), (b, "2")):
+        res = invoke("basin", cfg, "-o", out, "-j", j, "--no-plot", "-q",
+                     "--set", "basin.x.num=4")
+        assert res.exit_code == 0, res.output
+    assert_same_h5(a, b)
+
+
+@pytest.mark.parametrize("edit, line", [
+    ("basin.perturbation.shape=kick", "Error: basin.perturbation.shape: must be one of lean, "
+                                      "push, pulse (got 'kick')"),
+    ("basin.perturbation.range=[0.1, 0.1]", "Error: basin.perturbation.range: needs 0 <= "
+                                            "smallest < largest (got [0.1, 0.1] rad)"),
+    ("basin.perturbation.range=[-0.1, 0.1]", "Error: basin.perturbation.range: needs 0 <= "
+                                             "smallest < largest (got [-0.1, 0.1] rad)"),
+    ("basin.horizon=1", "Error: basin.horizon: must be at least 10 delays (2.4 s here): a fall "
+                        "takes several sways (got 1 s)"),
+    ("basin.perturbation.shape=pulse", "Error: basin.perturbation.duration: missing: the pulse "
+                                       "length in s"),
+    ("basin.compare_orbits={y: 0.9}", "Error: basin.compare_orbits.y: must lie on the y axis "
+                                      "[0.5, 0.7]"),
+    ("basin.y.name=Kp", "Error: parameters: missing a value for 'Ka'"),
+])
+def test_bad_input(tmp_path, edit, line):
+    cfg = tmp_path / "b.yaml"
+    cfg.write_text(BASIN)
+    res = invoke("basin", cfg, "--set", edit, "-q", "--no-plot")
+    assert res.exit_code == 2
+    assert res.output.strip() == line
