@@ -175,7 +175,7 @@ def orbit_row(spec: BasinSpec):
     keep = br.n_unstable > 0
     if br.folds.size:
         keep &= np.arange(br.p.size) < np.argmin(np.abs(br.amplitude - br.folds[0, 1]))
-    return br.p[keep], br.amplitude[keep], br.status
+    return br.p[keep], br.amplitude[keep]
 
 
 def compute(spec: BasinSpec, out_path, *, config_text: str, command: str, jobs: int = 2,
@@ -186,11 +186,10 @@ def compute(spec: BasinSpec, out_path, *, config_text: str, command: str, jobs: 
 
     out_path = Path(out_path)
     prov = h5io.provenance()
-    fp = runner.fingerprint({"spec": spec.to_dict(), "version": prov["balance_version"]})
-    store = runner.CheckpointStore(out_path.with_name(out_path.name + ".partial"), fp, resume)
     todo = tasks(spec)
-    runner.run(solve, spec, todo, store, executor or runner.make_executor(jobs), progress,
-               desc="basin")
+    store, _ = runner.run_job(solve, spec, todo, out_path, version=prov["balance_version"],
+                              jobs=jobs, resume=resume, progress=progress, executor=executor,
+                              desc="basin")
     parts = [store.load(t.key) for t in todo]
     flat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     pts = spec.points()
@@ -238,7 +237,7 @@ def compute(spec: BasinSpec, out_path, *, config_text: str, command: str, jobs: 
     groups: dict[str, Any] = {"/": (dims, variables)}
     row = orbit_row(spec)
     if row is not None:
-        tau, amp, st = row
+        tau, amp = row
         groups["orbits"] = ({"point": (np.arange(tau.size, dtype=np.int32),
                                        {"units": "1", "long_name": "index along the branch"})},
                             {"tau": (("point",), tau, {"units": "s", "long_name": "delay"}),

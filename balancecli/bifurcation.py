@@ -230,11 +230,10 @@ def compute(spec: HopfSpec, out_path, *, config_text: str, command: str, jobs: i
     from .h5io import provenance
 
     out_path = Path(out_path)
-    fp = runner.fingerprint({"spec": spec.to_dict(), "version": provenance()["balance_version"]})
-    store = runner.CheckpointStore(out_path.with_name(out_path.name + ".partial"), fp, resume)
     todo = tasks(spec)
-    runner.run(solve, spec, todo, store, executor or runner.make_executor(jobs), progress,
-               desc="hopf")
+    store, _ = runner.run_job(solve, spec, todo, out_path,
+                              version=provenance()["balance_version"], jobs=jobs,
+                              resume=resume, progress=progress, executor=executor, desc="hopf")
     parts = [store.load(t.key) for t in todo if isinstance(t, RangeTask)]
     res: dict[str, Any] = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     res["f_c"] = res["omega_c"] / (2 * np.pi)

@@ -205,11 +205,10 @@ def compute(spec: ChartSpec, out_path, *, config_text: str, command: str, jobs: 
 
     out_path = Path(out_path)
     spec_dict = spec.to_dict()
-    fp = runner.fingerprint({"spec": spec_dict, "version": __version__})
-    store = runner.CheckpointStore(out_path.with_name(out_path.name + ".partial"), fp, resume)
     todo = tasks(spec)
-    computed = runner.run(solve, spec, todo, store,
-                          executor or runner.make_executor(jobs), progress, desc="chart")
+    store, computed = runner.run_job(solve, spec, todo, out_path, version=__version__,
+                                     jobs=jobs, resume=resume, progress=progress,
+                                     executor=executor, desc="chart")
     statuses = np.zeros(5, dtype=np.int64)
 
     def blocks(view: int):

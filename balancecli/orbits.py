@@ -376,11 +376,10 @@ def _tangent(pt: Point, build, sc: _Scale, previous: np.ndarray | None = None) -
     """Unit null vector of the (N + 1) x (N + 2) Jacobian, oriented along ``previous``."""
     _, J = _system(pt, build, sc)
     if previous is None:
-        t = linalg.svd(J)[2][-1]
-    else:  # [J; previous] t = (0, 1): the null direction with a positive component along it
-        t = np.linalg.solve(np.vstack([J, previous]), np.eye(J.shape[1])[-1])
-        t /= np.linalg.norm(t)
-    return -t if previous is not None and t @ previous < 0 else t
+        return linalg.svd(J)[2][-1]
+    # [J; previous] t = (0, 1): the null direction with a positive component along previous
+    t = np.linalg.solve(np.vstack([J, previous]), np.eye(J.shape[1])[-1])
+    return t / np.linalg.norm(t)
 
 
 def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, amplitude_max,
@@ -409,7 +408,8 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
     cos = np.cos(2 * np.pi * np.arange(n) / n)
     grad = np.zeros(n + 2)
     grad[:n] = 2 * cos / n * sc.phi * np.sqrt(n)
-    pt, _ = _newton(Point(r0 * cos, omega0, p0 + r0**2 / kappa), build, sc,
+    p_guess = p0 + r0**2 / kappa if np.isfinite(kappa) and kappa else p0  # degenerate: p0
+    pt, _ = _newton(Point(r0 * cos, omega0, p_guess), build, sc,
                     lambda z: (grad @ z - r0, grad))
     if pt is None:
         return _assemble(parameter, [], [], NOT_CONVERGED, floquet_degree, floquet_pieces,
@@ -533,7 +533,7 @@ def hopf_branch(values: dict, *, parameter: str = "tau", p_range, amplitude_max:
 
     def point(**kw):
         hp = normal_form.hopf_point(**{**phys, **kw})
-        ok = int(hp.status) == normal_form.OK
+        ok = int(hp.status) in (normal_form.OK, normal_form.DEGENERATE)
         return (float(hp.tau_c), float(hp.omega_c), float(hp.amplitude_coefficient)) \
             if ok else None
 

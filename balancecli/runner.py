@@ -271,3 +271,16 @@ def run(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any],
         bar.close()
         executor.close()
     return computed
+
+
+def run_job(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any], out_path,
+            *, version: str, jobs: int = 2, resume: bool = True, progress: bool | None = None,
+            executor: Executor | None = None, desc: str = "tasks") -> tuple[CheckpointStore, int]:
+    """A job's run: checkpoints in ``OUT.partial/`` beside ``out_path``, keyed by the spec
+    and the tool version, and the tasks not yet done. Returns the store (load the results
+    from it; ``remove()`` it once the output is written) and how many tasks ran now."""
+    path = Path(out_path)
+    fp = fingerprint({"spec": spec.to_dict(), "version": version})
+    store = CheckpointStore(path.with_name(path.name + ".partial"), fp, resume)
+    computed = run(solve, spec, tasks, store, executor or make_executor(jobs), progress, desc)
+    return store, computed

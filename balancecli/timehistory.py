@@ -52,11 +52,10 @@ def compute(spec: SimulateSpec, out_path, *, config_text: str, command: str, job
 
     out_path = Path(out_path)
     prov = h5io.provenance()
-    fp = runner.fingerprint({"spec": spec.to_dict(), "version": prov["balance_version"]})
-    store = runner.CheckpointStore(out_path.with_name(out_path.name + ".partial"), fp, resume)
     todo = tasks(spec)
-    runner.run(solve, spec, todo, store, executor or runner.make_executor(jobs), progress,
-               desc="simulate")
+    store, _ = runner.run_job(solve, spec, todo, out_path, version=prov["balance_version"],
+                              jobs=jobs, resume=resume, progress=progress, executor=executor,
+                              desc="simulate")
     parts = [store.load(t.key) for t in todo]
     res = {k: np.concatenate([p[k] for p in parts], axis=-1) for k in parts[0]}
     n = res["phi"].shape[0]
