@@ -148,3 +148,29 @@ def test_bad_input(tmp_path, edit, line):
     res = invoke("basin", cfg, "--set", edit, "-q", "--no-plot")
     assert res.exit_code == 2
     assert res.output.strip() == line
+
+
+def test_bisection_finds_each_points_own_threshold(monkeypatch):
+    """With a synthetic fall rule (falls iff size > a threshold per point, not
+    simulated) every point's bracket closes on its own threshold within tol; a gap in
+    the falling sizes is flagged non-monotone; a threshold below the range, above it."""
+    thresholds = np.array([0.013, 0.2, 0.377, 0.9, 1.5, 0.05])
+
+    def fake(values, shape, size, **_):
+        th = values["k_t"]  # the threshold rides along in an unused parameter
+        gap = (values["Kd"] == 1.0) & (size > 0.6) & (size < 0.8)
+        return (size > th) & ~gap
+
+    monkeypatch.setattr(basin, "falls", fake)
+    monkeypatch.setattr(basin, "linear_status", lambda v: np.zeros(v["k_t"].size, int))
+    v = points(k_t=thresholds, Kd=[0, 0, 0, 0, 0, 1.0])
+    v["k_t"][5] = 0.3
+    r = basin.critical_sizes(v, "lean", (0.0, 1.0), 1e-4)
+    assert list(r["status"][:4]) == [basin.OK] * 4
+    assert np.all(np.abs(r["critical"][:4] - thresholds[:4]) <= 5e-5)
+    assert np.all(r["upper"][:4] - r["lower"][:4] <= 1e-4)
+    assert r["status"][4] == basin.NO_FALL and np.isnan(r["critical"][4])
+    assert r["status"][5] == basin.NON_MONOTONE and abs(r["critical"][5] - 0.3) <= 5e-5
+    low = basin.critical_sizes(points(k_t=0.013), "lean", (0.05, 1.0), 1e-4)
+    assert low["status"][0] == basin.BELOW_RANGE and np.isnan(low["critical"][0])
+    assert (low["lower"][0], low["upper"][0]) == (0.0, 0.05)
