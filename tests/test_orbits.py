@@ -187,3 +187,28 @@ def test_a_branch_that_stops_converging_keeps_what_it_has(monkeypatch):
     br = branch(36.0)
     assert br.status == orbits.NOT_CONVERGED and br.p.size == 6
     assert np.isfinite(br.amplitude).all() and (br.n_unstable == 1).all()
+
+
+def test_hopf_file_holds_the_branches_per_sweep_value(tmp_path):
+    """The API's variables, per A, in the ``orbits`` group, and the table on stdout."""
+    import xarray as xr
+    from click.testing import CliRunner
+
+    from balancecli.cli import main
+
+    from .conftest import CONFIGS
+
+    out = tmp_path / "f5.h5"
+    res = CliRunner().invoke(main, ["hopf", str(CONFIGS / "zhang2018" / "fig5.yaml"), "-o",
+                                    str(out), "-j", "1", "--no-plot", "--set",
+                                    "hopf.sweep.values=[0.0, 36.0]", "--set",
+                                    "hopf.branches.numerical.points=12"], prog_name="balance")
+    assert res.exit_code == 0, res.output
+    assert "normal form within 1 % | 10 %" in res.output
+    with xr.open_dataset(out, engine="h5netcdf", group="orbits") as ds:
+        for name in ("tau", "period", "amplitude", "n_unstable", "stable"):
+            assert ds[name].dims == ("Ka", "point"), name
+        n = ds["n_points"].values
+        assert list(ds["stable"].values[0, :n[0]]) == [1] * n[0]
+        assert list(ds["stable"].values[1, :n[1]]) == [0] * n[1]
+        assert np.all(ds["tau"].values[1, :n[1]] < 0.2228)
