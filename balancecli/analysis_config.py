@@ -15,7 +15,9 @@ import numpy as np
 
 from . import models
 from .config import (
+    Axis,
     ConfigError,
+    _axis,
     _boolean,
     _check_keys,
     _choice_message,
@@ -471,8 +473,8 @@ class BasinSpec:
 
     title: str
     system: System
-    x: Any  # config.Axis
-    y: Any
+    x: Axis
+    y: Axis
     shape: str
     size_range: tuple[float, float]
     tol: float
@@ -501,18 +503,26 @@ class BasinSpec:
             iy, ix = gy.ravel(), gx.ravel()
         out = {k: np.full(iy.size, v) for k, v in self.system.values.items()}
         for axis, idx in ((self.x, ix), (self.y, iy)):
-            vals = axis.values()[idx]
-            if axis.name == "A":
-                out["Ka"] = vals * out["J"]
-            else:
-                out[axis.name] = vals
+            _set(out, axis.name, axis.values()[idx])
         out["iy"], out["ix"] = iy, ix
         return out
 
+    def row(self, y: float) -> dict[str, float]:
+        """Physical parameters with the y axis at ``y`` (the x parameter left as fixed)."""
+        out = dict(self.system.values)
+        _set(out, self.y.name, y)
+        return out
+
+
+def _set(values: dict, name: str, value) -> None:
+    """Set an axis parameter in physical values (A is Ka/J)."""
+    if name == "A":
+        values["Ka"] = value * values["J"]
+    else:
+        values[name] = value
+
 
 def basin_spec(raw: Any) -> BasinSpec:
-    from .config import _axis
-
     raw = _mapping(raw if raw is not None else {}, "config")
     _check_keys(raw, ("title", "preset", "parameters", "basin", "runner"), "")
     bas = _mapping(raw.get("basin", {}) or {}, "basin")

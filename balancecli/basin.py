@@ -165,12 +165,8 @@ def orbit_row(spec: BasinSpec):
 
     if spec.orbit_row is None:
         return None
-    values = dict(spec.system.values)
-    if spec.y.name == "A":
-        values["Ka"] = spec.orbit_row * values["J"]
-    else:
-        values[spec.y.name] = spec.orbit_row
-    br = orbits.hopf_branch(values, parameter="tau", p_range=(spec.x.start, spec.x.stop),
+    br = orbits.hopf_branch(spec.row(spec.orbit_row), parameter="tau",
+                            p_range=(spec.x.start, spec.x.stop),
                             amplitude_max=spec.size_range[1])
     keep = br.n_unstable > 0
     if br.folds.size:

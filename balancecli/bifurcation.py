@@ -115,23 +115,18 @@ def solve_branch(spec: HopfSpec, task: BranchTask) -> dict[str, np.ndarray]:
     assert spec.amplitude_max is not None
     values = {k: float(x[task.index]) for k, x in spec.points().items()}
     o = spec.orbits
-    phys = {k: values[k] for k in ("J", "mgl", "k_t", "b_t", "Kp", "Kd", "Ka", "alpha")}
-    hp = hopf.hopf_point(**phys)
-    tau_c, kappa = float(hp.tau_c), float(hp.amplitude_coefficient)
     br = orbits.hopf_branch(values, parameter="tau", p_range=spec.branch_tau,
                             amplitude_max=spec.amplitude_max, points=o.points,
                             samples=o.samples, floquet_degree=o.floquet_degree,
                             floquet_pieces=o.floquet_pieces)
-    with np.errstate(invalid="ignore"):
-        nf = np.sqrt(kappa * (br.p - tau_c))
     return {"tau": br.p, "period": br.period, "amplitude": br.amplitude,
-            "amplitude_h1": br.amplitude_h1, "amplitude_normal_form": nf,
+            "amplitude_h1": br.amplitude_h1, "amplitude_normal_form": br.amplitude_normal_form,
             "multiplier_real": br.multipliers.real, "multiplier_imag": br.multipliers.imag,
             "n_unstable": br.n_unstable, "trivial_multiplier_error": br.trivial_error,
             "essential_radius": br.essential_radius, "residual": br.residual,
             "discretisation_error": br.discretisation_error, "samples": br.samples,
             "fold_tau": br.folds[:, 0], "fold_amplitude": br.folds[:, 1],
-            "status": np.array(br.status), "tau_c": np.array(tau_c)}
+            "status": np.array(br.status), "tau_c": np.array(br.hopf[0])}
 
 
 ORBIT_VARIABLES = {

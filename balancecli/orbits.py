@@ -290,10 +290,18 @@ class Branch(NamedTuple):
     folds: np.ndarray  # (n_folds, 2): parameter and amplitude at each fold of cycles
     status: int
     points: list
+    hopf: tuple[float, float]  # the start: Hopf parameter value p0 and kappa
 
     @property
     def tau(self) -> np.ndarray:
         return self.p
+
+    @property
+    def amplitude_normal_form(self) -> np.ndarray:
+        """sqrt(kappa (p - p0)) at the branch's points (NaN on the wrong side) [rad]."""
+        p0, kappa = self.hopf
+        with np.errstate(invalid="ignore"):
+            return np.sqrt(kappa * (self.p - p0))
 
 
 class _Scale(NamedTuple):
@@ -413,7 +421,7 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
                     lambda z: (grad @ z - r0, grad))
     if pt is None:
         return _assemble(parameter, [], [], NOT_CONVERGED, floquet_degree, floquet_pieces,
-                         build)
+                         build, (p0, kappa))
     tan = _tangent(pt, build, sc)
     if tan[:n] @ cos < 0:  # away from zero amplitude: the cosine component grows
         tan = -tan
@@ -456,7 +464,7 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
             status = LONG_PERIOD
             break
     return _assemble(parameter, accepted, slopes, status, floquet_degree, floquet_pieces,
-                     build)
+                     build, (p0, kappa))
 
 
 def _resample_packed(z: np.ndarray, n: int) -> np.ndarray:
@@ -465,7 +473,7 @@ def _resample_packed(z: np.ndarray, n: int) -> np.ndarray:
     return np.concatenate([resample(z[:m], n) * np.sqrt(m / n), z[m:]])
 
 
-def _assemble(parameter, accepted, slopes, status, degree, pieces, build) -> Branch:
+def _assemble(parameter, accepted, slopes, status, degree, pieces, build, hopf) -> Branch:
     k = len(accepted)
     mult = np.full((k, N_LEADING), np.nan + 0j)
     n_unst = np.zeros(k, dtype=np.int32)
@@ -491,7 +499,8 @@ def _assemble(parameter, accepted, slopes, status, degree, pieces, build) -> Bra
                            for pt in accepted]),
         discretisation_error=np.array([discretisation_error(pt.phi) for pt in accepted]),
         samples=np.array([pt.phi.size for pt in accepted]),
-        folds=np.array(folds).reshape(-1, 2), status=status, points=accepted)
+        folds=np.array(folds).reshape(-1, 2), status=status, points=accepted,
+        hopf=(float(hopf[0]), float(hopf[1])))
 
 
 def _fold(p, amp, i):
@@ -537,7 +546,7 @@ def hopf_branch(values: dict, *, parameter: str = "tau", p_range, amplitude_max:
         return (float(hp.tau_c), float(hp.omega_c), float(hp.amplitude_coefficient)) \
             if ok else None
 
-    empty = _assemble(parameter, [], [], NO_HOPF, 0, 0, None)
+    empty = _assemble(parameter, [], [], NO_HOPF, 0, 0, None, (np.nan, np.nan))
     if parameter == "tau":
         hp = point()
         if hp is None or not lo <= hp[0] <= hi:
