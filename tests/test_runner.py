@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from balancecli import chart, runner
@@ -122,3 +123,54 @@ def test_checkpoint_store_is_atomic(tmp_path):
     assert store.done() == {"a"}
     assert not list((tmp_path / "s").glob("*.tmp"))
     assert (store.load("a")["x"] == np.arange(3)).all()
+
+
+HOPF_BRANCHES = """\
+preset: zhang2018
+parameters: {Kp: 1200.0, Kd: 200.0, alpha: 15.0}
+hopf:
+  sweep: {name: Ka, values: [0.0, 36.0]}
+  branches: {tau: [0.1, 0.3], amplitude_max: 0.12, numerical: {points: 10}}
+"""
+
+
+@pytest.mark.parametrize("command, module, solve, text, small", [
+    ("basin", "basin", "solve", None, 3),
+    ("hopf", "bifurcation", "solve_branch", HOPF_BRANCHES, None),
+])
+def test_interrupted_job_resumes_without_recomputing(tmp_path, monkeypatch, command, module,
+                                                     solve, text, small):
+    """Ctrl-C after the first task of a basin map / numerical branches: the rerun computes
+    only the rest and writes the same file as an uninterrupted run."""
+    import importlib
+
+    from .test_basin import BASIN
+
+    mod = importlib.import_module(f"balancecli.{module}")
+    if small:
+        monkeypatch.setattr(mod, "POINTS_PER_TASK", small)
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text or BASIN)
+    whole, resumed = tmp_path / "whole.h5", tmp_path / "resumed.h5"
+    invoke(command, str(cfg), "-o", str(whole), "-j", "1", "--no-plot", "-q")
+    real = getattr(mod, solve)
+    calls = []
+
+    def once_then_interrupt(spec, task):
+        calls.append(task.key)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(spec, task)
+
+    monkeypatch.setattr(mod, solve, once_then_interrupt)
+    first = CliRunner().invoke(main, [command, str(cfg), "-o", str(resumed), "-j", "1",
+                                      "--no-plot", "-q"], prog_name="balance")
+    assert first.exit_code != 0 and not resumed.exists()
+    assert "run the same command again to resume" in first.output
+    saved = calls[0]
+    calls.clear()
+    monkeypatch.setattr(mod, solve, lambda spec, task: (calls.append(task.key),
+                                                        real(spec, task))[1])
+    invoke(command, str(cfg), "-o", str(resumed), "-j", "1", "--no-plot", "-q")
+    assert_same_h5(whole, resumed)
+    assert calls and saved not in calls
