@@ -53,6 +53,7 @@ class BoundModel:
                                  f"{', '.join(names)})")
         self.model, self.form = model, form
         self.params = model.resolve(params) if form == "physical" else dict(params)
+        _check(model, self.params, nonlinear=False)
 
     def __repr__(self) -> str:
         return f"<{self.model.name} model at {self.params}>"
@@ -61,6 +62,7 @@ class BoundModel:
         if self.form != "physical":
             raise ValueError("nonlinear analyses need the model's physical parameters "
                              "(form='physical')")
+        _check(self.model, self.params, nonlinear=True)
         return self.params
 
     def _spectrum(self):
@@ -140,6 +142,17 @@ class BoundModel:
         out = {k: np.broadcast_to(x, np.shape(s.phi)[1:]) for k, x in v.items()}
         return SimulationResult(t, s.phi, s.dphi, s.ddphi,
                                 self.model.control_output(s.torque, out), fall, s.status)
+
+
+def _check(model: _models.Model, params, nonlinear: bool) -> None:
+    """The checks every config goes through (:meth:`Model.violation`), as a ConfigError
+    (a ValueError) naming the parameter."""
+    from .config import ConfigError
+
+    problem = model.violation(params, nonlinear=nonlinear)
+    if problem is not None:
+        raise ConfigError(f"{model.name}: {problem[0]}" if problem[0] else model.name,
+                          problem[1])
 
 
 def model(name: str = _models.DEFAULT, form: str = "physical", **params: Any) -> BoundModel:

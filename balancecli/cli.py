@@ -6,9 +6,11 @@ Library exceptions for bad input become one ``Error:`` line and exit code 2.
 from __future__ import annotations
 
 import os
+import re
 import shlex
 import sys
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import click
@@ -57,6 +59,10 @@ def jobs_option(f):
                         show_default=True, help="Worker processes.")(f)
 
 
+SCHEDULER_ADDRESS = re.compile(r"(tcp|tls|ws|wss|ucx)://(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.-]+)"
+                               r":\d{1,5}/?")
+
+
 def _executor(jobs: int, scheduler: str | None, timeout: float, opts: dict, source):
     """The runner's executor; an unreachable scheduler is one error line.
 
@@ -77,6 +83,10 @@ def _executor(jobs: int, scheduler: str | None, timeout: float, opts: dict, sour
         if not n.isdigit() or int(n) < 1:
             raise BadInput(f"--scheduler: local:N needs a positive number of workers "
                            f"(got {scheduler!r})")
+    elif scheduler and not SCHEDULER_ADDRESS.fullmatch(scheduler):
+        raise BadInput(f"--scheduler: must be an address PROTOCOL://HOST:PORT (protocol "
+                       f"tcp, tls, ws, wss or ucx; e.g. tcp://10.0.0.5:8786) or local:N "
+                       f"(got {scheduler!r})")
     try:
         return make_executor(jobs, scheduler, timeout)
     except SchedulerUnreachable as exc:
@@ -147,41 +157,86 @@ def _load(config_path: Path, overrides, builder):
 def _run(name: str, config_path: Path, output: Path | None, overrides, no_plot: bool,
          quiet: bool, jobs: int, resume: bool, scheduler: str | None, timeout: float) -> None:
     """Load a config, run the job through the shared runner, write, draw and report."""
-    from . import reports
+    from . import h5io, reports, runner
     from .jobs import JOBS, run
-    from .runner import Interrupted
 
     job = JOBS[name]
     text, spec, opts = _load(config_path, overrides, job.load_spec)
     out = output or default_output(config_path)
     _check_writable(out)
-    try:
+    png = out.with_suffix(".png")
+    with _faults(), runner.output_lock(out):
+        if (resume and not no_plot and not png.exists()
+                and h5io.fingerprint_of(out) == runner.run_fingerprint(spec, __version__)):
+            _draw(name, out, png)  # a kill while drawing: the result is whole, redraw it
+            if not quiet:
+                click.echo(f"{out} is complete; wrote {png} only (--no-resume recomputes)")
+            return
+
+        def announce(est):
+            if not quiet and (sys.stderr.isatty() or est.seconds > LONG_RUN):
+                click.echo(est.text(), err=True)
         result = run(job, spec, out, config_text=text, command=_command(), jobs=jobs,
                      resume=resume, progress=None if not quiet else False,
-                     executor=_executor(jobs, scheduler, timeout, opts, _source()))
-    except Interrupted as exc:
-        click.echo(f"Error: {exc}", err=True)
-        sys.exit(EXIT_INTERRUPTED)
-    if result.stale_checkpoint and not quiet:
-        click.echo("note: the config changed since the interrupted run; started afresh",
-                   err=True)
-    png = None
-    if not no_plot:  # matplotlib only when drawing
-        from . import plotting
-
-        png = plotting.DRAWERS[name](out, out.with_suffix(".png"))
+                     executor=_executor(jobs, scheduler, timeout, opts, _source()),
+                     on_estimate=announce)
+        if not quiet:
+            for note in result.notes:
+                click.echo(f"note: {note}", err=True)
+            if result.stale_checkpoint:
+                click.echo("note: the config changed since the interrupted run; started "
+                           "afresh", err=True)
+        wrote = f"wrote {out}"
+        if not no_plot:
+            wrote += f" and {_draw(name, out, png)}"
     if quiet:
         return
     resumed = result.tasks - result.computed
     note = f" ({resumed} tasks resumed)" if resumed else ""
     table = reports.REPORTS[name](spec, result.summary)
-    wrote = f"wrote {out}" + (f" and {png}" if png else "")
     if name == "chart":  # the chart's report is one summary line under the file name
         click.echo(wrote)
         click.echo(table + note)
     else:
         click.echo(table)
         click.echo(wrote + note)
+
+
+LONG_RUN = 60.0
+"""s: a run estimated to take longer prints its estimate even without a terminal."""
+
+
+def _draw(name: str, h5: Path, png: Path) -> Path:
+    from . import plotting  # matplotlib only when drawing
+
+    return plotting.DRAWERS[name](h5, png)
+
+
+@contextmanager
+def _faults():
+    """A run's faults as one ``Error:`` line: Ctrl-C (exit 130), a full disk, a lost or
+    unreachable scheduler, a busy output, a run too large (exit 1 or 2); the checkpoint
+    of the finished tasks is kept in every case."""
+    from .runner import Interrupted, OutputBusy, RunError, SchedulerLost, TooLarge
+
+    try:
+        yield
+    except Interrupted as exc:
+        _fail(str(exc), EXIT_INTERRUPTED)
+    except SchedulerLost as exc:
+        _fail(f"{exc}; when the scheduler is back, resume with: {_command()}", 1)
+    except (OutputBusy, TooLarge) as exc:
+        _fail(str(exc), EXIT_BAD_INPUT)
+    except RunError as exc:
+        _fail(str(exc), 1)
+    except OSError as exc:  # an I/O fault outside the runner's own checks
+        where = f": {exc.filename}" if exc.filename else ""
+        _fail(f"{exc.strerror or exc}{where}", 1)
+
+
+def _fail(message: str, code: int):
+    click.echo(f"Error: {message}", err=True)
+    sys.exit(code)
 
 
 def _source():
@@ -334,7 +389,12 @@ def plot(h5_path: Path, output: Path | None) -> None:
     if model not in models.models():
         raise BadInput(f"RESULT.h5: {h5_path} is a result of the model '{model}', which is not "
                        f"installed (installed: {', '.join(models.models())})")
-    click.echo(f"wrote {plotting.DRAWERS[kind](h5_path, out)}")
+    try:
+        click.echo(f"wrote {plotting.DRAWERS[kind](h5_path, out)}")
+    except KeyError as exc:
+        raise BadInput(f"RESULT.h5: {h5_path} lacks {exc.args[0]!r}, which a {kind} figure "
+                       f"needs (a damaged or edited file?); recompute it with balance "
+                       f"{kind}") from None
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -183,3 +183,13 @@ def job_of(path: str | os.PathLike) -> str:
     if job is not None:
         return job.decode() if isinstance(job, bytes) else str(job)
     return source.rsplit(" ", 1)[-1] if source.startswith("balance ") else ""
+
+
+def fingerprint_of(path: str | os.PathLike) -> str | None:
+    """The run fingerprint of a complete result file (None: not a readable result)."""
+    try:
+        with h5py.File(path, "r") as fh:
+            fp = fh.attrs.get("run_fingerprint")
+    except OSError:
+        return None
+    return None if fp is None else fp.decode() if isinstance(fp, bytes) else str(fp)

@@ -9,15 +9,21 @@ run killed at any moment loses at most the tasks in flight and resumes from the 
 
 from __future__ import annotations
 
+import errno
+import fcntl
+import glob
 import hashlib
 import itertools
 import json
 import multiprocessing as mp
 import os
 import shutil
+import signal
 import sys
 import tempfile
+import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -44,12 +50,15 @@ class SerialExecutor:
         pass
 
 
-def _one_blas_thread() -> None:
-    """Worker initialiser: one BLAS thread per worker process. Each worker is meant to use
-    one core; threaded BLAS in every worker oversubscribes the cores (2 workers x 2
-    threads ran the orbit continuation 3x slower than this)."""
+def _worker_init() -> None:
+    """Worker initialiser: one BLAS thread per worker process, and Ctrl-C left to the
+    parent (which stops the pool quietly; a worker taking the SIGINT itself prints a
+    traceback per process). Each worker is meant to use one core; threaded BLAS in every
+    worker oversubscribes the cores (2 workers x 2 threads ran the orbit continuation 3x
+    slower than this)."""
     from threadpoolctl import threadpool_limits
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     threadpool_limits(limits=1)
 
 
@@ -68,7 +77,7 @@ class ProcessExecutor:
         if jobs < 1:
             raise ValueError(f"jobs must be a positive integer (got {jobs})")
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        self._pool = mp.get_context(method).Pool(jobs, initializer=_one_blas_thread)
+        self._pool = mp.get_context(method).Pool(jobs, initializer=_worker_init)
 
     def map_unordered(self, fn, items):
         return self._pool.imap_unordered(fn, items, chunksize=1)
@@ -103,6 +112,7 @@ class DaskExecutor:
                 self._cluster.close()
             raise SchedulerUnreachable(f"cannot reach the Dask scheduler at {address} within "
                                        f"{timeout:g} s ({type(exc).__name__})") from None
+        self.address = address
         workers = max(1, len(self._client.scheduler_info().get("workers", {})))
         self._window = window or 4 * workers
 
@@ -115,21 +125,68 @@ class DaskExecutor:
         if not first:
             return
         pending = as_completed(first, loop=self._client.loop)
-        for future in pending:
-            result = future.result()
-            nxt = next(items, None)
-            if nxt is not None:
-                pending.add(self._client.submit(_single_threaded, fn, nxt, pure=False))
+        while True:
+            try:  # a task's own exception passes; a lost connection is SchedulerLost
+                future = next(pending)
+                result = future.result()
+                nxt = next(items, None)
+                if nxt is not None:
+                    pending.add(self._client.submit(_single_threaded, fn, nxt, pure=False))
+            except StopIteration:
+                return
+            except TaskError:
+                raise
+            except Exception as exc:
+                if self._client.status == "running" and not _is_comm_error(exc):
+                    raise
+                raise SchedulerLost(f"lost the Dask scheduler at {self.address} "
+                                    f"({type(exc).__name__})") from None
             yield result
 
     def close(self) -> None:
-        self._client.close()
+        import logging
+
+        # A lost scheduler makes the client log reconnection attempts at close: the run
+        # has already said what happened in one line.
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        try:
+            self._client.close(timeout=2)
+        except Exception:  # noqa: BLE001  (closing a client whose scheduler is gone)
+            pass
         if self._cluster is not None:
             self._cluster.close()
 
 
-class SchedulerUnreachable(RuntimeError):
+def _is_comm_error(exc: BaseException) -> bool:
+    from distributed.comm.core import CommClosedError
+
+    return isinstance(exc, CommClosedError | OSError | TimeoutError) or \
+        type(exc).__name__ in ("CancelledError", "FutureCancelledError")
+
+
+class RunError(RuntimeError):
+    """A run could not go on (a fault, not a bug): one line for the user, and the
+    finished tasks stay in the checkpoint."""
+
+
+class SchedulerUnreachable(RunError):
     """The distributed scheduler did not answer in time."""
+
+
+class SchedulerLost(RunError):
+    """The connection to the distributed scheduler broke during a run."""
+
+
+class DiskFull(RunError):
+    """No space left (or a quota reached) while writing a checkpoint or the output."""
+
+
+class OutputBusy(RunError):
+    """Another live run holds the output's lock."""
+
+
+class TooLarge(RunError):
+    """The estimate says the run needs more memory or disk than there is."""
 
 
 def make_executor(jobs: int, scheduler: str | None = None, timeout: float = 10.0) -> Executor:
@@ -160,7 +217,7 @@ class TaskError(RuntimeError):
     """A task raised: the message names the task."""
 
 
-class Interrupted(RuntimeError):
+class Interrupted(RunError):
     """The run was interrupted; finished tasks are kept in the checkpoint."""
 
 
@@ -182,22 +239,35 @@ class CheckpointStore:
     """A directory of finished task results, one ``.npz`` per task, written atomically.
 
     The directory records the fingerprint of the run; one with another fingerprint is
-    stale (the config changed) and is cleared on open.
+    stale (the config changed) and is cleared on open. On open (under the output's lock)
+    it also removes the temporary files of writes that a kill interrupted, and with
+    :meth:`discard_damaged` the task files that no longer read back whole. ``notes``
+    collects what was cleared, for the user.
     """
 
     def __init__(self, path: str | os.PathLike, fingerprint: str, resume: bool = True):
         self.path = Path(path)
         self.fingerprint = fingerprint
+        self.notes: list[str] = []
         stamp = self.path / "fingerprint"
         self.stale = False
+        if self.path.exists() and not self.path.is_dir():
+            self.path.unlink()  # not ours to keep: a checkpoint is a directory
+            self.notes.append(f"removed {self.path}, which was not a checkpoint directory")
         if self.path.exists():
-            old = stamp.read_text().strip() if stamp.exists() else None
+            try:
+                old = stamp.read_text().strip() if stamp.exists() else None
+            except (OSError, UnicodeDecodeError):
+                old = None
             if not resume or old != fingerprint:
-                self.stale = resume and old != fingerprint
+                self.stale = resume and old is not None and old != fingerprint
                 shutil.rmtree(self.path)
+            else:
+                for tmp in self.path.glob("*.tmp"):
+                    tmp.unlink(missing_ok=True)
         self.path.mkdir(parents=True, exist_ok=True)
         if not stamp.exists():
-            _atomic_write_bytes(stamp, fingerprint.encode())
+            self._guard(lambda: _atomic_write_bytes(stamp, fingerprint.encode()))
 
     def _file(self, key: str) -> Path:
         return self.path / f"task-{key}.npz"
@@ -205,21 +275,50 @@ class CheckpointStore:
     def done(self) -> set[str]:
         return {p.name[5:-4] for p in self.path.glob("task-*.npz")}
 
+    def discard_damaged(self) -> int:
+        """Remove the task files that do not read back whole (a damaged disk, a copy cut
+        short); their tasks are computed again. Returns how many."""
+        bad = 0
+        for key in sorted(self.done()):
+            try:
+                self.load(key)
+            except Exception:  # noqa: BLE001  (any unreadable file is damaged)
+                self._file(key).unlink(missing_ok=True)
+                bad += 1
+        if bad:
+            self.notes.append(f"discarded {bad} damaged checkpoint file{'s' * (bad > 1)} "
+                              f"in {self.path}; computing {'them' if bad > 1 else 'it'} again")
+        return bad
+
     def save(self, key: str, result: dict[str, np.ndarray]) -> None:
-        fd, tmp = tempfile.mkstemp(dir=self.path, suffix=".tmp")
+        def write():
+            fd, tmp = tempfile.mkstemp(dir=self.path, suffix=".tmp")
+            try:
+                with os.fdopen(fd, "wb") as fh:
+                    np.savez(fh, **result)  # type: ignore[arg-type]
+                    fh.flush()
+                    os.fsync(fh.fileno())
+                os.replace(tmp, self._file(key))
+            except BaseException:
+                Path(tmp).unlink(missing_ok=True)
+                raise
+        self._guard(write)
+
+    def _guard(self, write: Callable[[], None]) -> None:
         try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, **result)  # type: ignore[arg-type]
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, self._file(key))
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
+            write()
+        except OSError as exc:
+            if exc.errno in DISK_FULL:
+                raise DiskFull(f"{exc.strerror} while checkpointing in {self.path}; the "
+                               f"{len(self.done())} finished tasks are kept") from None
             raise
 
     def load(self, key: str) -> dict[str, np.ndarray]:
         with np.load(self._file(key)) as data:
             return {k: data[k] for k in data.files}
+
+    def nbytes(self) -> int:
+        return sum(p.stat().st_size for p in self.path.glob("task-*.npz"))
 
     def remove(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)
@@ -230,6 +329,163 @@ def _atomic_write_bytes(path: Path, data: bytes) -> None:
     with os.fdopen(fd, "wb") as fh:
         fh.write(data)
     os.replace(tmp, path)
+
+
+# -- one run per output at a time ----------------------------------------------------
+
+_HELD: dict[Path, int] = {}
+"""Locks this process holds (output -> depth): taking one again nests."""
+
+
+@contextmanager
+def output_lock(out_path: str | os.PathLike) -> Iterator[None]:
+    """An advisory lock on ``out_path`` (the file ``OUT.lock`` beside it, holding the
+    owner's pid) for the whole of a run: its checkpoints, its writes, its figure. A second
+    run on the same output fails at once with :class:`OutputBusy` naming the first one's
+    pid. The lock is the kernel's (flock), so it dies with its process: the lock file a
+    killed run leaves is taken over by the next. Re-entrant within a process."""
+    lock = Path(out_path).absolute().with_name(Path(out_path).name + ".lock")
+    if lock in _HELD:
+        _HELD[lock] += 1
+        try:
+            yield
+        finally:
+            _HELD[lock] -= 1
+        return
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            owner = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise OutputBusy(f"{out_path} is being written by another balance run (pid "
+                             f"{owner}); wait for it to finish, or choose another output "
+                             f"with -o") from None
+        try:  # the file we locked may have been removed by a run that just finished
+            same = os.fstat(fd).st_ino == os.stat(lock).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        _HELD[lock] = 1
+        yield
+    finally:
+        _HELD.pop(lock, None)
+        lock.unlink(missing_ok=True)
+        os.close(fd)
+
+
+def remove_stale_temporaries(out_path: str | os.PathLike) -> int:
+    """Remove the temporary files that killed writes of ``out_path`` and its figure left
+    (``.OUT.h5.*.tmp``, ``.OUT.png.tmp.png``); only safe under :func:`output_lock`."""
+    out = Path(out_path)
+    stale = [*out.parent.glob(f".{glob.escape(out.name)}.*.tmp"),
+             *out.parent.glob(f".{glob.escape(out.with_suffix('.png').name)}.tmp.png")]
+    for p in stale:
+        p.unlink(missing_ok=True)
+    return len(stale)
+
+
+# -- estimates -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Estimate:
+    """What a run will take, extrapolated from one task (a short calibration)."""
+
+    tasks: int
+    pending: int
+    seconds: float  # wall time of the pending tasks on ``workers``
+    memory: int  # bytes at the peak (the workers' tasks, then the assembly)
+    disk: int  # bytes still to be written (checkpoints and the output)
+    workers: int
+
+    def text(self) -> str:
+        return (f"estimate: {self.pending} of {self.tasks} tasks to compute, about "
+                f"{_duration(self.seconds)} on {self.workers} worker"
+                f"{'s' * (self.workers > 1)}; {_size(self.memory)} of memory, "
+                f"{_size(self.disk)} of disk")
+
+
+def _size(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if n < 1024 or unit == "TiB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024
+    return ""
+
+
+def _duration(s: float) -> str:
+    return (f"{s:.0f} s" if s < 120 else f"{s / 60:.0f} min" if s < 7200
+            else f"{s / 3600:.1f} h")
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation (Linux: MemAvailable)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def _peak_rss() -> int:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # KiB on Linux
+
+
+ASSEMBLY_COPIES = 3
+"""Copies of the whole result an assembly may hold (gathered, gridded, written); a job
+that streams its blocks into the file declares fewer (``ASSEMBLY_COPIES`` in its module)."""
+
+
+def estimate(first: dict[str, np.ndarray], seconds: float, task_memory: int, tasks: int,
+             pending: int, workers: int, copies: int = ASSEMBLY_COPIES) -> Estimate:
+    """Extrapolate one task's result size, time and memory to the whole run."""
+    per_task = sum(np.asarray(x).nbytes for x in first.values())
+    total = per_task * tasks
+    memory = max(task_memory * workers, copies * total)
+    return Estimate(tasks, pending, seconds * pending / max(1, min(workers, pending)),
+                    int(memory), int(per_task * pending + total), workers)
+
+
+def check_resources(est: Estimate, out_path: str | os.PathLike) -> None:
+    """Refuse a run (:class:`TooLarge`, with the numbers) that would not fit in memory or
+    on the output's disk."""
+    free_disk = shutil.disk_usage(Path(out_path).absolute().parent).free
+    free_memory = available_memory()
+    if est.memory > free_memory:
+        raise TooLarge(f"this run needs about {_size(est.memory)} of memory and "
+                       f"{_size(free_memory)} are available ({est.text()}); use coarser "
+                       f"grids or fewer points")
+    if est.disk > free_disk:
+        raise TooLarge(f"this run needs about {_size(est.disk)} of disk beside "
+                       f"{out_path} and {_size(free_disk)} are free ({est.text()}); free "
+                       f"space or use coarser grids")
+
+
+DISK_FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+"""The errors of a full disk, a quota reached or a file-size limit."""
+
+
+def check_space(out_path: str | os.PathLike, nbytes: int, kept: str) -> None:
+    """Raise :class:`DiskFull` before writing ``nbytes`` (and a margin) beside
+    ``out_path`` if the disk has less free: a write that runs out of space part-way is
+    slower to fail, and HDF5 does not always fail cleanly."""
+    need = int(nbytes * 1.1) + 2**20
+    free = shutil.disk_usage(Path(out_path).absolute().parent).free
+    if need > free:
+        raise DiskFull(f"not enough space to write {out_path}: about {_size(need)} needed, "
+                       f"{_size(free)} free; {kept}")
 
 
 class _Call:
@@ -246,20 +502,40 @@ class _Call:
             raise TaskError(f"task {task} failed: {type(exc).__name__}: {exc}") from exc
 
 
+CALIBRATE_ABOVE = 4
+"""Runs with more pending tasks than this times the workers are calibrated on their first
+task (run alone before the rest) for the estimate; smaller runs are bounded by the
+config's limits and start at once."""
+
+
 def run(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any],
         store: CheckpointStore, executor: Executor, progress: bool | None = None,
-        desc: str = "tasks") -> int:
+        desc: str = "tasks", workers: int = 1,
+        on_estimate: Callable[[Estimate], None] | None = None,
+        copies: int = ASSEMBLY_COPIES) -> int:
     """Run the tasks not yet in ``store``; returns how many were computed now.
 
-    ``progress=None`` shows a bar only when stderr is a terminal.
+    ``progress=None`` shows a bar only when stderr is a terminal. With ``on_estimate``, a
+    large run first computes one task alone and passes the :class:`Estimate` of the whole
+    to it (which may raise to refuse the run; the task stays checkpointed).
     """
     done = store.done()
     pending = [t for t in tasks if t.key not in done]
     show = sys.stderr.isatty() if progress is None else progress
-    bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), desc=desc,
-               unit="task", disable=not show, file=sys.stderr, dynamic_ncols=True)
     computed = 0
+    bar = None
     try:
+        if on_estimate is not None and len(pending) > CALIBRATE_ABOVE * workers:
+            rss, t0 = _peak_rss(), time.perf_counter()
+            key, first = _Call(solve, spec)(pending[0])
+            seconds = time.perf_counter() - t0
+            store.save(key, first)
+            computed += 1
+            pending = pending[1:]
+            on_estimate(estimate(first, seconds, max(_peak_rss() - rss, 0), len(tasks),
+                                 len(pending), workers, copies))
+        bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), desc=desc,
+                   unit="task", disable=not show, file=sys.stderr, dynamic_ncols=True)
         for key, result in executor.map_unordered(_Call(solve, spec), pending):
             store.save(key, result)
             computed += 1
@@ -267,20 +543,34 @@ def run(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any],
     except KeyboardInterrupt:
         raise Interrupted(f"interrupted: {len(done) + computed} of {len(tasks)} tasks are "
                           f"saved in {store.path}; run the same command again to resume") from None
+    except SchedulerLost as exc:
+        raise SchedulerLost(f"{exc}: {len(done) + computed} of {len(tasks)} tasks are saved "
+                            f"in {store.path}") from None
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
         executor.close()
     return computed
 
 
 def run_job(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any], out_path,
             *, version: str, jobs: int = 2, resume: bool = True, progress: bool | None = None,
-            executor: Executor | None = None, desc: str = "tasks") -> tuple[CheckpointStore, int]:
+            executor: Executor | None = None, desc: str = "tasks",
+            on_estimate: Callable[[Estimate], None] | None = None,
+            copies: int = ASSEMBLY_COPIES) -> tuple[CheckpointStore, int]:
     """A job's run: checkpoints in ``OUT.partial/`` beside ``out_path``, keyed by the spec
     and the tool version, and the tasks not yet done. Returns the store (load the results
-    from it; ``remove()`` it once the output is written) and how many tasks ran now."""
+    from it; ``remove()`` it once the output is written) and how many tasks ran now.
+    Call it under :func:`output_lock`."""
     path = Path(out_path)
-    fp = fingerprint({"spec": spec.to_dict(), "version": version})
-    store = CheckpointStore(path.with_name(path.name + ".partial"), fp, resume)
-    computed = run(solve, spec, tasks, store, executor or make_executor(jobs), progress, desc)
+    store = CheckpointStore(path.with_name(path.name + ".partial"), run_fingerprint(spec, version),
+                            resume)
+    store.discard_damaged()
+    computed = run(solve, spec, tasks, store, executor or make_executor(jobs), progress, desc,
+                   workers=jobs, on_estimate=on_estimate, copies=copies)
     return store, computed
+
+
+def run_fingerprint(spec: Any, version: str) -> str:
+    """The fingerprint of a run: its resolved spec and the tool version."""
+    return fingerprint({"spec": spec.to_dict(), "version": version})

@@ -157,7 +157,13 @@ def test_default_output_mirrors_configs(tmp_path, monkeypatch):
 
     assert default_output("configs/zhang2018/fig3.yaml") == Path("outputs/zhang2018/fig3.h5")
     assert default_output("/x/configs/quick/a.yaml") == Path("/x/outputs/quick/a.h5")
-    assert default_output("elsewhere/my.yaml") == Path("outputs/my.h5")
+    assert default_output("elsewhere/my.yaml") == Path("outputs/elsewhere/my.h5")
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "configs" / "a").mkdir(parents=True)
+    (tmp_path / "configs" / "b").mkdir()
+    monkeypatch.chdir(tmp_path / "configs")  # two configs of one name from inside configs/
+    assert default_output("a/fig.yaml") == tmp_path / "outputs" / "a" / "fig.h5"
+    assert default_output("b/fig.yaml") == tmp_path / "outputs" / "b" / "fig.h5"
 
 
 HOPF = """\

@@ -81,7 +81,7 @@ def _system(model, raw: Mapping, path: str, need: tuple[str, ...], allow_missing
     if missing:
         raise ConfigError(f"{path}parameters", f"missing a value for {missing[0]}"
                           if missing[0].startswith("'") else f"missing {missing[0]}")
-    problem = model.check(values)
+    problem = model.violation(values, nonlinear=False)
     if problem is not None:
         key, message = problem
         raise ConfigError(f"{path}parameters" + (f".{key}" if key else ""), message)
@@ -92,19 +92,14 @@ MAX_SWEEP_POINTS = 100000
 """More sweep values than this is almost certainly a typo."""
 
 
-def _sweep(node, path: str, names: tuple[str, ...], saturation: str = "alpha") -> Axis:
+def _sweep(node, path: str, model) -> Axis:
     """A sweep: an axis given as values or as start, stop, num; the actuator's limit
     must stay positive along it."""
-    sweep = _axis(node, path, names, listed=True, max_num=MAX_SWEEP_POINTS)
-    if sweep.name == saturation and sweep.values.min() <= 0:
+    sweep = _axis(node, path, model.sweepable, listed=True, max_num=MAX_SWEEP_POINTS)
+    if sweep.name == model.saturation_name and sweep.values.min() <= 0:
         raise ConfigError(f"{path}.values" if sweep.listed else f"{path}.start",
-                          _saturation_message(saturation))
+                          model.saturation_message())
     return sweep
-
-
-def _saturation_message(name: str) -> str:
-    return ("alpha (the saturation torque) must be positive" if name == "alpha" else
-            f"{name} (the actuator's limit) must be positive")
 
 
 def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str,
@@ -115,15 +110,14 @@ def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str
     if sweep is not None:
         model.set_parameter(p, sweep.name, sweep.values)
     Kp_name, _, Ka_name = model.gains
-    if Ka_name in p:
-        A = np.atleast_1d(np.asarray(model.linear(p).A, dtype=float))
-        if (np.abs(A) >= 1).any():
-            bad = float(A[np.argmax(np.abs(A) >= 1)])
-            key = sweep_key if sweep and sweep.name in (Ka_name, *model.acceleration_gain_depends) \
-                else f"{params}parameters.{Ka_name}"
-            text = model.acceleration_gain_text()
-            raise ConfigError(key, f"needs |{text}| < 1: |A| >= 1 never has a stable upright "
-                                   f"position (got {text} = {bad:g})")
+    problem = model.violation(p)
+    if problem is not None:
+        name, message = problem
+        moved = (name,) + ((*model.acceleration_gain_depends, *model.aliases)
+                           if name == Ka_name else ())
+        key = (sweep_key if sweep and sweep.name in moved else
+               f"{params}parameters" + (f".{name}" if name else ""))
+        raise ConfigError(key, message)
     if Kp_name in p:
         lin = model.linear(p)
         a, P = np.broadcast_arrays(np.atleast_1d(lin.a), np.atleast_1d(lin.P))
@@ -197,13 +191,13 @@ def hopf_spec(raw: Any) -> HopfSpec:
     sat = model.saturation_name
     hop = _mapping(raw.get("hopf", {}) or {}, "hopf")
     _check_keys(hop, ("sweep", "branches"), "hopf")
-    sweep = _sweep(hop["sweep"], "hopf.sweep", model.sweepable, sat) if "sweep" in hop else None
+    sweep = _sweep(hop["sweep"], "hopf.sweep", model) if "sweep" in hop else None
     swept = (sweep.name,) if sweep else ()
     system = _system(model, raw, "", need=model.body + model.gains + (sat,),
                      allow_missing=swept)
     _check_gain_ranges(model, system, sweep, "hopf.sweep", "")
     if sat not in swept and system.values.get(sat, 1.0) <= 0:
-        raise ConfigError(f"parameters.{sat}", _saturation_message(sat))
+        raise ConfigError(f"parameters.{sat}", model.saturation_message())
     branch_tau, branch_num, amplitude_max, orbits = None, 0, None, None
     if "branches" in hop:
         br = _mapping(hop["branches"], "hopf.branches")
@@ -298,7 +292,7 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
     if "switches" in raw:
         sw = _mapping(raw["switches"], "switches")
         _check_keys(sw, ("preset", "parameters", "tau_max", "sweep"), "switches")
-        sweep = (_sweep(sw["sweep"], "switches.sweep", model.sweepable, model.saturation_name)
+        sweep = (_sweep(sw["sweep"], "switches.sweep", model)
                  if "sweep" in sw else None)
         switches = _system(model, sw, "switches.", need=model.body + model.gains[:2],
                            allow_missing=(sweep.name,) if sweep else ())
@@ -389,7 +383,7 @@ def simulate_spec(raw: Any) -> SimulateSpec:
                                               f"infinitely many unstable roots otherwise (got "
                                               f"{text} = {A:g})")
     if v[sat] <= 0:
-        raise ConfigError(f"parameters.{sat}", _saturation_message(sat))
+        raise ConfigError(f"parameters.{sat}", model.saturation_message())
     raw_sim = _mapping(raw.get("simulate", {}) or {}, "simulate")
     sim = section(raw_sim, "simulate", SIMULATE_FIELDS)
     t_end = sim["t_end"]
@@ -424,7 +418,7 @@ def simulate_spec(raw: Any) -> SimulateSpec:
             vals.append(x)
         deadzone = (vals[0], vals[1], vals[2])
     fall, method, every = sim["fall_angle"], sim["method"], sim["every"]
-    vary = (_sweep(sim["vary"], "simulate.vary", model.sweepable, sat)
+    vary = (_sweep(sim["vary"], "simulate.vary", model)
             if sim["vary"] is not None else None)
     if vary is not None:
         _check_gain_ranges(model, system, vary, "simulate.vary", "")
@@ -539,7 +533,7 @@ def basin_spec(raw: Any) -> BasinSpec:
     _check_corners(model, system.values, ((x, "basin.x"), (y, "basin.y")))
     for axis, key in ((x, "basin.x"), (y, "basin.y")):
         if axis.name == sat and axis.start <= 0:
-            raise ConfigError(f"{key}.start", _saturation_message(sat))
+            raise ConfigError(f"{key}.start", model.saturation_message())
     per = _mapping(bas["perturbation"], "basin.perturbation")
     _check_keys(per, ("shape", "range", "tol", "duration"), "basin.perturbation")
     shape = per.get("shape", "lean")

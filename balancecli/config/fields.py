@@ -22,7 +22,6 @@ from __future__ import annotations
 import difflib
 import math
 import os
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +32,7 @@ import yaml
 
 from .. import models
 from ..models import forms
+from . import yamlio
 
 MAX_AXIS_POINTS = 20001
 """More points than this on one axis is almost certainly a typo (and would not fit)."""
@@ -194,13 +194,16 @@ def _show(value) -> str:
 
 
 def _number(value, path: str) -> float:
-    if isinstance(value, str) and re.fullmatch(r"\s*[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+\s*", value):
-        value = float(value)  # YAML 1.1 reads 1e7 (no dot) as text; take it as the number
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ConfigError(path, f"must be a number (got {_show(value)})")
-    if not math.isfinite(value):
+    try:
+        v = float(value)
+    except OverflowError:  # an integer of hundreds of digits
+        raise ConfigError(path, f"must be a finite number (got an integer of "
+                                f"{len(str(abs(value)))} digits)") from None
+    if not math.isfinite(v):
         raise ConfigError(path, f"must be a finite number (got {value})")
-    return float(value)
+    return v
 
 
 def _boolean(value, path: str) -> bool:
@@ -307,7 +310,7 @@ def section(node, path: str, fields: Mapping[str, Field]) -> dict[str, Any]:
 def _param_value(name: str, value, path: str) -> float:
     v = _number(value, path)
     if name in POSITIVE and v <= 0:
-        raise ConfigError(path, f"must be positive (got {value:g})")
+        raise ConfigError(path, f"must be positive (got {v:g})")
     return v
 
 
@@ -569,9 +572,12 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not all(parts):
         raise ConfigError("--set", f"expected KEY.PATH=VALUE (got {text!r})")
     try:
-        parsed = yaml.safe_load(value)
+        parsed = yamlio.parse(value)
     except yaml.YAMLError:
         parsed = value
+    except yamlio.YAMLProblem as exc:
+        where = ".".join(parts) + (f".{exc.path}" if exc.path else "")
+        raise ConfigError(f"--set {where}", exc.message) from None
     return parts, parsed
 
 
@@ -611,7 +617,9 @@ def read_yaml(path: str | os.PathLike) -> tuple[str, Any]:
     if not text.strip():
         raise ConfigError("", f"config file is empty: {p}")
     try:
-        doc = yaml.safe_load(text)
+        doc = yamlio.parse(text)
+    except yamlio.YAMLProblem as exc:
+        raise ConfigError(exc.path, exc.message) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -630,10 +638,19 @@ def load_chart(path: str | os.PathLike,
 
 
 def default_output(config_path: str | os.PathLike) -> Path:
-    """``configs/<paper>/<fig>.yaml`` -> ``outputs/<paper>/<fig>.h5`` (mirrors configs/)."""
-    p = Path(config_path)
+    """``configs/<paper>/<fig>.yaml`` -> ``outputs/<paper>/<fig>.h5``: the folder that
+    holds ``configs/`` gets an ``outputs/`` mirroring it, wherever the command runs (from
+    inside ``configs/`` too). A config elsewhere mirrors its path below the working
+    directory (``a/b.yaml`` -> ``outputs/a/b.h5``), or its folder's name if outside it.
+    Returned relative to the working directory where that is possible."""
+    p = Path(config_path).absolute()
     parts = p.with_suffix(".h5").parts
+    cwd = Path.cwd()
     if "configs" in parts:
         i = len(parts) - 1 - parts[::-1].index("configs")
-        return Path(*parts[:i], "outputs", *parts[i + 1:])
-    return Path("outputs") / p.with_suffix(".h5").name
+        out = Path(*parts[:i], "outputs", *parts[i + 1:])
+    elif p.is_relative_to(cwd):
+        out = cwd / "outputs" / p.with_suffix(".h5").relative_to(cwd)
+    else:
+        out = cwd / "outputs" / p.parent.name / p.with_suffix(".h5").name
+    return out.relative_to(cwd) if out.is_relative_to(cwd) else out

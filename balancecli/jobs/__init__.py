@@ -23,6 +23,7 @@ text reports are in :mod:`balancecli.reports`, the figures in :mod:`balancecli.p
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from types import ModuleType
 from typing import Any, NamedTuple
 
@@ -40,27 +41,52 @@ class Result(NamedTuple):
     computed: int  # tasks computed in this run (the rest were resumed)
     tasks: int
     stale_checkpoint: bool  # an old checkpoint of another spec was discarded
+    notes: tuple[str, ...] = ()  # damaged or stale files that were cleared
 
 
 def run(job: ModuleType, spec, out_path: str | os.PathLike, *, config_text: str, command: str,
         jobs: int = 2, resume: bool = True, progress: bool | None = None,
-        executor=None) -> Result:
+        executor=None, on_estimate: Callable[[runner.Estimate], None] | None = None) -> Result:
     """Run ``job`` for ``spec`` through the shared runner and write its HDF5 file.
 
-    Finished tasks are checkpointed beside the output (``<out>.partial/``), so an
-    interrupted run started again with the same spec resumes; the checkpoint is removed
-    once the file is complete.
+    Under the output's lock (:func:`balancecli.runner.output_lock`): finished tasks are
+    checkpointed beside the output (``<out>.partial/``), so an interrupted run started
+    again with the same spec resumes; the checkpoint is removed once the file is
+    complete. A large run is first estimated from one task and refused if it would not
+    fit (``on_estimate`` sees the estimate first; it may raise too).
     """
-    prov = h5io.provenance()
-    todo = job.tasks(spec)
-    store, computed = runner.run_job(job.solve, spec, todo, out_path,
-                                     version=prov["balance_version"], jobs=jobs, resume=resume,
-                                     progress=progress, executor=executor, desc=job.NAME)
-    groups, extra, summary = job.assemble(spec, lambda task: store.load(task.key))
-    attrs = {**prov, "title": spec.title or job.TITLE,
-             "history": f"{prov['created']} {command}",
-             "source": f"balance {prov['balance_version']} {job.NAME}", "job": job.NAME,
-             "model": spec.model, "config": config_text, "spec": spec.to_dict(), **extra}
-    h5io.write(out_path, groups, attrs)
-    store.remove()
-    return Result(summary, computed, len(todo), store.stale)
+    def check(est: runner.Estimate) -> None:
+        if on_estimate is not None:
+            on_estimate(est)
+        runner.check_resources(est, out_path)
+
+    with runner.output_lock(out_path):
+        removed = runner.remove_stale_temporaries(out_path)
+        prov = h5io.provenance()
+        todo = job.tasks(spec)
+        store, computed = runner.run_job(job.solve, spec, todo, out_path,
+                                         version=prov["balance_version"], jobs=jobs,
+                                         resume=resume, progress=progress, executor=executor,
+                                         desc=job.NAME, on_estimate=check,
+                                         copies=getattr(job, "ASSEMBLY_COPIES",
+                                                        runner.ASSEMBLY_COPIES))
+        groups, extra, summary = job.assemble(spec, lambda task: store.load(task.key))
+        attrs = {**prov, "title": spec.title or job.TITLE,
+                 "history": f"{prov['created']} {command}",
+                 "source": f"balance {prov['balance_version']} {job.NAME}", "job": job.NAME,
+                 "model": spec.model, "config": config_text, "spec": spec.to_dict(),
+                 "run_fingerprint": store.fingerprint, **extra}
+        runner.check_space(out_path, store.nbytes(), f"the finished tasks are kept in "
+                                                     f"{store.path}")
+        try:
+            h5io.write(out_path, groups, attrs)
+        except OSError as exc:
+            if exc.errno not in runner.DISK_FULL:
+                raise
+            raise runner.DiskFull(f"{exc.strerror or 'no space left'} while writing "
+                                  f"{out_path}; the finished tasks are kept in "
+                                  f"{store.path}") from None
+        store.remove()
+    notes = store.notes + ([f"removed {removed} temporary file{'s' * (removed > 1)} of an "
+                            f"interrupted write"] if removed else [])
+    return Result(summary, computed, len(todo), store.stale, tuple(notes))

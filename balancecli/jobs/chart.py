@@ -25,6 +25,8 @@ load_spec = chart_spec
 
 POINTS_PER_TASK = 4096
 """Grid rows are grouped into tasks of about this many points (one checkpoint each)."""
+ASSEMBLY_COPIES = 0
+"""The blocks stream from the checkpoints into the file: the assembly holds one task."""
 
 DCURVE_SAMPLES = 6000
 

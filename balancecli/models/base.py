@@ -116,6 +116,12 @@ def scaled_from_linear(lin: Linear) -> Scaled:
                                        tau))
 
 
+def _first(x, where) -> str:
+    """The first value of ``x`` where ``where`` holds (all of it: None), as text."""
+    x, where = np.broadcast_arrays(np.asarray(x, dtype=float), where)
+    return f"{x.ravel()[np.argmax(where.ravel())]:g}"
+
+
 G_STANDARD = 9.81
 """m/s^2, the value both papers use."""
 
@@ -200,6 +206,45 @@ class Model:
         """(parameter or None, message) if ``v`` is not a valid point of the model (beyond
         the positivity of parameters and |A| < 1, which the configs check), else None."""
         return None
+
+    def violation(self, v: Values, *, nonlinear: bool = True) -> tuple[str, str] | None:
+        """(parameter, what is valid) for the first value of ``v`` (arrays broadcast) that
+        is not a point of the model, else None. Every path checks points with it (configs,
+        sweeps, ``vary``, the API): numbers finite (an actuator limit may be inf), declared
+        positive parameters and the delay positive, and -- for the nonlinear analyses,
+        which need a stable upright position to lose -- the actuator limit positive and
+        |A| < 1 (2013 section 4.3: |A| > 1 has infinitely many unstable roots), then the
+        model's own :meth:`check`."""
+        sat = self.saturation_name
+        for name, value in v.items():
+            x = np.asarray(value)
+            if x.dtype.kind not in "biuf":
+                return name, f"must be a number (got {value!r})"
+            x = x.astype(float)
+            if np.isnan(x).any() or (np.isinf(x).any() and name != sat):
+                return name, f"must be a finite number (got {_first(x, ~np.isfinite(x))})"
+            spec = self.parameters.get(name)
+            if (name == "tau" or (spec is not None and spec.positive)) and (x <= 0).any():
+                return name, f"must be positive (got {_first(x, x <= 0)})"
+        if not nonlinear:
+            return None
+        limit = np.asarray(v.get(sat, 1.0), dtype=float)
+        if (limit <= 0).any():
+            return sat, self.saturation_message()
+        Ka = self.gains[2]
+        if Ka in v and all(n in v for n in self.acceleration_gain_depends):
+            A = np.asarray(self.linear(v).A, dtype=float)
+            if (np.abs(A) >= 1).any():
+                text = self.acceleration_gain_text()
+                return Ka, (f"needs |{text}| < 1: |A| >= 1 never has a stable upright "
+                            f"position (got {text} = {_first(A, np.abs(A) >= 1)})")
+        problem = self.check(v)
+        return None if problem is None else (problem[0] or "", problem[1])
+
+    def saturation_message(self) -> str:
+        name = self.saturation_name
+        return ("alpha (the saturation torque) must be positive" if name == "alpha" else
+                f"{name} (the actuator's limit) must be positive")
 
     def acceleration_gain_text(self) -> str:
         return self.gains[2]
