@@ -15,6 +15,7 @@ import glob
 import hashlib
 import itertools
 import json
+import logging
 import multiprocessing as mp
 import os
 import shutil
@@ -105,14 +106,25 @@ class DaskExecutor:
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                          dashboard_address=None, worker_class="distributed.Worker")
             address = self._cluster.scheduler_address
+        failure = ""
         try:
             self._client = Client(address, timeout=f"{timeout}s", set_as_default=False)
         except (OSError, TimeoutError) as exc:
+            failure = f"cannot reach the Dask scheduler at {address} within {timeout:g} s " \
+                      f"({type(exc).__name__})"
+        except Exception as exc:  # noqa: BLE001  (something answered, but not Dask)
+            failure = f"{address} did not answer as a Dask scheduler ({type(exc).__name__})"
+        if failure:
             if self._cluster is not None:
                 self._cluster.close()
-            raise SchedulerUnreachable(f"cannot reach the Dask scheduler at {address} within "
-                                       f"{timeout:g} s ({type(exc).__name__})") from None
+            _collect_quietly()  # the half-made client's __del__ would print a traceback
+            raise SchedulerUnreachable(failure)
         self.address = address
+        # From here on the runner reports what matters (a lost scheduler, a failed task)
+        # in one line; the client's own log of reconnection attempts would only repeat it.
+        for name in ["distributed", *logging.root.manager.loggerDict]:
+            if name.startswith("distributed"):
+                logging.getLogger(name).setLevel(logging.CRITICAL)
         workers = max(1, len(self._client.scheduler_info().get("workers", {})))
         self._window = window or 4 * workers
 
@@ -144,17 +156,23 @@ class DaskExecutor:
             yield result
 
     def close(self) -> None:
-        import logging
-
-        # A lost scheduler makes the client log reconnection attempts at close: the run
-        # has already said what happened in one line.
-        logging.getLogger("distributed").setLevel(logging.CRITICAL)
         try:
             self._client.close(timeout=2)
         except Exception:  # noqa: BLE001  (closing a client whose scheduler is gone)
             pass
         if self._cluster is not None:
             self._cluster.close()
+
+
+def _collect_quietly() -> None:
+    import gc
+
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda _: None
+    try:
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
 
 
 def _is_comm_error(exc: BaseException) -> bool:
@@ -453,7 +471,7 @@ def estimate(first: dict[str, np.ndarray], seconds: float, task_memory: int, tas
     """Extrapolate one task's result size, time and memory to the whole run."""
     per_task = sum(np.asarray(x).nbytes for x in first.values())
     total = per_task * tasks
-    memory = max(task_memory * workers, copies * total)
+    memory = max(task_memory, per_task) * workers + copies * total
     return Estimate(tasks, pending, seconds * pending / max(1, min(workers, pending)),
                     int(memory), int(per_task * pending + total), workers)
 

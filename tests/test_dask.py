@@ -170,3 +170,76 @@ def test_basin_on_dask_equals_local(cluster, tmp_path):
     invoke("basin", str(cfg), "-o", str(remote), "--scheduler", cluster.address,
            "--no-plot", "-q")
     assert_same_h5(local, remote)
+
+
+def test_lost_scheduler_is_one_line_and_resumes(tmp_path):
+    """The scheduler killed mid-run: one Error line with the command that resumes, the
+    checkpoints kept, and the resumed run (here on the local pool) equal to a whole one."""
+    cfg = tmp_path / "r.yaml"
+    cfg.write_text(RESUME_CHART)
+    reference = tmp_path / "reference.h5"
+    invoke("chart", str(cfg), "-o", str(reference), "-j", "2", "--no-plot", "-q")
+    c = Cluster(2)
+    out = tmp_path / "dask.h5"
+    partial = tmp_path / "dask.h5.partial"
+    try:
+        proc = subprocess.Popen([sys.executable, "-m", "balancecli.cli", "chart", str(cfg),
+                                 "-o", str(out), "--scheduler", c.address, "--no-plot", "-q"],
+                                stderr=subprocess.PIPE, text=True)
+        t0 = time.time()
+        while len(list(partial.glob("task-*.npz"))) < 3:
+            assert proc.poll() is None and time.time() - t0 < 120
+            time.sleep(0.05)
+        c.scheduler.send_signal(signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        c.close()
+    assert proc.returncode == 1, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert err.startswith(f"Error: lost the Dask scheduler at {c.address}")
+    assert f"resume with: balance chart {cfg} -o {out} --scheduler {c.address}" in err
+    assert partial.is_dir() and not out.exists()
+    invoke("chart", str(cfg), "-o", str(out), "-j", "2", "--no-plot", "-q")
+    assert_same_h5(reference, out)
+
+
+@pytest.mark.parametrize("address, line", [
+    ("foo", "Error: --scheduler: must be an address PROTOCOL://HOST:PORT"),
+    ("tcp://host", "Error: --scheduler: must be an address PROTOCOL://HOST:PORT"),
+    ("local:0", "Error: --scheduler: local:N needs a positive number of workers"),
+])
+def test_malformed_scheduler_address_fails_at_once(small_config, address, line):
+    t0 = time.time()
+    result = CliRunner().invoke(main, ["chart", str(small_config), "--scheduler", address,
+                                       "-q"], prog_name="balance")
+    assert time.time() - t0 < 2
+    assert result.exit_code == 2 and result.output.startswith(line)
+    assert len(result.output.strip().splitlines()) == 1
+
+
+def test_a_server_that_is_not_dask_is_one_line(small_config):
+    """Something listens and answers, but not as a Dask scheduler."""
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+    port = server.getsockname()[1]
+
+    def answer_garbage():
+        conn, _ = server.accept()
+        conn.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n" * 8)
+        time.sleep(3)
+        conn.close()
+    threading.Thread(target=answer_garbage, daemon=True).start()
+    t0 = time.time()
+    result = CliRunner().invoke(main, ["chart", str(small_config), "--scheduler",
+                                       f"tcp://127.0.0.1:{port}", "--scheduler-timeout", "2",
+                                       "-q"], prog_name="balance")
+    server.close()
+    assert time.time() - t0 < 10
+    assert result.exit_code == 2, result.output
+    assert result.output.startswith(f"Error: --scheduler: tcp://127.0.0.1:{port} did not "
+                                    f"answer as a Dask scheduler") or \
+        result.output.startswith("Error: --scheduler: cannot reach"), result.output
+    assert len(result.output.strip().splitlines()) == 1

@@ -89,7 +89,16 @@ def _system(model, raw: Mapping, path: str, need: tuple[str, ...], allow_missing
 
 
 MAX_SWEEP_POINTS = 100000
-"""More sweep values than this is almost certainly a typo."""
+"""More sweep values (or branch points) than this is almost certainly a typo."""
+MAX_TAU_SCAN = 100.0
+"""s: the longest delay range a switch scan covers (100 s takes about 7 s)."""
+MAX_STEPS = 10_000_000
+"""Steps per trajectory above which a simulation is refused (at dt = tau/50, 200000
+delays; hours of computing for a batch)."""
+MAX_HORIZON = 3600.0
+"""s: the longest horizon of a fall-risk map (each point bisects over it)."""
+MAX_BISECTIONS = 40
+"""Halvings of the perturbation range a basin point may take (tol >= range / 2^40)."""
 
 
 def _sweep(node, path: str, model) -> Axis:
@@ -209,9 +218,8 @@ def hopf_spec(raw: Any) -> HopfSpec:
         t0, t1 = (_number(x, "hopf.branches.tau") for x in t)
         if not 0 < t0 < t1:
             raise ConfigError("hopf.branches.tau", f"needs 0 < tau_min < tau_max (got {t})")
-        num = br.get("num", 201)
-        if isinstance(num, bool) or not isinstance(num, int) or num < 2:
-            raise ConfigError("hopf.branches.num", f"must be an integer >= 2 (got {_show(num)})")
+        num = Integer(201, lo=2, hi=MAX_SWEEP_POINTS).parse(br.get("num", 201),
+                                                            "hopf.branches.num")
         branch_tau, branch_num = (t0, t1), num
         if "amplitude_max" in br:
             amplitude_max = _number(br["amplitude_max"], "hopf.branches.amplitude_max")
@@ -302,7 +310,9 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
         _check_gain_ranges(model, switches, sweep, "switches.sweep", "switches.")
         if "tau_max" not in sw:
             raise ConfigError("switches.tau_max", "missing (the largest delay to scan, in s)")
-        tau_max = Number(positive=True).parse(sw["tau_max"], "switches.tau_max")
+        tau_max = Number(positive=True, units="s", hi=MAX_TAU_SCAN, why=": delays of "
+                         "balance are below a few seconds").parse(sw["tau_max"],
+                                                                   "switches.tau_max")
     title = raw.get("title", "")
     return TauCritSpec(str(title), systems, ka, numeric, switches, tau_max, sweep, critical,
                        model.name)
@@ -428,6 +438,10 @@ def simulate_spec(raw: Any) -> SimulateSpec:
         raise ConfigError("simulate", f"would store {samples:.3g} samples (about "
                                       f"{samples * 8 / 2**30:.1f} GiB); raise simulate.every "
                                       f"or shorten simulate.t_end")
+    if t_end / (tau / steps) > MAX_STEPS:
+        raise ConfigError("simulate.t_end", f"would take {t_end / (tau / steps):.3g} steps per "
+                                            f"trajectory (at most {MAX_STEPS:.0e}); shorten it "
+                                            f"or take fewer steps per delay")
     title = raw.get("title", "")
     return SimulateSpec(str(title), system, t_end, int(steps), dt, tuple(phi0), dphi0,
                         geometric, deadzone, fall, str(method), int(every), vary, model.name)
@@ -466,17 +480,18 @@ class BasinSpec(_OfModel):
     orbit_row: float | None  # y value of the row compared with the unstable orbit
     model: str = models.DEFAULT
 
-    def points(self) -> dict[str, np.ndarray]:
-        """Physical parameters at every grid point, flattened with the delay axis (if
-        any) slowest, so that a task's trajectories share similar steps; plus the grid
-        indices ``iy``, ``ix``."""
+    def points(self, part: slice = slice(None)) -> dict[str, np.ndarray]:
+        """Physical parameters at the grid points ``part`` of the flattened grid (the
+        delay axis, if any, slowest, so that a task's trajectories share similar steps),
+        plus their grid indices ``iy``, ``ix``. Only that part is built."""
         ny, nx = self.y.num, self.x.num
-        gy, gx = np.meshgrid(np.arange(ny), np.arange(nx), indexing="ij")
+        r = range(ny * nx)[part]
+        k = np.arange(r.start, r.stop, r.step)
         if self.x.name == "tau":  # Fortran order: x (the delay) slowest
-            iy, ix = gy.ravel(order="F"), gx.ravel(order="F")
+            ix, iy = np.divmod(k, ny)
         else:
-            iy, ix = gy.ravel(), gx.ravel()
-        out = {k: np.full(iy.size, v) for k, v in self.system.values.items()}
+            iy, ix = np.divmod(k, nx)
+        out = {key: np.full(k.size, v) for key, v in self.system.values.items()}
         for axis, idx in ((self.x, ix), (self.y, iy)):
             self.model_object().set_parameter(out, axis.name, axis.values[idx])
         out["iy"], out["ix"] = iy, ix
@@ -530,6 +545,9 @@ def basin_spec(raw: Any) -> BasinSpec:
     sat = model.saturation_name
     system = _system(model, raw, "", need=model.body + model.gains + (sat, "tau"),
                      allow_missing=tuple({x.name, y.name} | targets))
+    problem = model.violation(system.values)
+    if problem is not None:
+        raise ConfigError("parameters" + (f".{problem[0]}" if problem[0] else ""), problem[1])
     _check_corners(model, system.values, ((x, "basin.x"), (y, "basin.y")))
     for axis, key in ((x, "basin.x"), (y, "basin.y")):
         if axis.name == sat and axis.start <= 0:
@@ -549,9 +567,10 @@ def basin_spec(raw: Any) -> BasinSpec:
         raise ConfigError("basin.perturbation.range", f"needs 0 <= smallest < largest (got "
                                                       f"[{lo:g}, {hi:g}] {units})")
     tol = _number(per.get("tol", 1e-4 * (hi - lo) / 0.2), "basin.perturbation.tol")
-    if not 0 < tol < hi - lo:
-        raise ConfigError("basin.perturbation.tol", f"must be positive and below the range "
-                                                    f"width {hi - lo:g} (got {tol:g})")
+    if not (hi - lo) / 2**MAX_BISECTIONS <= tol < hi - lo:
+        raise ConfigError("basin.perturbation.tol", f"must be below the range width "
+                                                    f"{hi - lo:g} and at least width / 2^"
+                                                    f"{MAX_BISECTIONS} (got {tol:g})")
     duration = 0.0
     if shape == "pulse":
         if "duration" not in per:
@@ -564,7 +583,8 @@ def basin_spec(raw: Any) -> BasinSpec:
         raise ConfigError("basin.perturbation.duration", "only a pulse has a duration")
     tau_max = max(x.stop if x.name == "tau" else 0, y.stop if y.name == "tau" else 0,
                   system.values.get("tau", 0))
-    horizon = _number(bas.get("horizon", DEFAULT_HORIZON), "basin.horizon")
+    horizon = Number(units="s", hi=MAX_HORIZON).parse(bas.get("horizon", DEFAULT_HORIZON),
+                                                       "basin.horizon")
     if horizon < MIN_HORIZON_DELAYS * tau_max:
         raise ConfigError("basin.horizon", f"must be at least {MIN_HORIZON_DELAYS} delays "
                                            f"({MIN_HORIZON_DELAYS * tau_max:g} s here): a fall "

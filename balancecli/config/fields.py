@@ -36,6 +36,8 @@ from . import yamlio
 
 MAX_AXIS_POINTS = 20001
 """More points than this on one axis is almost certainly a typo (and would not fit)."""
+MAX_WINDOWS = 64
+"""Panels, or zoom windows, of one chart (each is a grid of its own)."""
 
 
 class ConfigError(ValueError):
@@ -231,15 +233,18 @@ class Number(Field):
     """A finite number (YAML 1.1's 1e7 included), optionally positive."""
 
     def __init__(self, default: Any = Field.REQUIRED, *, positive: bool = False,
-                 units: str = "", missing: str = ""):
+                 units: str = "", missing: str = "", hi: float | None = None, why: str = ""):
         super().__init__(default, missing)
-        self.positive, self.units = positive, units
+        self.positive, self.units, self.hi, self.why = positive, units, hi, why
 
     def parse(self, value, path: str) -> float:
         v = _number(value, path)
         if self.positive and v <= 0:
             raise ConfigError(path, f"must be positive ({self.units}; got {v:g})" if self.units
                               else f"must be positive (got {v:g})")
+        if self.hi is not None and v > self.hi:
+            units = f" {self.units}" if self.units else ""
+            raise ConfigError(path, f"must be at most {self.hi:g}{units}{self.why} (got {v:g})")
         return v
 
 
@@ -385,6 +390,8 @@ def _panels(node, path: str, names, used) -> tuple[tuple[dict[str, float], ...],
         raise ConfigError(path, "must be a mapping {name, values} or a non-empty list of mappings")
     else:
         entry_path = path
+    if len(node) > MAX_WINDOWS:
+        raise ConfigError(path, f"must have at most {MAX_WINDOWS} panels (got {len(node)})")
     panels = []
     keys = None
     labels = []
@@ -501,6 +508,8 @@ def _zoom(node, path: str, x: Axis, y: Axis) -> tuple[tuple[float, float, float,
     """Zoom windows [x0, x1, y0, y1], each computed on its own grid of x.num by y.num."""
     if not isinstance(node, list):
         raise ConfigError(path, "must be a list of [x0, x1, y0, y1] windows")
+    if len(node) > MAX_WINDOWS:
+        raise ConfigError(path, f"must have at most {MAX_WINDOWS} windows (got {len(node)})")
     out = []
     for i, z in enumerate(node):
         zp = f"{path}[{i}]"

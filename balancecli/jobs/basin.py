@@ -141,8 +141,8 @@ def tasks(spec: BasinSpec) -> list[RangeTask]:
 
 
 def solve(spec: BasinSpec, task: RangeTask) -> dict[str, np.ndarray]:
-    pts = spec.points()
-    values = {k: v[task.start:task.stop] for k, v in pts.items() if k not in ("iy", "ix")}
+    pts = spec.points(slice(task.start, task.stop))
+    values = {k: v for k, v in pts.items() if k not in ("iy", "ix")}
     return critical_sizes(spec.model_object(), values, spec.shape, spec.size_range, spec.tol,
                           ladder=spec.ladder,
                           horizon=spec.horizon, fall_angle=spec.fall_angle,
@@ -153,7 +153,7 @@ def stability_boundary(spec: BasinSpec) -> np.ndarray | None:
     """tau_c along the y axis when x is the delay (closed form, 2018 eqs. 3.8-3.16)."""
     if spec.x.name != "tau":
         return None
-    pts = spec.points()
+    pts = spec.points(slice(0, spec.y.num) if spec.x.name == "tau" else slice(None))
     first = np.nonzero(pts["ix"] == 0)[0]
     order = np.argsort(pts["iy"][first])
     row = {k: x[first][order] for k, x in pts.items() if k not in ("iy", "ix")}

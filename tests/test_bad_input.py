@@ -1,0 +1,269 @@
+"""The bad-input matrix (docs/reliability.md): every subcommand, every class of mistake.
+
+Each case runs the real command line on a real config with one mistake and asserts exit
+code 2, one ``Error:`` line that names the key, no traceback, and no file destroyed (the
+config and an existing output are unchanged, nothing else appears). The job itself is
+replaced by a stub that fails the test: a mistake must be caught before any computing.
+A sample runs in ``make test``; all of them in ``make test-slow``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from balancecli.cli import main
+
+from .conftest import CONFIGS
+
+BIG = "9" * 400
+FIG3, SW, CRIT, T2, FIG5 = "zhang2018/fig3", "zhang2018/switches", "insperger2013/critical", \
+    "zhang2018/table2", "zhang2018/fig5"
+FIG7, BASIN, STICK_SIM, STICK_BASIN, STICK_HOPF = "zhang2018/fig7", "zhang2018/basin-tau-A", \
+    "stick/simulate", "stick/basin-l-tau", "stick/hopf"
+
+# (subcommand, config, --set overrides, start of the error line)
+CASES = [
+    # -- chart: numbers, keys, model validity ------------------------------------------
+    ("chart", FIG3, ["chart.x.num=0"], "chart.x.num: must be a positive integer"),
+    ("chart", FIG3, ["chart.x.num=1"], "chart.x.num: must be at least 2"),
+    ("chart", FIG3, ["chart.x.num=1.5"], "chart.x.num: must be a positive integer"),
+    ("chart", FIG3, ["chart.x.num=true"], "chart.x.num: must be a positive integer"),
+    ("chart", FIG3, ["chart.x.num=20002"], "chart.x.num: must be at most 20001"),
+    ("chart", FIG3, [f"chart.x.num={BIG}"], "chart.x.num: must be at most 20001"),
+    ("chart", FIG3, [f"chart.x.stop={BIG}"], "chart.x.stop: must be a finite number"),
+    ("chart", FIG3, ["chart.x.stop=.inf"], "chart.x.stop: must be a finite number"),
+    ("chart", FIG3, ["chart.x.stop=.nan"], "chart.x.stop: must be a finite number"),
+    ("chart", FIG3, ["chart.x.stop=-1e3"], "chart.x.stop: must be greater than start"),
+    ("chart", FIG3, ["chart.x.stop=abc"], "chart.x.stop: must be a number (got 'abc')"),
+    ("chart", FIG3, ["chart.x.start=[1, 2]"], "chart.x.start: must be a number (got a list)"),
+    ("chart", FIG3, ["chart.x.name=Q"], "chart.x.name: must be one of"),
+    ("chart", FIG3, ["chart.x.name=p"], "chart.x.name: must be one of"),
+    ("chart", FIG3, ["chart.y.name=P"], "chart.y.name: must differ from chart.x.name"),
+    ("chart", FIG3, ["chart.x.nmu=3"], "chart.x.nmu: unknown key"),
+    ("chart", FIG3, ["chart.xx=1"], "chart.xx: unknown key"),
+    ("chart", FIG3, ["chart.x=3"], "chart.x: must be a mapping"),
+    ("chart", FIG3, ["chart=3"], "chart: must be a mapping"),
+    ("chart", FIG3, ["titel=x"], "titel: unknown key"),
+    ("chart", FIG3, ["title=[1]"], "title: must be text"),
+    ("chart", FIG3, ["form=zhang"], "form: must be one of"),
+    ("chart", FIG3, ["preset=zhang"], "preset: must be one of"),
+    ("chart", FIG3, ["model=pendulum"], "model: must be one of"),
+    ("chart", FIG3, ["parameters.tau=0"], "parameters.tau: must be positive"),
+    ("chart", FIG3, ["parameters.tau=-1e-3"], "parameters.tau: must be positive"),
+    ("chart", FIG3, [f"parameters.tau={BIG}"], "parameters.tau: must be a finite number"),
+    ("chart", FIG3, ["parameters.tua=0.2"], "parameters.tua: unknown key"),
+    ("chart", FIG3, ["chart.panels.values=[]"], "chart.panels.values: must be a non-empty list"),
+    ("chart", FIG3, ["chart.panels.values=[0.2, 1.0]"], "chart.panels[1].A: A must satisfy |A| < 1"),
+    ("chart", FIG3, ["chart.panels.values=[-1.5]"], "chart.panels[0].A: A must satisfy |A| < 1"),
+    ("chart", FIG3, ["chart.panels.name=P"], "chart.panels.values[0]: 'P' is already swept"),
+    ("chart", FIG3, ["chart.panels=3"], "chart.panels: must be a mapping"),
+    ("chart", FIG3, ["chart.markers=3"], "chart.markers: must be a list"),
+    ("chart", FIG3, ["chart.markers=[{label: M, P: 1}]"], "chart.markers[0].D: missing"),
+    ("chart", FIG3, ["chart.markers=[{label: M, P: x, D: 1}]"], "chart.markers[0].P: must be a number"),
+    ("chart", FIG3, ["chart.dcurves=yes please"], "chart.dcurves: must be true or false"),
+    ("chart", FIG3, ["chart.dcurves=1"], "chart.dcurves: must be true or false"),
+    ("chart", FIG3, ["chart.zoom=[[1, 0, 0, 1]]"], "chart.zoom[0]: needs x0 < x1 and y0 < y1"),
+    ("chart", FIG3, ["chart.zoom=[[1, 2, 3]]"], "chart.zoom[0]: must be a list [x0, x1, y0, y1]"),
+    ("chart", FIG3, ["chart.zoom=[" + ",".join(["[0, 1, 0, 1]"] * 65) + "]"],
+     "chart.zoom: must have at most 64 windows"),
+    ("chart", FIG3, ["chart.taylor=maybe"], "chart.taylor: must be true or false"),
+    ("chart", "insperger2013/fig3", ["chart.taylor=true", "parameters.ka=0.5"],
+     "chart.taylor: is the PD approximation"),
+    ("chart", FIG3, ["plot.style=dots"], "plot.style: must be one of"),
+    ("chart", FIG3, ["plot.columns=0"], "plot.columns: must be a positive integer"),
+    ("chart", FIG3, ["plot.colour=red"], "plot.colour: unknown key"),
+    ("chart", FIG3, ["runner.jobs=0"], "runner.jobs: must be a positive integer"),
+    ("chart", FIG3, ["runner.timeout=-1"], "runner.timeout: must be positive"),
+    ("chart", FIG3, ["runner.scheduler=[1]"], "runner.scheduler: must be an address"),
+    ("chart", FIG3, ["chart.x.num"], "--set: expected KEY.PATH=VALUE"),
+    ("chart", FIG3, ["=3"], "--set: expected KEY.PATH=VALUE"),
+    ("chart", FIG3, ["chart.x.num.deep=3"], "chart.x.num: is not a mapping"),
+    ("chart", FIG3, ["chart.markers.0=3"], "chart.markers: is not a mapping"),
+    ("chart", FIG3, ["chart.x={name: P, start: 0, stop: 1, num: 3, num: 4}"],
+     "--set chart.x.num: duplicate key"),
+    ("chart", "stick/chart-kp-kd", ["parameters.l=0"], "parameters.l: must be positive"),
+    ("chart", "stick/chart-kp-kd", ["chart.x.name=K"], "chart.x.name: must be one of"),
+    ("chart", "stick/chart-l-tau", ["chart.x.start=-0.1"], "chart.x.start: must be positive"),
+    # -- tau-crit ------------------------------------------------------------------------
+    ("tau-crit", SW, ["switches.tau_max=0"], "switches.tau_max: must be positive"),
+    ("tau-crit", SW, ["switches.tau_max=1e9"], "switches.tau_max: must be at most 100 s"),
+    ("tau-crit", SW, [f"switches.tau_max={BIG}"], "switches.tau_max: must be a finite number"),
+    ("tau-crit", SW, ["switches.tau_max=two"], "switches.tau_max: must be a number"),
+    ("tau-crit", SW, ["switches.tau_max=null"], "switches.tau_max: must be a number"),
+    ("tau-crit", SW, ["switches.parameters.Ka=80"], "switches.parameters.Ka: needs |Ka/J| < 1"),
+    ("tau-crit", SW, ["switches.parameters.Kp=10"], "switches.parameters.Kp: needs Kp >"),
+    ("tau-crit", SW, ["switches.parameters.J=-60"], "switches.parameters.J: must be positive"),
+    ("tau-crit", SW, ["switches.parameters.Kq=1"], "switches.parameters.Kq: unknown key"),
+    ("tau-crit", SW, ["switches.preset=nobody"], "switches.preset: must be one of"),
+    ("tau-crit", SW, ["switches.sweep={name: Ka, values: [0, 70]}"],
+     "switches.sweep: needs |Ka/J| < 1"),
+    ("tau-crit", SW, ["switches.sweep={name: J, values: [60, 20]}"],
+     "switches.sweep: needs |Ka/J| < 1"),
+    ("tau-crit", SW, ["switches.sweep={name: Ka, start: 0, stop: 10}"], "switches.sweep.num: missing"),
+    ("tau-crit", SW, ["switches.sweep={name: Ka, values: []}"], "switches.sweep.values: must be a non-empty list"),
+    ("tau-crit", SW, ["switches.sweep={name: Ka, values: [0, x]}"], "switches.sweep.values[1]: must be a number"),
+    ("tau-crit", SW, ["switches.sweep={name: Ka, start: 0, stop: 10, num: 200000}"],
+     "switches.sweep.num: must be at most 100000"),
+    ("tau-crit", SW, ["switches.tau_mx=2"], "switches.tau_mx: unknown key"),
+    ("tau-crit", SW, ["switches=[]"], "switches: must be a mapping"),
+    ("tau-crit", CRIT, ["stabilisability.ka=[1.0]"], "stabilisability.ka[0]: must satisfy |ka| < 1"),
+    ("tau-crit", CRIT, ["stabilisability.ka=[0.5, a]"], "stabilisability.ka[1]: must be a number"),
+    ("tau-crit", CRIT, ["stabilisability.systems=[]"], "stabilisability.systems: must be a non-empty list"),
+    ("tau-crit", CRIT, ["stabilisability.systems=[zhang]"], "stabilisability.systems[0]: must be one of"),
+    ("tau-crit", CRIT, ["stabilisability.numeric=maybe"], "stabilisability.numeric: must be true or false"),
+    ("tau-crit", CRIT, ["stabilisability.critical=Kp"], "stabilisability.critical: must be one of"),
+    ("tau-crit", "stick/critical", ["stabilisability.critical=m"], "stabilisability.critical: must be one of"),
+    # -- hopf ----------------------------------------------------------------------------
+    ("hopf", T2, ["parameters.alpha=0"], "parameters.alpha: alpha (the saturation torque) must be positive"),
+    ("hopf", T2, ["parameters.alpha=-1e3"], "parameters.alpha: alpha (the saturation torque) must be positive"),
+    ("hopf", T2, ["parameters.Kp=100"], "parameters.Kp: needs Kp > m g l - k_t"),
+    ("hopf", T2, ["parameters.k_t=700"], "parameters: needs m g l > k_t"),
+    ("hopf", T2, ["parameters.J=0"], "parameters.J: must be positive"),
+    ("hopf", T2, [f"parameters.J={BIG}"], "parameters.J: must be a finite number"),
+    ("hopf", T2, ["hopf.sweep.values=[0, 66]"], "hopf.sweep: needs |Ka/J| < 1"),
+    ("hopf", T2, ["hopf.sweep.values=[0, -61]"], "hopf.sweep: needs |Ka/J| < 1"),
+    ("hopf", T2, ["hopf.sweep.name=Kpp"], "hopf.sweep.name: must be one of"),
+    ("hopf", T2, ["hopf.sweep={name: alpha, values: [15, 0]}"], "hopf.sweep.values: alpha (the saturation torque) must be positive"),
+    ("hopf", T2, ["hopf.sweep={name: J, values: [60, 30]}", "parameters.Ka=36"], "hopf.sweep: needs |Ka/J| < 1"),
+    ("hopf", T2, ["published.tau_c=[0.1]"], "published.tau_c: must be a list of 5 values"),
+    ("hopf", T2, ["published.tauc=[0.1]"], "published.tauc: unknown key"),
+    ("hopf", T2, ["hopf.swep=1"], "hopf.swep: unknown key"),
+    ("hopf", FIG5, ["hopf.branches.num=1"], "hopf.branches.num: must be an integer from 2"),
+    ("hopf", FIG5, ["hopf.branches.num=1000000000"], "hopf.branches.num: must be an integer from 2 to 100000"),
+    ("hopf", FIG5, ["hopf.branches.num=1e9"], "hopf.branches.num: must be an integer from 2"),
+    ("hopf", FIG5, ["hopf.branches.tau=[0.3, 0.1]"], "hopf.branches.tau: needs 0 < tau_min < tau_max"),
+    ("hopf", FIG5, ["hopf.branches.tau=[0.1]"], "hopf.branches.tau: must be [tau_min, tau_max]"),
+    ("hopf", FIG5, ["hopf.branches.amplitude_max=0"], "hopf.branches.amplitude_max: must be positive"),
+    ("hopf", FIG5, ["hopf.branches.numerical.points=2"], "hopf.branches.numerical.points: must be an integer from 5 to 1000"),
+    ("hopf", FIG5, ["hopf.branches.numerical.points=100000"], "hopf.branches.numerical.points: must be an integer from 5 to 1000"),
+    ("hopf", FIG5, ["hopf.branches.numerical.floquet_degree=1000"], "hopf.branches.numerical.floquet_degree: must be an integer"),
+    ("hopf", FIG5, ["hopf.branches.numerical.pionts=10"], "hopf.branches.numerical.pionts: unknown key"),
+    ("hopf", STICK_HOPF, ["hopf.sweep.values=[0.1, 2.0]"], "hopf.sweep: needs |"),
+    ("hopf", STICK_HOPF, ["parameters.u_max=0"], "parameters.u_max: must be positive"),
+    # -- simulate ------------------------------------------------------------------------
+    ("simulate", FIG7, ["simulate.t_end=0"], "simulate.t_end: must be positive"),
+    ("simulate", FIG7, ["simulate.t_end=-1e3"], "simulate.t_end: must be positive"),
+    ("simulate", FIG7, [f"simulate.t_end={BIG}"], "simulate.t_end: must be a finite number"),
+    ("simulate", FIG7, ["simulate.t_end=1e7"], "simulate: would store"),
+    ("simulate", FIG7, ["simulate.t_end=1e6", "simulate.every=100000"], "simulate.t_end: would take"),
+    ("simulate", FIG7, ["simulate.dt=-1"], "simulate.dt: must be positive"),
+    ("simulate", FIG7, ["simulate.dt=0.5"], "simulate.dt: must not exceed the delay"),
+    ("simulate", FIG7, ["simulate.steps_per_delay=20"], "simulate.dt: give dt or steps_per_delay"),
+    ("simulate", FIG7, ["simulate.phi0=[]"], "simulate.phi0: must be a number or a non-empty list"),
+    ("simulate", FIG7, ["simulate.phi0=[0.1, x]"], "simulate.phi0[1]: must be a number"),
+    ("simulate", FIG7, ["simulate.fall_angle=0"], "simulate.fall_angle: must be positive"),
+    ("simulate", FIG7, ["simulate.method=euler"], "simulate.method: must be one of"),
+    ("simulate", FIG7, ["simulate.every=0"], "simulate.every: must be a positive integer"),
+    ("simulate", FIG7, ["simulate.deadzone={phi: -0.1}"], "simulate.deadzone.phi: a sensory threshold must be >= 0"),
+    ("simulate", FIG7, ["simulate.deadzone={ph: 0.1}"], "simulate.deadzone.ph: unknown key"),
+    ("simulate", FIG7, ["simulate.geometric=no thanks"], "simulate.geometric: must be true or false"),
+    ("simulate", FIG7, ["simulate.tend=3"], "simulate.tend: unknown key"),
+    ("simulate", FIG7, ["parameters.Ka=70"], "parameters.Ka: needs |Ka/J| < 1"),
+    ("simulate", FIG7, ["parameters.tau=0"], "parameters.tau: must be positive"),
+    ("simulate", FIG7, ["parameters.alpha=0"], "parameters.alpha: alpha (the saturation torque) must be positive"),
+    ("simulate", FIG7, ["simulate.vary={name: Ka, values: [0, 120]}"], "simulate.vary: needs |Ka/J| < 1"),
+    ("simulate", FIG7, ["simulate.vary={name: J, values: [60, 20]}"], "simulate.vary: needs |Ka/J| < 1"),
+    ("simulate", FIG7, ["simulate.vary={name: alpha, values: [15, -1]}"], "simulate.vary.values: alpha (the saturation torque) must be positive"),
+    ("simulate", FIG7, ["simulate.vary={name: tau, values: [0.2]}"], "simulate.vary.name: must be one of"),
+    ("simulate", STICK_SIM, ["parameters.ka=2"], "parameters.ka: needs |"),
+    ("simulate", STICK_SIM, ["simulate.vary={name: ka, values: [0.1, 1.5]}"], "simulate.vary: needs |"),
+    # -- basin ---------------------------------------------------------------------------
+    ("basin", BASIN, ["basin.x.num=1"], "basin.x.num: must be at least 2"),
+    ("basin", BASIN, ["basin.y.stop=1.2"], "basin.y.stop: needs |Ka/J| < 1 on the whole axis"),
+    ("basin", BASIN, ["basin.y.start=-1.5"], "basin.y.start: needs |Ka/J| < 1 on the whole axis"),
+    ("basin", BASIN, ["basin.y.name=tau"], "basin.y.start: must be positive"),
+    ("basin", BASIN, ["basin.x.name=A"], "basin.y.name: must differ from basin.x.name"),
+    ("basin", BASIN, ["basin.x.start=0"], "basin.x.start: must be positive"),
+    ("basin", BASIN, ["basin.perturbation.shape=kick"], "basin.perturbation.shape: must be one of"),
+    ("basin", BASIN, ["basin.perturbation.range=[0.2, 0.1]"], "basin.perturbation.range: needs 0 <= smallest < largest"),
+    ("basin", BASIN, ["basin.perturbation.range=[0, 0.6]"], "basin.perturbation.range: the largest lean must be below"),
+    ("basin", BASIN, ["basin.perturbation.tol=0"], "basin.perturbation.tol: must be below the range width"),
+    ("basin", BASIN, ["basin.perturbation.tol=1e-30"], "basin.perturbation.tol: must be below the range width"),
+    ("basin", BASIN, ["basin.perturbation.duration=0.1"], "basin.perturbation.duration: only a pulse has a duration"),
+    ("basin", BASIN, ["basin.perturbation.shape=pulse"], "basin.perturbation.duration: missing"),
+    ("basin", BASIN, ["basin.horizon=1"], "basin.horizon: must be at least 10 delays"),
+    ("basin", BASIN, ["basin.horizon=1e9"], "basin.horizon: must be at most 3600 s"),
+    ("basin", BASIN, ["basin.fall_angle=2"], "basin.fall_angle: must be between 0 and pi/2"),
+    ("basin", BASIN, ["basin.steps_per_delay=2"], "basin.steps_per_delay: must be an integer from 4 to 400"),
+    ("basin", BASIN, ["basin.ladder=0"], "basin.ladder: must be an integer from 1 to 64"),
+    ("basin", BASIN, ["basin.compare_orbits.y=2"], "basin.compare_orbits.y: must lie on the y axis"),
+    ("basin", BASIN, ["basin.marker.x=here"], "basin.marker.x: must be a number"),
+    ("basin", BASIN, ["basin.perturbatoin={}"], "basin.perturbatoin: unknown key"),
+    ("basin", BASIN, ["parameters.alpha=0"], "parameters.alpha: alpha (the saturation torque) must be positive"),
+    ("basin", STICK_BASIN, ["basin.y.start=0"], "basin.y.start: must be positive"),
+    ("basin", STICK_BASIN, ["basin.y.name=G"], "basin.y.name: must be one of"),
+]
+
+# Raw config texts: structure and YAML (the key, or the file, named in the line).
+TEXTS = [
+    ("chart", "form: zhang2018\nform: insperger2013\n", "form: duplicate key (lines 1 and 2)"),
+    ("chart", "chart:\n  x: {name: P}\n  x: {name: D}\n", "chart.x: duplicate key"),
+    ("chart", "a: &a [1,1,1,1,1,1,1,1,1,1]\nb: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a,*a]\n"
+              "c: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b,*b]\nd: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c,*c]\n"
+              "e: &e [*d,*d,*d,*d,*d,*d,*d,*d,*d,*d]\nf: [*e,*e,*e,*e,*e,*e,*e,*e,*e,*e]\n",
+     "f: expands to more than"),
+    ("hopf", "preset: zhang2018\nparameters: {Kp: 1200, Kp: 1300}\n",
+     "parameters.Kp: duplicate key"),
+    ("simulate", "simulate: {t_end: 1\n", "invalid YAML in"),
+    ("basin", "- 1\n- 2\n", "config file"),
+    ("tau-crit", "title: x\n", "config: give stabilisability"),
+    ("chart", "\t\n", "config file is empty"),
+]
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _check(tmp_path, monkeypatch, command, config: Path, overrides, expected):
+    import balancecli.jobs
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a bad config reached the job")
+    monkeypatch.setattr(balancecli.jobs, "run", refuse)
+    out = tmp_path / "out.h5"
+    out.write_bytes(b"an earlier result")
+    before = {p: _digest(p) for p in (config, out)}
+    args = [command, str(config), "-o", str(out), "--no-plot"]
+    for o in overrides:
+        args += ["--set", o]
+    result = CliRunner().invoke(main, args, prog_name="balance")
+    text = result.output
+    assert result.exit_code == 2, text
+    assert "Traceback" not in text and len(text.strip().splitlines()) == 1, text
+    assert text.startswith(f"Error: {expected}"), text
+    assert {p: _digest(p) for p in before} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        p.name for p in (config, out) if p.parent == tmp_path)
+
+
+FAST = {0, 6, 10, 29, 52, 58, 66, 82, 96, 110, 122, 125, 131, 146}
+"""The sample of CASES that ``make test`` runs (one per subcommand and class)."""
+
+
+def _mark(i: int, case):
+    return pytest.param(*case, marks=() if i in FAST else pytest.mark.slow,
+                        id=f"{case[0]}-{'-'.join(case[2])[:40]}")
+
+
+@pytest.mark.parametrize("command, config, overrides, expected",
+                         [_mark(i, c) for i, c in enumerate(CASES)])
+def test_bad_value(tmp_path, monkeypatch, command, config, overrides, expected):
+    _check(tmp_path, monkeypatch, command, CONFIGS / f"{config}.yaml", overrides, expected)
+
+
+@pytest.mark.parametrize("command, text, expected", [
+    pytest.param(*t, marks=() if i < 3 else pytest.mark.slow) for i, t in enumerate(TEXTS)])
+def test_bad_document(tmp_path, monkeypatch, command, text, expected):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text)
+    _check(tmp_path, monkeypatch, command, cfg, [], expected)
+
+
+def test_the_matrix_is_large_enough():
+    assert len(CASES) + len(TEXTS) >= 120
+    assert {c[0] for c in CASES} == {"chart", "tau-crit", "hopf", "simulate", "basin"}
