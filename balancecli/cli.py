@@ -37,16 +37,15 @@ def _check_writable(path: Path, key: str = "output", suffix: str = ".h5") -> Non
     if path.suffix != suffix:
         raise BadInput(f"{key}: must name a {suffix} file (got {path})")
     parent = path.parent
-    blocker = next((a for a in (parent, *parent.parents) if a.exists()), None)
-    if blocker is not None and not blocker.is_dir():
-        raise BadInput(f"{key}: cannot create {parent}: {blocker} is a file, not a directory")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=parent, prefix=".balance-write-test-")
+    existing = next((a for a in (parent, *parent.parents) if a.exists()), Path("."))
+    if not existing.is_dir():
+        raise BadInput(f"{key}: cannot create {parent}: {existing} is a file, not a directory")
+    try:  # a real write into the nearest existing folder (access() is wrong for root)
+        fd, tmp = tempfile.mkstemp(dir=existing, prefix=".balance-write-test-")
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:
-        raise BadInput(f"{key}: cannot write to {parent}: {exc.strerror or exc}") from None
+        raise BadInput(f"{key}: cannot write to {existing}: {exc.strerror or exc}") from None
 
 
 def jobs_option(f):

@@ -13,7 +13,7 @@ import numpy as np
 
 from .config import BasinSpec, ChartSpec, HopfSpec, SimulateSpec, TauCritSpec
 from .config.analysis import PERTURBATIONS
-from .jobs.basin import BELOW_RANGE, NO_FALL, NON_MONOTONE, OK, UNDEFINED, UNSTABLE
+from .jobs.basin import BELOW_RANGE, NO_FALL, NON_MONOTONE, OK, SWAY, UNDEFINED, UNSTABLE
 from .jobs.hopf import AGREEMENT_TOL
 from .numerics import integrate, orbits
 
@@ -168,12 +168,17 @@ def basin(spec: BasinSpec, res: dict[str, Any]) -> str:
     st = res["status"]
     units = spec.model_object().pulse.units if spec.shape == "pulse" else PERTURBATIONS[spec.shape]
     crit = res["critical"][st == OK]
-    counts = [int(np.sum(st == k)) for k in range(6)]
+    counts = [int(np.sum(st == k)) for k in range(SWAY + 1)]
     lines = [f"{st.size} points: {counts[OK]} found to {spec.tol:g} {units}, {counts[UNSTABLE]} "
-             f"linearly unstable (size 0), {counts[NO_FALL]} no fall up to "
+             f"linearly unstable and falling (size 0), {counts[SWAY]} linearly unstable but "
+             f"swaying (bounded), {counts[NO_FALL]} no fall up to "
              f"{spec.size_range[1]:g} {units}, {counts[BELOW_RANGE]} falling below "
              f"{spec.size_range[0]:g}, {counts[NON_MONOTONE]} non-monotone, "
              f"{counts[UNDEFINED]} undefined"]
+    if counts[SWAY]:
+        sway = res["sway"][st == SWAY]
+        lines.append(f"sway amplitude {np.nanmin(sway):.3g} to {np.nanmax(sway):.3g} rad where "
+                     f"the upright is lost to a bounded sway")
     if crit.size:
         lines.append(f"critical size {crit.min():.4g} to {crit.max():.4g} {units}"
                      + (f" ({np.degrees(crit.min()):.3g} to {np.degrees(crit.max()):.3g} deg)"

@@ -66,10 +66,35 @@ def test_lean_beyond_the_saddle_angle_always_falls():
     assert r["critical"][0] == pytest.approx(saddle, abs=1e-4)
 
 
-def test_linearly_unstable_points_have_size_zero():
+def test_linearly_unstable_points_that_fall_have_size_zero():
+    """Past a subcritical Hopf point (A = 0.6) the smallest probe falls: size 0."""
     r = critical_sizes(points(tau=[0.23, 0.21]), "lean", (0.0, 0.15), 1e-4, **SIM)
     assert list(r["status"]) == [basin.UNSTABLE, basin.OK]
-    assert r["critical"][0] == 0 and r["n_unstable"][0] == 2 and r["simulations"][0] == 0
+    assert r["critical"][0] == 0 and r["n_unstable"][0] == 2 and r["simulations"][0] == 1
+    assert np.isnan(r["sway"]).all()
+
+
+def test_past_a_supercritical_hopf_point_the_body_sways_instead_of_falling():
+    """A = 0 (supercritical, 2018 table 2), tau = 0.145 s > tau_c = 0.1401 s: the upright
+    is lost, but leans of 0.005 and 0.02 rad settle on a stable sway and do not fall in
+    60 s. The map says so (bounded_sway), with the sway's amplitude equal to a long
+    simulation's (by another step and route) and to the continued stable orbit, and the
+    lean that does make the body fall."""
+    import balancecli
+
+    v = {**M_POINT, "Ka": 0.0, "tau": 0.145}
+    r = critical_sizes(points(Ka=0.0, tau=0.145), "lean", (0.0, 0.15), 1e-4, **SIM)
+    assert r["status"][0] == basin.SWAY and r["n_unstable"][0] == 2
+    s = balancecli.simulate(**{k: x for k, x in v.items()}, phi0=np.array([0.005, 0.02]),
+                            t_end=60.0, dt=0.145 / 40)
+    assert s.status.tolist() == [0, 0] and np.isnan(s.fall_time).all()
+    long = balancecli.simulate(**v, phi0=0.005, t_end=300.0, dt=0.145 / 40)
+    settled = float(np.nanmax(np.abs(long.phi[long.t > 290.0])))
+    assert r["sway"][0] == pytest.approx(settled, rel=2e-3)
+    br = hopf_branch({**v, "tau": 0.14}, p_range=(0.1, 0.3), amplitude_max=0.05)
+    assert br.stable[br.p < 0.15].all()
+    assert r["sway"][0] == pytest.approx(np.interp(0.145, br.p, br.amplitude), rel=0.02)
+    assert 0.02 < r["critical"][0] < 0.15
 
 
 def test_no_fall_in_range_is_flagged_not_a_number():

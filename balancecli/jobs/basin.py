@@ -13,10 +13,18 @@ horizon: a trajectory "falls" when
 Vectorised: a ladder of sizes is simulated for all points of a task as one batch (it
 brackets the smallest falling size and flags points where falling is not monotone in
 the size), then every point halves its own bracket, each step one batch simulation of
-all points still open, until the bracket is narrower than the tolerance. Points whose
-upright position is linearly unstable (a characteristic root with Re > 0, by the chart
-engine) have critical size 0 and are not simulated. Spec -> tasks -> solve -> assemble,
-through the shared runner.
+all points still open, until the bracket is narrower than the tolerance.
+
+Three outcomes are told apart. Where the upright position is linearly stable, the
+critical size is bisected as above. Where it is linearly unstable (a characteristic root
+with Re > 0, by the chart engine), one small perturbation (the tolerance) is simulated:
+if it falls, the body falls from any perturbation (critical size 0, flag
+``linearly_unstable``); if it does not -- past a supercritical Hopf point the upright is
+replaced by a stable periodic sway (2018 section 3; fig. 5, A < 0.2) -- the point is
+flagged ``bounded_sway``, its sway amplitude is stored, and the critical size is
+bisected from there: the smallest perturbation that makes the body fall from upright,
+swaying instead of standing. Spec -> tasks -> solve -> assemble, through the shared
+runner.
 """
 
 from __future__ import annotations
@@ -42,13 +50,23 @@ NO_FALL = 2  # no fall up to the largest size tried: not a number
 BELOW_RANGE = 3  # falls already at the smallest size tried (> 0)
 NON_MONOTONE = 4  # falls at a ladder size but not at a larger one: bisected below it
 UNDEFINED = 5  # |A| >= 1 or a root on the imaginary axis
-FLAG_MEANINGS = "ok linearly_unstable no_fall_in_range falls_below_range non_monotone undefined"
+SWAY = 6  # the upright is linearly unstable, but a small lean settles on a bounded sway
+FLAG_MEANINGS = ("ok linearly_unstable no_fall_in_range falls_below_range non_monotone "
+                 "undefined bounded_sway")
+SETTLE = 3.0
+TAIL = 0.05
+"""The sway amplitude is max|phi| over the last TAIL of SETTLE horizons, from a small
+lean (near tau_c a sway settles slowly: at A = 0, tau = 0.145 s it is within 3 % of its
+limit after 60 s and 1e-5 after 180 s)."""
 POINTS_PER_TASK = 512
 
 
 def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: float,
-          fall_angle: float, steps_per_delay: int, duration: float = 0.0) -> np.ndarray:
-    """Whether each trajectory falls (or blows up) before ``horizon`` [s].
+          fall_angle: float, steps_per_delay: int, duration: float = 0.0,
+          tail: bool = False):
+    """Whether each trajectory falls (or blows up) before ``horizon`` [s]; with ``tail``
+    also max|phi| [rad] over the last :data:`TAIL` of :data:`SETTLE` horizons (NaN if
+    it fell by then).
 
     ``values``: physical parameters per trajectory; ``size``: phi0 [rad] (lean), v0
     [rad/s] (push) or the pulse (the model's ``pulse`` units, e.g. a torque [N m]) over
@@ -64,12 +82,23 @@ def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: fl
         kw["history"] = lambda t: (zero, zero, zero)
     else:
         kw["pulse"] = (model.pulse_acceleration(size, values), duration)
-    s = integrate.simulate(model, values, **kw, t_end=horizon, fall_angle=fall_angle,
-                           steps_per_delay=steps_per_delay, every=10**9, method="rk4-steps")
+    t_end = SETTLE * horizon if tail else horizon
+    every = max(1, int(TAIL * t_end / np.min(values["tau"]) * steps_per_delay) // 100) \
+        if tail else 10**9
+    s = integrate.simulate(model, values, **kw, t_end=t_end, fall_angle=fall_angle,
+                           steps_per_delay=steps_per_delay, every=every, method="rk4-steps")
     # A batch runs as many steps as its smallest delay needs: count only what happened
     # within the horizon, so that each trajectory's verdict is its own.
     with np.errstate(invalid="ignore"):
-        return (s.status != integrate.OK) & (s.fall_time <= horizon)
+        fell = (s.status != integrate.OK) & (s.fall_time <= horizon)
+    if not tail:
+        return fell
+    t = np.broadcast_to(s.t, s.phi.shape)
+    last = (t >= (1 - TAIL) * t_end) & (t <= t_end)
+    with np.errstate(invalid="ignore"):
+        amplitude = np.nanmax(np.where(last, np.abs(s.phi), -np.inf), axis=0)
+    return fell, np.where((s.status != integrate.OK) | ~np.isfinite(amplitude), np.nan,
+                          amplitude)
 
 
 def linear_status(model, values: dict[str, np.ndarray]) -> np.ndarray:
@@ -92,8 +121,17 @@ def critical_sizes(model, values: dict[str, np.ndarray], shape: str, size_range,
     status = np.where(n_unst > 0, UNSTABLE, np.where(n_unst < 0, UNDEFINED, OK)).astype(np.int8)
     lower, upper = np.full(n, lo), np.full(n, hi)
     sims = np.zeros(n, dtype=np.int32)
-    todo = np.nonzero(status == OK)[0]
-
+    sway = np.full(n, np.nan)
+    lost = np.nonzero(status == UNSTABLE)[0]
+    if lost.size:  # upright lost: does a small perturbation fall, or settle on a sway?
+        probe = max(lo, tol, (hi - lo) / 100)
+        v = {k: x[lost] for k, x in values.items()}
+        fell, amplitude = falls(model, v, shape, np.full(lost.size, probe), tail=True, **sim)
+        sims[lost] += 1
+        status[lost[~fell]] = SWAY
+        sway[lost[~fell]] = amplitude[~fell]
+        lower[lost[~fell]] = probe
+    todo = np.nonzero((status == OK) | (status == SWAY))[0]
     def run(idx, sizes):
         """Simulate points ``idx`` (repeated along sizes' last axis) at ``sizes``."""
         reps = sizes.shape[1] if sizes.ndim == 2 else 1
@@ -111,11 +149,12 @@ def critical_sizes(model, values: dict[str, np.ndarray], shape: str, size_range,
         after = np.arange(rungs.size)[None, :] > first[:, None]
         non_mono = any_fall & (after & ~fell).any(axis=1)
         below = any_fall & (first == 0) & (lo > 0)
-        status[todo[~any_fall]] = NO_FALL
-        status[todo[below]] = BELOW_RANGE
-        status[todo[non_mono & ~below]] = NON_MONOTONE
+        swaying = status[todo] == SWAY  # keeps its flag; its bracket says the rest
+        status[todo[~any_fall & ~swaying]] = NO_FALL
+        status[todo[below & ~swaying]] = BELOW_RANGE
+        status[todo[non_mono & ~below & ~swaying]] = NON_MONOTONE
         upper[todo] = np.where(any_fall, rungs[first], np.inf)
-        lower[todo] = np.where(first > 0, rungs[np.maximum(first - 1, 0)], lo)
+        lower[todo] = np.where(first > 0, rungs[np.maximum(first - 1, 0)], lower[todo])
         lower[todo[~any_fall]] = hi
         upper[todo[below]] = lo
         lower[todo[below]] = 0.0
@@ -129,11 +168,12 @@ def critical_sizes(model, values: dict[str, np.ndarray], shape: str, size_range,
         upper[open_] = np.where(fell, mid, upper[open_])
         lower[open_] = np.where(fell, lower[open_], mid)
         todo = open_
-    critical = np.where(np.isin(status, (OK, NON_MONOTONE)), 0.5 * (lower + upper), np.nan)
+    found = np.isin(status, (OK, NON_MONOTONE)) | ((status == SWAY) & np.isfinite(upper))
+    critical = np.where(found, 0.5 * (lower + upper), np.nan)
     critical = np.where(status == UNSTABLE, 0.0, critical)
     return {"critical": critical, "lower": np.where(status == UNSTABLE, 0.0, lower),
             "upper": np.where(status == UNSTABLE, 0.0, upper), "status": status,
-            "n_unstable": n_unst.astype(np.int32), "simulations": sims}
+            "n_unstable": n_unst.astype(np.int32), "simulations": sims, "sway": sway}
 
 
 def tasks(spec: BasinSpec) -> list[RangeTask]:
@@ -199,12 +239,17 @@ def assemble(spec: BasinSpec, load) -> tuple[dict[str, Group], dict[str, Any], d
     v: dict[str, Variable] = {
         spec.y.name: axis(spec.y), spec.x.name: axis(spec.x),
         "critical_size": Variable(d2, res["critical"], units, f"smallest {what} that makes "
-                                  f"the body fall within the horizon (0: linearly unstable; "
+                                  f"the body fall within the horizon (0: it falls from any, "
+                                  f"the upright being linearly unstable with no bounded sway; "
                                   f"NaN: none found)"),
+        "sway_amplitude": Variable(d2, res["sway"], "rad", "amplitude max|phi| of the bounded "
+                                   "sway that replaces the lost upright position (over the "
+                                   f"last {TAIL:.0%} of {SETTLE:g} horizons from a small "
+                                   "lean; NaN: not such a point)"),
         "lower": Variable(d2, res["lower"], units, "largest size tried that did not fall"),
         "upper": Variable(d2, res["upper"], units, "smallest size tried that fell (inf: none)"),
         "status": Variable(d2, res["status"], "1", "status of the point",
-                           {"flag_values": np.arange(6, dtype=np.int8),
+                           {"flag_values": np.arange(7, dtype=np.int8),
                             "flag_meanings": FLAG_MEANINGS}),
         "n_unstable": Variable(d2, res["n_unstable"], "1", "unstable characteristic roots of "
                                                           "the upright position"),
