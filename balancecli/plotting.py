@@ -51,42 +51,87 @@ def axis_label(model, form: str, name: str) -> str:
     return f"{par.latex} [{unit_label(par.units)}]"
 
 
+def value_text(par, value: float) -> str:
+    """'$K_a$ = 54 N m s$^{2}$ rad$^{-1}$': a parameter's value with its units."""
+    units = "" if par.units in ("", "1") else f" {unit_label(par.units)}"
+    return f"{par.latex} = {value:g}{units}"
+
+
 def _panel_title(model, form: str, names, values) -> str:
+    """The panel's parameter values with units; a panel of the acceleration gain says
+    whether it is the PD (gain 0) or the PDA controller."""
     par = forms.parameters(model, form)
-    return ", ".join(f"{par[n].latex} = {v:g}" for n, v in zip(names, values))
+    ka = forms.gains(model, form)[2]
+    pd = ka in names and values[list(names).index(ka)] == 0
+    text = ", ".join(value_text(par[n], v) for n, v in zip(names, values) if not (pd and n == ka))
+    if ka in names:
+        return ("PD" if pd else "PDA") + (f": {text}" if text else "")
+    return text
 
 
 def _label_domains(ax, X, Y, n):
-    """Write each domain's unstable-root count at its most interior grid point."""
+    """Write each domain's unstable-root count at its most interior grid point, away
+    from the frame; domains too thin to hold a label are skipped."""
+    min_depth = max(MIN_LABEL_DEPTH, 0.04 * min(n.shape))
     for value in np.unique(n[n >= 0]):
         labels, count = ndimage.label(n == value)
         for k in range(1, count + 1):
             region = labels == k
             depth = ndimage.distance_transform_edt(np.pad(region, 1))[1:-1, 1:-1]
-            if depth.max() < MIN_LABEL_DEPTH:
+            if depth.max() < min_depth:
                 continue
             i, j = np.unravel_index(np.argmax(depth), depth.shape)
             ax.text(X[j], Y[i], str(int(value)), ha="center", va="center", fontsize=8,
                     bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.7})
 
 
+def _omega_marks(ax, omega, x, y, rx, rate_units: str) -> None:
+    """Mark where the D-curve of imaginary roots meets the zero-root line (the
+    frequencies omega_j of 2013 appendix A.3, the corners of the domains), with omega."""
+    if not np.isfinite(rx):
+        return
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    side = np.sign(x - rx)
+    for i in np.nonzero((side[:-1] * side[1:] < 0) & np.isfinite(x[1:] + x[:-1]))[0]:
+        f = (rx - x[i]) / (x[i + 1] - x[i])
+        yi, wi = y[i] + f * (y[i + 1] - y[i]), omega[i] + f * (omega[i + 1] - omega[i])
+        if not (x0 <= rx <= x1 and y0 <= yi <= y1) or wi <= 0:
+            continue
+        ax.plot(rx, yi, "o", ms=2.5, color="k")
+        units = "" if rate_units == "1" else f" {rate_units}"
+        ax.annotate(rf"$\omega$ = {wi:.3g}{units}", (rx, yi), xytext=(-3, 2),
+                    textcoords="offset points", fontsize=6.5, ha="right", va="bottom",
+                    bbox={"boxstyle": "square,pad=0.05", "fc": "white", "ec": "none",
+                          "alpha": 0.8})
+
+
 def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
     """Draw a stability chart PNG from a chart HDF5 file (no recomputation).
 
-    One axes per panel and view (the main grid, then each zoom window); D-curves,
-    Taylor boundary and markers come from the root group.
+    One axes per panel and view (the main grid, then each zoom window; with
+    ``plot.views: zoom`` the windows only). D-curves, the Taylor boundary, markers and
+    the zoom windows (as rectangles) are drawn on their panels; axis labels are written
+    once per row and column; a key says what each kind of line is.
     """
     main, attrs, var_attrs = read(h5_path)
-    grids = [main] + [read(h5_path, g)[0] for g in sorted(attrs["groups"]) if g.startswith("zoom")]
+    grids = [main] + [read(h5_path, g)[0] for g in sorted(attrs["groups"], key=_zoom_order)
+                      if g.startswith("zoom")]
     spec: dict[str, Any] = json.loads(attrs["spec"])
     model = model_of(attrs)
     form = spec["form"]
     xn, yn = spec["x"]["name"], spec["y"]["name"]
-    plot = spec["plot"]
+    plot = {"views": "all", **spec["plot"]}
     panel_names = list(spec["panels"][0]) if spec["panels"] and spec["panels"][0] else []
     npanel = main["panel"].size
-    views = [(k, v) for k in range(npanel) for v in range(len(grids))]
-    ncol = len(grids) if len(grids) > 1 else min(plot["columns"], npanel)
+    covers = [list(np.atleast_1d(g["panel"])) for g in grids]
+    shown = range(1, len(grids)) if plot["views"] == "zoom" else range(len(grids))
+    every_panel = all(len(c) == npanel for c in covers)
+    if every_panel and plot["views"] == "all" and len(grids) > 1:
+        views = [(k, v) for k in range(npanel) for v in shown]  # a row per panel
+        ncol = len(grids)
+    else:
+        views = [(k, v) for v in shown for k in covers[v]]
+        ncol = min(plot["columns"], len(views))
     nrow = int(np.ceil(len(views) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.3 * ncol + 0.8, 3.0 * nrow + 0.5),
                              squeeze=False, constrained_layout=True)
@@ -94,18 +139,25 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
     stable = [(g["n_unstable"] == 0) & (g["status"] == 0) for g in grids]
     decay_max = max((np.nanmax(np.where(s, -g["spectral_abscissa"], np.nan))
                      for g, s in zip(grids, stable) if s.any()), default=1.0)
-    levels = np.linspace(0, decay_max if decay_max > 0 else 1.0, 11)
+    levels = MaxNLocator(nbins=10).tick_values(0, decay_max if decay_max > 0 else 1.0)
     mappable = None
-    for ax, (k, v) in zip(axes.flat, views):
+    letters = len(views) > 1 and not any(spec.get("panel_labels") or [])
+    for n_ax, (ax, (k, v)) in enumerate(zip(axes.flat, views)):
         g = grids[v]
+        at = covers[v].index(k)
         X, Y = g[xn], g[yn]
         if plot["style"] == "decay":
-            field = np.where(stable[v][k], -g["spectral_abscissa"][k], np.nan)
+            field = np.where(stable[v][at], -g["spectral_abscissa"][at], np.nan)
             mappable = ax.contourf(X, Y, field, levels=levels, cmap="viridis_r")
             ax.contour(X, Y, field, levels=levels[1:-1], colors="k", linewidths=0.25, alpha=0.4)
-        elif stable[v][k].any():
-            ax.contourf(X, Y, stable[v][k].astype(float), levels=[0.5, 1.5],
+        elif stable[v][at].any():
+            ax.contourf(X, Y, stable[v][at].astype(float), levels=[0.5, 1.5],
                         cmap=ListedColormap(["0.72"]))
+        ax.set_xlim(X[0], X[-1])
+        ax.set_ylim(Y[0], Y[-1])
+        if v > 0:  # a narrow window: fewer ticks, written in full
+            ax.xaxis.set_major_locator(MaxNLocator(4))
+            ax.ticklabel_format(useOffset=False)
         if f"dcurve_{xn}" in main:
             ax.plot(main[f"dcurve_{xn}"][k], main[f"dcurve_{yn}"][k], "k-", lw=0.7)
             rx, ry = main[f"dcurve_real_{xn}"][k], main[f"dcurve_real_{yn}"][k]
@@ -113,36 +165,96 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
                 ax.axvline(rx, color="k", lw=0.7)
             if np.isfinite(ry):
                 ax.axhline(ry, color="k", lw=0.7)
+            if plot.get("omega"):
+                _omega_marks(ax, main["dcurve_omega"][k], main[f"dcurve_{xn}"][k],
+                             main[f"dcurve_{yn}"][k], rx, rate_units)
         if f"taylor_{xn}" in main:
             ax.plot(main[f"taylor_{xn}"][k], main[f"taylor_{yn}"][k], "k--", lw=0.9)
-        bad = g["status"][k] == STATUS_DISAGREE
+        bad = g["status"][at] == STATUS_DISAGREE
         if bad.any():
             jj, ii = np.nonzero(bad)
             ax.plot(X[ii], Y[jj], "r.", ms=2)
         if plot["counts"]:
-            _label_domains(ax, X, Y, g["n_unstable"][k])
+            _label_domains(ax, X, Y, g["n_unstable"][at])
+        if plot["style"] == "decay" and not stable[v][at].all():
+            _label_unstable(ax, X, Y, ~stable[v][at])
+        if v == 0:
+            for w, panels in zip(spec.get("zoom", []), spec.get("zoom_panels") or
+                                 [[]] * len(spec.get("zoom", []))):
+                if not panels or k in panels:
+                    ax.add_patch(plt.Rectangle((w[0], w[2]), w[1] - w[0], w[3] - w[2],
+                                               fill=False, ls="--", lw=1.2, ec="tab:blue"))
         for m in spec["markers"]:
             ax.plot(m["x"], m["y"], "o", color="crimson", ms=4)
             ax.annotate(m["label"], (m["x"], m["y"]), xytext=(4, 4), textcoords="offset points",
                         color="crimson", fontsize=9, fontweight="bold")
-        ax.set_xlim(X[0], X[-1])
-        ax.set_ylim(Y[0], Y[-1])
-        ax.set_xlabel(axis_label(model, form, xn))
-        ax.set_ylabel(axis_label(model, form, yn))
+        if n_ax // ncol == nrow - 1 or n_ax + ncol >= len(views):  # bottom of its column
+            ax.set_xlabel(axis_label(model, form, xn))
+        if n_ax % ncol == 0:
+            ax.set_ylabel(axis_label(model, form, yn))
         labels = spec.get("panel_labels") or []
         title = (labels[k] if k < len(labels) and labels[k] else
                  _panel_title(model, form, panel_names, [main[n][k] for n in panel_names]))
-        if v > 0:
+        if v > 0 and plot["views"] == "all":
             title = f"{title} (zoom)" if title else "zoom on the stable domain"
-        ax.set_title(title)
+        ax.set_title(f"({chr(97 + n_ax)}) {title}" if letters else title)
     for ax in axes.flat[len(views):]:
         ax.set_visible(False)
+    flagged = any((grids[v]["status"] == STATUS_DISAGREE).any() for v in shown)
+    _chart_key(fig, main, xn, plot, spec, flagged)
     if plot["style"] == "decay" and mappable is not None:
-        cb = fig.colorbar(mappable, ax=axes, shrink=0.9)
+        cb = fig.colorbar(mappable, ax=axes, shrink=0.9, ticks=levels)
         cb.set_label(rf"decay rate $-\max\,\mathrm{{Re}}\,\lambda$ [{rate_units}]")
     if attrs.get("title"):
-        fig.suptitle(attrs["title"], fontsize=10)
+        fig.suptitle(_mathtext(attrs["title"]), fontsize=10)
     return _save(fig, png_path)
+
+
+def _zoom_order(name: str) -> int:
+    return int(name[4:]) if name[4:].isdigit() else 0
+
+
+def _label_unstable(ax, X, Y, unstable) -> None:
+    """Name the unstable region once, at its most interior point."""
+    labels, count = ndimage.label(unstable)
+    if not count:
+        return
+    sizes = ndimage.sum(unstable, labels, range(1, count + 1))
+    region = labels == 1 + int(np.argmax(sizes))
+    depth = ndimage.distance_transform_edt(np.pad(region, 1))[1:-1, 1:-1]
+    i, j = np.unravel_index(np.argmax(depth), depth.shape)
+    ax.text(X[j], Y[i], "unstable", ha="center", va="center", fontsize=8, color="0.35")
+
+
+def _chart_key(fig, main, xn: str, plot, spec, flagged: bool) -> None:
+    """A key for the kinds of line on the chart, each entry a line that is drawn."""
+    handles = []
+    if f"dcurve_{xn}" in main:
+        handles.append(plt.Line2D([], [], color="k", lw=0.7, label="D-curves (exact)"))
+    if f"taylor_{xn}" in main and np.isfinite(main[f"taylor_{xn}"]).any():
+        handles.append(plt.Line2D([], [], color="k", ls="--", lw=0.9,
+                                  label="PD boundary, first-order Taylor approximation"))
+    if plot["style"] == "shade":
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="0.72", label="stable"))
+    if spec.get("zoom") and plot["views"] == "all":
+        handles.append(plt.Rectangle((0, 0), 1, 1, fill=False, ls="--", ec="tab:blue",
+                                     label="zoom window"))
+    if flagged:
+        handles.append(plt.Line2D([], [], ls="none", marker=".", color="r", ms=4,
+                                  label="flagged: root finders disagree (status 2)"))
+    if len(handles) > 1 or (handles and spec.get("taylor")):
+        fig.legend(handles=handles, loc="outside lower center", ncol=len(handles),
+                   frameon=False)
+
+
+def _mathtext(text: str) -> str:
+    """Titles from configs in mathtext: tau_c, ka, 1/s^2 -> $\tau_c$, $k_a$, s$^{-2}$."""
+    for raw, tex in (("tau_c", r"$\tau_c$"), ("tau", r"$\tau$"), ("alpha", r"$\alpha$"),
+                     ("omega", r"$\omega$"), ("phi", r"$\varphi$")):
+        text = re.sub(rf"(?<![A-Za-z\\$]){raw}(?![A-Za-z])", lambda _, t=tex: t, text)
+    text = re.sub(r"\b1/s\^2\b", "s$^{-2}$", text)
+    text = re.sub(r"\b1/s\b", "s$^{-1}$", text)
+    return re.sub(r"\bka\b", "$k_a$", text)
 
 
 def _save(fig, png_path) -> Path:
@@ -168,19 +280,86 @@ def _sweep_axis(data, attrs):
     return data[name], f"{par.latex} [{unit_label(par.units)}]", name
 
 
-def _draw_orbits(ax, orb) -> None:
-    """The continued branches as circles: stable black, unstable open red; folds as x."""
-    for i in range(orb["n_points"].size):
-        n = orb["n_points"][i]
-        tau, amp, stable = orb["tau"][i, :n], orb["amplitude"][i, :n], orb["stable"][i, :n]
-        ax.plot(tau[stable == 1], amp[stable == 1], "o", color="k", ms=2.8, mew=0.6)
-        ax.plot(tau[stable == 0], amp[stable == 0], "o", mfc="none", mec="crimson", ms=3.2,
-                mew=0.7)
-        ax.plot(orb["fold_tau"][i], orb["fold_amplitude"][i], "x", color="tab:blue", ms=6)
-    ax.plot([], [], "o", color="k", ms=2.8, label="continuation: stable")
-    ax.plot([], [], "o", mfc="none", mec="crimson", ms=3.2, label="continuation: unstable")
-    if np.isfinite(orb["fold_tau"]).any():
-        ax.plot([], [], "x", color="tab:blue", ms=6, label="fold of cycles")
+STABLE_STYLE = {"color": "k", "ls": "-"}
+UNSTABLE_STYLE = {"color": "crimson", "ls": "--"}
+"""2018 figs 5, 6: black for stable orbits, red for unstable ones (their captions)."""
+MARKERS = "osD^vpP*"
+"""One marker per swept value, so that each series of circles is tied to its value."""
+
+
+def _label(ax, xy, text, color, **kw) -> None:
+    ax.annotate(text, xy, fontsize=7, color=color, textcoords="offset points",
+                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.85},
+                **kw)
+
+
+def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
+    """2018 figs 5, 6: for each swept value the normal-form amplitude from (tau_c, 0) --
+    solid black for stable orbits (supercritical), dashed red for unstable ones -- and
+    the numerically continued orbits as markers of that value (filled black: stable;
+    open red: unstable), each labelled with its value. The normal-form curve stops
+    where the continued branch stops (its fold), beyond which it means nothing."""
+    pars = model_of(attrs).parameters
+    symbol = "$A$" if short == "A" else pars.get(short, pars["tau"]).latex if short else ""
+    top = json.loads(attrs["spec"]).get("amplitude_max") or np.nanmax(data["amplitude"])
+    orb = read(h5_path, "orbits")[0] if "orbits" in attrs["groups"] else None
+    drawn = set()
+    values: list = []
+    for i, xi in enumerate(x):
+        tc, y = data["tau_c"][i], data["amplitude"][i]
+        style = STABLE_STYLE if data["sense"][i] == 1 else UNSTABLE_STYLE
+        keep = np.isfinite(y) & (y <= top)
+        t_nf, a_nf = data["tau"][keep], y[keep]
+        marker = MARKERS[i % len(MARKERS)]
+        text = (value_text(pars[short], xi) if short in pars else f"{symbol} = {xi:g}"
+                if short else "")
+        if orb is not None and orb["n_points"][i] > 1:
+            n = orb["n_points"][i]
+            tau, amp, stable = orb["tau"][i, :n], orb["amplitude"][i, :n], orb["stable"][i, :n]
+            inside = amp <= top
+            reach = tau[inside]
+            if reach.size:  # the normal form only as far (in tau) as the orbits go
+                far = np.max(np.abs(reach - tc))
+                t_nf, a_nf = t_nf[np.abs(t_nf - tc) <= far], a_nf[np.abs(t_nf - tc) <= far]
+            for k, st in ((1, STABLE_STYLE), (0, UNSTABLE_STYLE)):
+                m = inside & (stable == k)
+                if m.any():
+                    ax.plot(tau[m], amp[m], marker, ms=3.2, mew=0.7, ls="none",
+                            mec=st["color"], mfc=st["color"] if k else "none")
+                    drawn.add(f"orbits{k}")
+            if text:
+                values.append(plt.Line2D([], [], ls="none", marker=marker, mec="0.3",
+                                         mfc="none", ms=4, label=text))
+            if np.isfinite(orb["fold_tau"][i]).any():
+                ax.plot(orb["fold_tau"][i], orb["fold_amplitude"][i], "x", color="tab:blue",
+                        ms=6)
+                drawn.add("fold")
+        order = np.argsort(np.abs(t_nf - tc))
+        ax.plot(np.r_[tc, t_nf[order]], np.r_[0.0, a_nf[order]], lw=1.2, **style)
+        ax.plot(tc, 0, "o", color=style["color"], ms=3, clip_on=False)
+        drawn.add("super" if data["sense"][i] == 1 else "sub")
+        if text and a_nf.size and not values:  # else the markers' key ties them
+            _label(ax, (t_nf[order][-1], a_nf[order][-1]), text, style["color"],
+                   xytext=(-3, 3), ha="right")
+    key = {"super": ({**STABLE_STYLE}, "normal form: stable orbits (supercritical)"),
+           "sub": ({**UNSTABLE_STYLE}, "normal form: unstable orbits (subcritical)"),
+           "orbits1": ({"ls": "none", "marker": "o", "color": "k", "ms": 3.2},
+                       "continued orbits: stable"),
+           "orbits0": ({"ls": "none", "marker": "o", "mec": "crimson", "mfc": "none",
+                        "ms": 3.2}, "continued orbits: unstable"),
+           "fold": ({"ls": "none", "marker": "x", "color": "tab:blue", "ms": 6},
+                    "fold of cycles")}
+    first = ax.legend(handles=[plt.Line2D([], [], label=label, **kw)
+                               for name, (kw, label) in key.items() if name in drawn],
+                      loc="upper right", frameon=True, framealpha=0.9, fontsize=7)
+    if values:  # which markers are which value
+        ax.add_artist(first)
+        ax.legend(handles=values, loc="center right", frameon=True, framealpha=0.9,
+                  fontsize=7, title="continued orbits", title_fontsize=7)
+    ax.set_xlabel(r"feedback delay $\tau$ [s]")
+    ax.set_ylabel(r"amplitude $\max|\varphi|$ [rad]")
+    ax.set_xlim(data["tau"][0], data["tau"][-1])
+    ax.set_ylim(0, top)
 
 
 def plot_hopf(h5_path, png_path) -> Path:
@@ -188,40 +367,10 @@ def plot_hopf(h5_path, png_path) -> Path:
     data, attrs, _ = read(h5_path)
     x, xlabel, short = _sweep_axis(data, attrs)
     if "amplitude" in data:
-        fig, ax = plt.subplots(figsize=(5.2, 3.8), constrained_layout=True)
-        span = data["tau"][-1] - data["tau"][0]
-        distinct = np.all(np.diff(np.sort(data["tau_c"])) > 0.03 * span)
-        pars = model_of(attrs).parameters
-        symbol = "$A$" if short == "A" else pars.get(short, pars["tau"]).latex if short else ""
-        for i, xi in enumerate(x):
-            stable = data["sense"][i] == 1
-            style: dict[str, Any] = ({"color": "k", "ls": "-"} if stable
-                                     else {"color": "crimson", "ls": "--"})
-            ax.plot(data["tau"], data["amplitude"][i], lw=1.2, **style)
-            ax.plot(data["tau_c"][i], 0, "o", color=style["color"], ms=3)
-            if not short:
-                continue
-            text = f"{symbol} = {xi:g}"
-            if distinct:  # at the Hopf point
-                ax.annotate(text, (data["tau_c"][i], 0), fontsize=7, xytext=(2, 6),
-                            textcoords="offset points", rotation=90)
-            else:  # at the end of the branch inside the window
-                y = data["amplitude"][i]
-                k = np.nonzero(np.isfinite(y))[0]
-                if k.size:
-                    j = k[0] if data["sense"][i] == -1 else k[-1]
-                    ax.annotate(text, (data["tau"][j], y[j]), fontsize=7, xytext=(3, 0),
-                                textcoords="offset points", va="center")
-        ax.plot([], [], "k-", label="stable orbits (supercritical)")
-        ax.plot([], [], color="crimson", ls="--", label="unstable orbits (subcritical)")
-        if "orbits" in attrs["groups"]:
-            _draw_orbits(ax, read(h5_path, "orbits")[0])
-        ax.set_xlabel(r"feedback delay $\tau$ [s]")
-        ax.set_ylabel(r"amplitude $\max|\varphi|$ [rad]")
-        ax.set_xlim(data["tau"][0], data["tau"][-1])
-        top = json.loads(attrs["spec"]).get("amplitude_max")
-        ax.set_ylim(0, top if top else None)
-        ax.legend(loc="upper right", frameon=False)
+        fig, ax = plt.subplots(figsize=(5.6, 4.0), constrained_layout=True)
+        _amplitude_diagram(ax, data, attrs, x, short, h5_path)
+    elif "published" in attrs["groups"]:
+        fig = _published_table(data, attrs, x, short, read(h5_path, "published")[0])
     else:
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(5.0, 5.2), sharex=True,
                                      constrained_layout=True)
@@ -240,8 +389,55 @@ def plot_hopf(h5_path, png_path) -> Path:
         a2.set_ylabel(r"$\omega_c/2\pi$ [Hz]")
         a2.set_xlabel(xlabel)
     if attrs.get("title"):
-        fig.suptitle(attrs["title"], fontsize=9)
+        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
     return _save(fig, png_path)
+
+
+TABLE_COLUMNS = (("tau_c", r"$\tau_c$ [s]", "{:.4f}"), ("f_c", r"$f_c$ [Hz]", "{:.4f}"),
+                 ("re_gamma_scaled", r"Re $\gamma$ [s$^{-1}$]", "{:.4f}"),
+                 ("re_delta_g", r"Re $\Delta_g$", "{:.5f}"),
+                 ("re_delta_s", r"Re $\Delta_s$", "{:.3f}"), ("re_delta", r"Re $\Delta$", "{:.3f}"))
+"""2018 table 2's columns (and its number formats, one more digit)."""
+DEVIATION_NOTED = 0.01
+"""Relative deviations from a printed value above this are shown in red (see the
+errata in docs/deviations.md)."""
+
+
+def _published_table(data, attrs, x, short, pub):
+    """A table as in the paper: for every swept value our row and, under it, the printed
+    one with the relative deviation; deviations over 1 % in red."""
+    cols = [c for c in TABLE_COLUMNS if c[0] in pub]
+    header = [("$A$" if short == "A" else short)] + [c[1] for c in cols] + ["sense"]
+    cells, colours = [], []
+    senses = {1: "super", -1: "sub", 0: "-"}
+    for i, xi in enumerate(x):
+        cells.append([f"{xi:g}"] + [fmt.format(data[k][i]) for k, _, fmt in cols]
+                     + [senses[int(data["sense"][i])]])
+        colours.append(["white"] * len(header))
+        row, colour = ["paper"], ["0.95"]
+        for k, _, fmt in cols:
+            p = float(pub[k][i])
+            dev = (data[k][i] - p) / abs(p) if p else np.nan
+            row.append(f"{fmt.format(p)} ({100 * dev:+.1f}%)")
+            colour.append("#f4c7c3" if abs(dev) > DEVIATION_NOTED else "0.95")
+        shown = senses.get(int(pub["sense"][i]), "-") if "sense" in pub else ""
+        row.append(shown)
+        colour.append("#f4c7c3" if "sense" in pub and int(pub["sense"][i]) !=
+                      int(data["sense"][i]) else "0.95")
+        cells.append(row)
+        colours.append(colour)
+    fig, ax = plt.subplots(figsize=(9.0, 0.3 * len(cells) + 0.9), constrained_layout=True)
+    ax.axis("off")
+    table = ax.table(cellText=cells, cellColours=colours, colLabels=header, loc="center",
+                     cellLoc="center")
+    table.auto_set_font_size(False)
+    table.set_fontsize(8)
+    table.scale(1, 1.35)
+    source = attrs.get("published_source", "the paper")
+    ax.set_title(f"balance (white rows) and {source} (grey rows, deviation of balance from "
+                 f"the printed value; red: over {DEVIATION_NOTED:.0%}, see docs/deviations.md)",
+                 fontsize=7, wrap=True)
+    return fig
 
 
 def plot_tau_crit(h5_path, png_path) -> Path:
@@ -267,55 +463,139 @@ def plot_tau_crit(h5_path, png_path) -> Path:
             t = np.concatenate([[0.0], data["tau"]])
             n = np.concatenate([[data["n_unstable"][0] - 2 * data["direction"][0]]
                                 if data["tau"].size else [0], data["n_unstable"]])
-            ax.step(t, n, where="post", color="k")
+            tau_max = json.loads(attrs["spec"])["tau_max"]
+            ax.step(np.r_[t, tau_max], np.r_[n, n[-1]], where="post", color="k")
+            ax.set_xlim(0, tau_max)
+            ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+            ax.set_ylim(bottom=-0.2)
+            for k in np.nonzero(n == 0)[0]:  # the stable intervals
+                ax.axvspan(t[k], t[k + 1] if k + 1 < t.size else tau_max, color="0.88", lw=0)
             ax.set_xlabel(r"feedback delay $\tau$ [s]")
-            ax.set_ylabel("unstable roots")
+            ax.set_ylabel("unstable roots [1]")
         else:
             name = [k for k in data if k not in ("tau_c", "f_c", "tau_c_numeric")][0]
             ax.plot(data[name], data["tau_c"], "k-", label="closed form")
             ax.plot(data[name], data["tau_c_numeric"], "r:", label="root tracking")
             ax.set_xlabel(axis_label(model_of(attrs), "physical", name))
-            ax.set_ylabel(r"$\tau_c$ [s]")
+            ax.set_ylabel(r"critical delay $\tau_c$ [s]")
             ax.legend(frameon=False)
     if attrs.get("title"):
-        fig.suptitle(attrs["title"], fontsize=9)
+        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
     return _save(fig, png_path)
+
+
+COLOURS = ("k", "crimson", "tab:blue", "tab:green", "tab:orange", "tab:purple", "0.5", "tab:brown")
+"""Trajectories in order: black, red (2018 fig. 7's caption), then the usual cycle."""
+ARROWS = 3
+"""The largest jumps of phi'' in the zoom window are pointed at (2013 fig. 6's arrows)."""
 
 
 def plot_simulate(h5_path, png_path) -> Path:
-    """Time histories (phi, phi', phi'', Q) of a simulate result, dead zones shaded."""
+    """Time histories (phi, phi', phi'', control) of a simulate result: black, then red,
+    ...; the dead zones shaded and edged; the actuator's limits +-alpha on the control;
+    falls marked. The angle axis is scaled by the trajectories that stay up (a fall
+    leaves through the top). With ``plot.zoom`` a second column shows that time window,
+    arrows at the largest jumps of phi'' and the control (neutral equations keep their
+    discontinuities, 2013 section 5)."""
     data, attrs, _ = read(h5_path)
     spec = json.loads(attrs["spec"])
+    model = model_of(attrs)
     t = data["time"]
-    control_name, control = model_of(attrs).control
+    control_name, control = model.control
     rows = (("phi", r"$\varphi$ [rad]", 0), ("dphi", r"$\dot\varphi$ [rad s$^{-1}$]", 1),
             ("ddphi", r"$\ddot\varphi$ [rad s$^{-2}$]", 2),
             (control_name, f"{control.latex} [{unit_label(control.units)}]", None))
-    fig, axes = plt.subplots(4, 1, figsize=(6.0, 6.8), sharex=True, constrained_layout=True)
+    zoom = spec.get("zoom")
+    fig, axes = plt.subplots(4, 2 if zoom else 1, figsize=(9.0 if zoom else 6.0, 6.8),
+                             sharex="col", squeeze=False, constrained_layout=True,
+                             gridspec_kw={"width_ratios": [1.4, 1]} if zoom else None)
     dz = spec.get("deadzone")
-    for ax, (name, label, k) in zip(axes, rows):
-        if dz and k is not None and dz[k] > 0:
-            ax.axhspan(-dz[k], dz[k], color="0.85", lw=0)
-        for j in range(min(data[name].shape[1], 8)):
-            ax.plot(t, data[name][:, j], lw=0.8,
-                    label=rf"$\varphi_0$ = {data['phi0'][j]:g} rad")
-        ax.set_ylabel(label)
-    for ft in data["fall_time"][:8]:
-        if np.isfinite(ft):
-            for ax in axes:
-                ax.axvline(ft, color="crimson", ls=":", lw=0.8)
-            axes[0].annotate("fall", (ft, 0), color="crimson", fontsize=7)
-    axes[0].legend(frameon=False, fontsize=7)
-    axes[-1].set_xlabel("time $t$ [s]")
-    axes[-1].set_xlim(t[0], t[-1])
+    limit = float(spec["system"]["values"].get(model.saturation_name, np.inf))
+    n = min(data["phi"].shape[1], len(COLOURS))
+    fell = np.isfinite(data["fall_time"][:n])
+    for col in range(axes.shape[1]):
+        window = (t >= zoom[0]) & (t <= zoom[1]) if col else np.ones(t.size, bool)
+        for ax, (name, label, k) in zip(axes[:, col], rows):
+            if dz and k is not None and dz[k] > 0:
+                ax.axhspan(-dz[k], dz[k], color="0.85", lw=0)
+                for sign in (-1, 1):
+                    ax.axhline(sign * dz[k], color="0.55", lw=0.5, ls=":")
+            if name == control_name and np.isfinite(limit):
+                for sign in (-1, 1):
+                    ax.axhline(sign * limit, color="tab:blue", lw=0.8, ls="--")
+            for j in range(n):
+                ax.plot(t[window], data[name][window, j], lw=0.8 if col == 0 else 1.0,
+                        color=COLOURS[j], label=rf"$\varphi_0$ = {data['phi0'][j]:g} rad")
+            if col == 0:
+                ax.set_ylabel(label)
+            if col and name in ("ddphi", control_name):
+                _point_at_jumps(ax, t[window], data[name][window, :n])
+        if fell.any() and not fell.all():  # scale the angle by the ones that stay up
+            up = np.nanmax(np.abs(data["phi"][window][:, :n][:, ~fell]))
+            axes[0, col].set_ylim(-1.4 * up, 1.4 * up)
+        for j in np.nonzero(fell)[0]:
+            ft = data["fall_time"][j]
+            if window[np.argmin(np.abs(t - ft))] or col == 0:
+                for ax in axes[:, col]:
+                    ax.axvline(ft, color=COLOURS[j], ls=":", lw=0.8)
+                axes[0, col].annotate(f"falls, t = {ft:.2f} s", (ft, 1.0), xytext=(-3, -3),
+                                      xycoords=("data", "axes fraction"),
+                                      textcoords="offset points", ha="right", va="top",
+                                      fontsize=7, color=COLOURS[j])
+        axes[-1, col].set_xlabel("time $t$ [s]")
+        axes[-1, col].set_xlim(*(zoom if col else (t[0], t[-1])))
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    if np.isfinite(limit):
+        handles.append(axes[-1, 0].lines[0])
+        labels.append(rf"actuator limit $\pm${_limit_text(model, limit)}")
+    if dz:
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="0.85"))
+        labels.append("sensory dead zone")
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False,
+               fontsize=7)
+    if zoom:
+        axes[0, 1].set_title(f"zoom: {zoom[0]:g} to {zoom[1]:g} s", fontsize=8)
+        for ax in axes[:, 0]:
+            ax.axvspan(*zoom, color="tab:blue", alpha=0.08, lw=0)
     if attrs.get("title"):
-        fig.suptitle(attrs["title"], fontsize=9)
+        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
     return _save(fig, png_path)
 
 
+def _limit_text(model, limit: float) -> str:
+    par = model.parameters[model.saturation_name]
+    return f"{par.latex} = {limit:g} {unit_label(par.units)}"
+
+
+def _point_at_jumps(ax, t, y) -> None:
+    """Arrows at the largest jumps between samples (the discontinuities of phi'' and the
+    control that a neutral equation propagates), one per jump, at most ARROWS."""
+    step = np.abs(np.diff(y, axis=0))
+    step = np.where(np.isfinite(step), step, 0.0).max(axis=1)
+    if not step.size or step.max() <= 0:
+        return
+    typical = np.median(step[step > 0]) if (step > 0).any() else 0.0
+    picked: list[int] = []
+    for k in np.argsort(step)[::-1]:
+        if step[k] < 6 * typical or len(picked) == ARROWS:
+            break
+        if all(abs(t[k] - t[p]) > 0.03 * (t[-1] - t[0]) for p in picked):
+            picked.append(int(k))
+    for k in picked:
+        ax.annotate("", (t[k], np.nanmax(y[k:k + 2])), xytext=(0, 16),
+                    textcoords="offset points",
+                    arrowprops={"arrowstyle": "->", "color": "tab:blue", "lw": 0.9})
+
+
+SWAY_FLAG, UNSTABLE_FLAG, NO_FALL_FLAG = 6, 1, 2
+"""balancecli.jobs.basin's flags (bounded_sway, linearly_unstable, no_fall_in_range)."""
+
+
 def plot_basin(h5_path, png_path) -> Path:
-    """A fall-risk map: critical perturbation over two parameters, with the linear
-    stability boundary, a marked point and (if stored) the unstable orbit beside it."""
+    """A fall-risk map: the critical perturbation over two parameters, the three outcomes
+    told apart (stable upright: colour; upright lost to a bounded sway: colour, hatched;
+    falls from any perturbation: grey), the linear stability boundary, a marked point,
+    and (if stored) the unstable orbit beside the critical lean along one row."""
     data, attrs, var_attrs = read(h5_path)
     spec = json.loads(attrs["spec"])
     xn, yn = spec["x"]["name"], spec["y"]["name"]
@@ -328,57 +608,73 @@ def plot_basin(h5_path, png_path) -> Path:
     what = {"lean": r"critical lean $\varphi_0$", "push": r"critical push $v_0$",
             "pulse": f"critical {model.pulse.long_name}"}[attrs["perturbation"]]
     with_orbits = "orbits" in attrs["groups"]
-    fig, axes = plt.subplots(1, 2 if with_orbits else 1, figsize=(9.6 if with_orbits else 5.4,
-                             4.0), constrained_layout=True, squeeze=False)
+    fig, axes = plt.subplots(1, 2 if with_orbits else 1, figsize=(10.0 if with_orbits else 5.6,
+                             4.4), constrained_layout=True, squeeze=False)
     ax = axes[0, 0]
     crit = data["critical_size"] * scale
     st = data["status"]
-    field = np.where(st == 0, crit, np.nan)
+    sway = st == SWAY_FLAG
+    field = np.where((st == 0) | sway, crit, np.nan)
     top = np.nanmax(field) if np.isfinite(field).any() else 1.0
-    levels = MaxNLocator(nbins=10).tick_values(0, top)
+    levels = MaxNLocator(nbins=8).tick_values(0, top)
     cmap = plt.get_cmap("magma_r").with_extremes(bad="none")
     mesh = ax.pcolormesh(x, y, field, cmap=cmap, vmin=0, vmax=levels[-1], shading="nearest",
                          rasterized=True)
     cs = ax.contour(x, y, field, levels=levels[1:-1], colors="k", linewidths=0.4)
-    ax.clabel(cs, fontsize=6, fmt="%.3g")
+    light = [lv for lv in cs.levels if lv < 0.55 * levels[-1]]  # readable on light colours
+    for text in ax.clabel(cs, light, fontsize=6, fmt="%.3g"):
+        text.set_bbox({"boxstyle": "round,pad=0.05", "fc": "white", "ec": "none", "alpha": 0.7})
     fig.colorbar(mesh, ax=ax, label=f"{what} [{unit}]", ticks=levels)
+    handles = []
     grey = ListedColormap(["0.82"]).with_extremes(bad="none")
-    ax.pcolormesh(x, y, np.where(st == 1, 1.0, np.nan), cmap=grey, shading="nearest",
-                  rasterized=True)
-    if (st == 2).any():  # no fall in the range tried
-        ax.pcolormesh(x, y, np.where(st == 2, 1.0, np.nan), cmap=ListedColormap(["tab:cyan"]),
+    if (st == UNSTABLE_FLAG).any():
+        ax.pcolormesh(x, y, np.where(st == UNSTABLE_FLAG, 1.0, np.nan), cmap=grey,
                       shading="nearest", rasterized=True)
-        ax.plot([], [], "s", color="tab:cyan", label="no fall in the range tried")
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="0.82",
+                                     label="falls from any lean (upright unstable)"))
+    if sway.any():
+        hatched = ax.contourf(x, y, sway.astype(float), levels=[0.5, 1.5], colors="none",
+                              hatches=["////"])
+        hatched.set_edgecolor("tab:cyan")  # seen on the dark colours and the light ones
+        hatched.set_linewidth(0)
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="white", hatch="////", ec="tab:cyan",
+                                     lw=0, label="upright lost to a bounded sway"))
+    if (st == NO_FALL_FLAG).any():
+        ax.pcolormesh(x, y, np.where(st == NO_FALL_FLAG, 1.0, np.nan),
+                      cmap=ListedColormap(["tab:cyan"]), shading="nearest", rasterized=True)
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="tab:cyan",
+                                     label="no fall in the range tried"))
     if "tau_c" in data:
-        ax.plot(data["tau_c"], y, "-", color="tab:blue", lw=1.5,
-                label=r"linear stability boundary $\tau_c$")
-    if (st == 1).any():  # at the middle of the unstable region
-        iy, ix = np.nonzero(st == 1)
-        ax.text(np.mean(x[ix]), np.mean(y[iy]), "linearly\nunstable", ha="center",
-                va="center", fontsize=8)
+        handles += ax.plot(data["tau_c"], y, "-", color="tab:blue", lw=1.5,
+                           label=r"linear stability boundary $\tau_c$")
     if spec.get("marker"):
         mx, my, label = spec["marker"]
-        ax.plot(mx, my, "*", color="tab:green", ms=10, mec="k", mew=0.5, label=label or None)
+        handles += ax.plot(mx, my, "*", color="tab:green", ms=10, mec="k", mew=0.5,
+                           ls="none", label=label or "marked point")
     ax.set_xlabel(axis_label(model, "physical", xn))
     ax.set_ylabel(axis_label(model, "physical", yn))
-    ax.legend(loc="upper right", frameon=True, fontsize=7)
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(y[0], y[-1])
+    if handles:
+        fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 3),
+                   frameon=False, fontsize=7)
     if with_orbits:
         orb = read(h5_path, "orbits")[0]
         row = attrs["orbit_row"]
         k = int(np.argmin(np.abs(y - row)))
         a2 = axes[0, 1]
-        mask = st[k] == 0
+        mask = (st[k] == 0) | (st[k] == SWAY_FLAG)
         a2.plot(x[mask], crit[k][mask], "k.-", ms=3, lw=0.8,
                 label=f"critical initial lean ({yn} = {y[k]:g})")
         a2.plot(orb["tau"], orb["amplitude"] * scale, "--", color="crimson", lw=1.2,
-                label="unstable periodic orbit, max" + r"$|\varphi|$")
+                label=r"unstable periodic orbit, $\max|\varphi|$")
         a2.set_xlabel(axis_label(model, "physical", xn))
         a2.set_ylabel(f"lean, amplitude [{unit}]")
         a2.set_xlim(x[0], x[-1])
         a2.set_ylim(bottom=0)
         a2.legend(frameon=False, fontsize=7)
     if attrs.get("title"):
-        fig.suptitle(attrs["title"], fontsize=9)
+        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
     return _save(fig, png_path)
 
 

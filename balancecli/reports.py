@@ -147,6 +147,15 @@ def hopf(spec: HopfSpec, res: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+TAIL = 0.1
+"""The sway amplitude of a trajectory that stays up: max|phi| over this last part."""
+
+
+def _tail_amplitude(res: dict[str, Any], i: int) -> float:
+    t = res["time"]
+    return float(np.nanmax(np.abs(res["phi"][t >= t[-1] - TAIL * (t[-1] - t[0]), i])))
+
+
 def simulate(spec: SimulateSpec, res: dict[str, Any]) -> str:
     lines = []
     traj = spec.trajectories()
@@ -158,7 +167,8 @@ def simulate(spec: SimulateSpec, res: dict[str, Any]) -> str:
         st = res["status"][i]
         what = (f"falls at t = {ft:.3f} s" if st == integrate.FELL else
                 f"stops (no longer finite) at t = {ft:.3f} s" if st == integrate.NONFINITE
-                else f"stays up; |phi| at the end {np.abs(res['phi'][-1, i]):.3g} rad")
+                else f"stays up; sway amplitude max|phi| {_tail_amplitude(res, i):.3g} rad over "
+                     f"the last {TAIL:.0%} of the run")
         extra = f", {spec.vary.name} = {traj[spec.vary.name][i]:g}" if spec.vary else ""
         lines.append(f"phi0 = {p:g} rad{extra}: {what}")
     return "\n".join(lines)

@@ -24,7 +24,8 @@ def command_for(config) -> tuple[str, list[str]]:
         return "basin", ["--set", "basin.x.num=4", "--set", "basin.y.num=3",
                          "--set", "basin.perturbation.tol=0.005"]
     if "simulate" in doc:
-        return "simulate", ["--set", "simulate.t_end=2.0"]
+        zoom = ["--set", "plot.zoom=[1.0, 2.0]"] if "zoom" in doc.get("plot", {}) else []
+        return "simulate", ["--set", "simulate.t_end=2.0", *zoom]
     if "hopf" in doc:
         small = ["--set", "hopf.branches.num=21"] if "branches" in doc["hopf"] else []
         if "numerical" in doc["hopf"].get("branches", {}):

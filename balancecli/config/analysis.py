@@ -352,6 +352,7 @@ class SimulateSpec(_OfModel):
     method: str
     every: int
     vary: Axis | None = None
+    zoom: tuple[float, float] | None = None  # plot only: a time window drawn beside [s]
     model: str = models.DEFAULT
 
     def trajectories(self) -> dict[str, np.ndarray]:
@@ -378,7 +379,8 @@ SIMULATE_FIELDS = {
 
 def simulate_spec(raw: Any) -> SimulateSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "model", "preset", "parameters", "simulate", "runner"), "")
+    _check_keys(raw, ("title", "model", "preset", "parameters", "simulate", "plot", "runner"),
+                "")
     model = model_of(raw)
     Ka, sat = model.gains[2], model.saturation_name
     system = _system(model, raw, "", need=model.body + model.gains[:2] + ("tau",))
@@ -443,8 +445,21 @@ def simulate_spec(raw: Any) -> SimulateSpec:
                                             f"trajectory (at most {MAX_STEPS:.0e}); shorten it "
                                             f"or take fewer steps per delay")
     title = raw.get("title", "")
+    zoom = None
+    plot = _mapping(raw.get("plot", {}) or {}, "plot")
+    _check_keys(plot, ("zoom",), "plot")
+    if "zoom" in plot:
+        z = plot["zoom"]
+        if not isinstance(z, list) or len(z) != 2:
+            raise ConfigError("plot.zoom", "must be [t0, t1], a time window in s")
+        t0, t1 = (_number(x, "plot.zoom") for x in z)
+        if not 0 <= t0 < t1 <= t_end:
+            raise ConfigError("plot.zoom", f"needs 0 <= t0 < t1 <= t_end = {t_end:g} s (got "
+                                           f"[{t0:g}, {t1:g}])")
+        zoom = (t0, t1)
     return SimulateSpec(str(title), system, t_end, int(steps), dt, tuple(phi0), dphi0,
-                        geometric, deadzone, fall, str(method), int(every), vary, model.name)
+                        geometric, deadzone, fall, str(method), int(every), vary, zoom,
+                        model.name)
 
 
 PERTURBATIONS = {"lean": "rad", "push": "rad s-1", "pulse": "N m"}

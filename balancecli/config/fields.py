@@ -13,7 +13,8 @@ A chart config (see ``configs/`` for commented examples)::
       markers: [{label: M, P: 20, D: 3.333}]
       dcurves: true              # D-subdivision curves (x and y the P and D gains)
       taylor: false              # PD boundary of the first-order Taylor approximation
-      zoom: [[2, 4, 1, 3]]       # extra windows [x0, x1, y0, y1], each its own grid
+      zoom: [[2, 4, 1, 3]]       # extra windows [x0, x1, y0, y1], each its own grid,
+                                 # or {window: [x0, x1, y0, y1], panel: 0} for one panel
     plot: {style: decay, counts: false}
 """
 
@@ -84,6 +85,8 @@ class PlotSpec:
     style: str = "decay"  # decay: colour = decay rate in the stable domain; shade: grey
     counts: bool = False  # label each domain with its number of unstable roots
     columns: int = 3
+    views: str = "all"  # all: the main grid, then the windows; zoom: the windows only
+    omega: bool = False  # mark omega where the D-curves meet the zero-root line
 
 
 @dataclass(frozen=True)
@@ -103,6 +106,7 @@ class ChartSpec:
     plot: PlotSpec = field(default_factory=PlotSpec)
     preset: str | None = None
     zoom: tuple[tuple[float, float, float, float], ...] = ()
+    zoom_panels: tuple[tuple[int, ...], ...] = ()  # per window, its panels (empty: all)
     panel_labels: tuple[str, ...] = ()
     model: str = models.DEFAULT
 
@@ -116,6 +120,12 @@ class ChartSpec:
             out.append((Axis(self.x.name, x0, x1, self.x.num),
                         Axis(self.y.name, y0, y1, self.y.num)))
         return out
+
+    def view_panels(self, view: int) -> tuple[int, ...]:
+        """The panels a view covers: all on the main grid and on a window given as a
+        list, one on a window given with ``panel``."""
+        covers = self.zoom_panels[view - 1] if view and self.zoom_panels else ()
+        return covers or tuple(range(len(self.panels)))
 
     def panel_names(self) -> tuple[str, ...]:
         return tuple(self.panels[0]) if self.panels and self.panels[0] else ()
@@ -419,7 +429,8 @@ def _panels(node, path: str, names, used) -> tuple[tuple[dict[str, float], ...],
 
 
 PLOT_FIELDS = {"style": Choice(PLOT_STYLES, "decay"), "counts": Boolean(False),
-               "columns": Integer(3)}
+               "columns": Integer(3), "views": Choice(("all", "zoom"), "all"),
+               "omega": Boolean(False)}
 
 
 def _plot(node, path: str) -> PlotSpec:
@@ -497,22 +508,33 @@ def chart_spec(raw: Any) -> ChartSpec:
         if all(pv.get(ka_name, fixed.get(ka_name, 0.0)) != 0 for pv in panels):
             raise ConfigError("chart.taylor", f"is the PD approximation: needs {ka_name} = 0 "
                                               "in at least one panel")
+    zoom, zoom_panels = _zoom(chart.get("zoom", []), "chart.zoom", x, y, len(panels))
     return ChartSpec(title=title, model=model.name, form=form, fixed=fixed, x=x, y=y, panels=panels,
                      markers=markers, dcurves=dcurves, taylor=taylor,
                      plot=_plot(raw.get("plot"), "plot"), preset=preset,
-                     zoom=_zoom(chart.get("zoom", []), "chart.zoom", x, y),
-                     panel_labels=panel_labels)
+                     zoom=zoom, zoom_panels=zoom_panels, panel_labels=panel_labels)
 
 
-def _zoom(node, path: str, x: Axis, y: Axis) -> tuple[tuple[float, float, float, float], ...]:
-    """Zoom windows [x0, x1, y0, y1], each computed on its own grid of x.num by y.num."""
+def _zoom(node, path: str, x: Axis, y: Axis, n_panels: int):
+    """Zoom windows, each computed on its own grid of x.num by y.num: a list of
+    ``[x0, x1, y0, y1]`` (a window on every panel) or ``{window: [x0, x1, y0, y1],
+    panel: i}`` (a window on panel i alone). Returns the windows and, per window, the
+    panels it covers (empty: all)."""
     if not isinstance(node, list):
         raise ConfigError(path, "must be a list of [x0, x1, y0, y1] windows")
     if len(node) > MAX_WINDOWS:
         raise ConfigError(path, f"must have at most {MAX_WINDOWS} windows (got {len(node)})")
-    out = []
+    windows, panels = [], []
     for i, z in enumerate(node):
         zp = f"{path}[{i}]"
+        covers: tuple[int, ...] = ()
+        if isinstance(z, Mapping):
+            _check_keys(z, ("window", "panel"), zp)
+            if "window" not in z:
+                raise ConfigError(f"{zp}.window", "missing ([x0, x1, y0, y1])")
+            if "panel" in z:
+                covers = (Integer(lo=0, hi=n_panels - 1).parse(z["panel"], f"{zp}.panel"),)
+            zp, z = f"{zp}.window", z["window"]
         if not isinstance(z, list) or len(z) != 4:
             raise ConfigError(zp, f"must be a list [x0, x1, y0, y1] (got {_show(z)})")
         x0, x1, y0, y1 = (_number(v, zp) for v in z)
@@ -521,8 +543,9 @@ def _zoom(node, path: str, x: Axis, y: Axis) -> tuple[tuple[float, float, float,
         for name, lo in ((x.name, x0), (y.name, y0)):
             if name in POSITIVE and lo <= 0:
                 raise ConfigError(zp, f"{name} must be positive (got {lo:g})")
-        out.append((x0, x1, y0, y1))
-    return tuple(out)
+        windows.append((x0, x1, y0, y1))
+        panels.append(covers)
+    return tuple(windows), tuple(panels)
 
 
 def _check_acceleration(model, form, fixed, panels, used) -> None:

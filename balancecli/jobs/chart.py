@@ -50,7 +50,7 @@ def tasks(spec: ChartSpec) -> list[Task]:
     """Split every view of the chart into row blocks, panel by panel."""
     rows = max(1, POINTS_PER_TASK // spec.x.num)
     return [Task(v, k, j, min(j + rows, spec.y.num)) for v in range(len(spec.views()))
-            for k in range(len(spec.panels)) for j in range(0, spec.y.num, rows)]
+            for k in spec.view_panels(v) for j in range(0, spec.y.num, rows)]
 
 
 def scaled_grid(spec: ChartSpec, panel: int, rows: slice | None = None,
@@ -137,9 +137,9 @@ def grid_group(spec: ChartSpec, view: int, load) -> Group:
     rate = forms.RATE_UNITS[spec.form]
     x, y = spec.views()[view]
     grid = ("panel", y.name, x.name)
+    panels = spec.view_panels(view)
     v: dict[str, Variable] = {
-        "panel": _var(["panel"], "1", "panel index",
-                      data=np.arange(len(spec.panels), dtype=np.int32)),
+        "panel": _var(["panel"], "1", "panel index", data=np.array(panels, dtype=np.int32)),
         y.name: _var([y.name], _par(spec, y.name).units, _par(spec, y.name).long_name,
                      data=y.values),
         x.name: _var([x.name], _par(spec, x.name).units, _par(spec, x.name).long_name,
@@ -147,7 +147,7 @@ def grid_group(spec: ChartSpec, view: int, load) -> Group:
     }
     for name in spec.panel_names():
         v[name] = _var(["panel"], _par(spec, name).units, _par(spec, name).long_name, "f8",
-                       np.array([p[name] for p in spec.panels]))
+                       np.array([spec.panels[k][name] for k in panels]))
     v["spectral_abscissa"] = _var(grid, rate, "spectral abscissa: max(Re of the rightmost "
                                               "root, neutral bound)", "f8")
     v["root_real"] = _var(grid, rate, "real part of the rightmost root right of the neutral "
@@ -164,7 +164,8 @@ def grid_group(spec: ChartSpec, view: int, load) -> Group:
     def blocks():
         for t in tasks(spec):
             if t.view == view:
-                yield (t.panel, slice(t.row_start, t.row_stop), slice(None)), load(t)
+                yield (panels.index(t.panel), slice(t.row_start, t.row_stop),
+                       slice(None)), load(t)
     return Group(v, blocks())
 
 

@@ -243,7 +243,22 @@ def assemble(spec: HopfSpec, load) -> tuple[dict[str, Group], dict[str, Any], di
                                   "amplitude max|phi| of the bifurcating periodic orbits, "
                                   "normal form (NaN: no orbit)")
     groups = {"/": Group(v)}
+    published = {k: x for k, x in spec.published.items() if k != "source"}
+    if published:  # the paper's printed values beside ours, in a group of their own
+        pv: dict[str, Variable] = {name: coord}
+        for key, x in published.items():
+            if key == "sense":
+                pv[key] = Variable((name,), np.array([{"super": 1, "sub": -1}.get(str(s_), 0)
+                                                      for s_ in x], dtype=np.int8), "1",
+                                   VARIABLES[key][1] + " (as printed)")
+            else:
+                pv[key] = Variable((name,), np.array(x, dtype=float), VARIABLES[key][0],
+                                   VARIABLES[key][1] + " (as printed)")
+        groups["published"] = Group(pv)
     if spec.orbits is not None:
         res["orbits"] = [load(t) for t in todo if isinstance(t, BranchTask)]
         groups["orbits"] = orbit_group(res["orbits"], coord, name)
-    return groups, {"sweep": name, "degenerate": res["degenerate"]}, res
+    attrs: dict[str, Any] = {"sweep": name, "degenerate": res["degenerate"]}
+    if spec.published.get("source"):
+        attrs["published_source"] = str(spec.published["source"])
+    return groups, attrs, res

@@ -12,4 +12,4 @@ chart:
   y: {name: kd, start: -30.0, stop: 30.0, num: 601}
   dcurves: true
   zoom: [[1.8, 2.4, 1.8, 2.8]]   # the stable domain
-plot: {style: shade, counts: true}
+plot: {style: shade, counts: true, omega: true}

@@ -9,8 +9,8 @@ title: "Insperger et al. 2013, fig. 4: PD and PDA, parameters of Asai et al. 200
 form: physical            # Kp [N m/rad], Kd [N m s/rad], Ka [N m s^2/rad], tau [s]
 preset: asai2009
 chart:
-  x: {name: Kp, start: 0.0, stop: 4000.0, num: 401}
-  y: {name: Kd, start: 0.0, stop: 800.0, num: 401}
+  x: {name: Kp, start: 0.0, stop: 3600.0, num: 401}
+  y: {name: Kd, start: 0.0, stop: 600.0, num: 401}
   panels: {name: Ka, values: [0.0, 54.0]}     # PD, then PDA (ka = 0.9)
   dcurves: true
   taylor: true

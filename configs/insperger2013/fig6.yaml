@@ -13,3 +13,4 @@ simulate:
   deadzone: {phi: 0.004, dphi: 0.004, ddphi: 0.004}
   method: semi-discretisation
   every: 10                 # store every 10 ms
+plot: {zoom: [40.0, 46.0]}    # a window beside the whole run shows the discontinuities

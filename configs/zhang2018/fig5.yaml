@@ -12,4 +12,4 @@ preset: zhang2018
 parameters: {Kp: 1200.0, Kd: 200.0, alpha: 15.0}
 hopf:
   sweep: {name: Ka, values: [0.0, 12.0, 24.0, 36.0, 48.0]}
-  branches: {tau: [0.10, 0.30], num: 401, amplitude_max: 0.12, numerical: {points: 50}}
+  branches: {tau: [0.13, 0.27], num: 401, amplitude_max: 0.12, numerical: {points: 50}}
