@@ -5,6 +5,7 @@ Library exceptions for bad input become one ``Error:`` line and exit code 2.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import shlex
@@ -41,20 +42,31 @@ def _check_writable(path: Path, key: str = "output", suffix: str = ".h5") -> Non
     if not existing.is_dir():
         raise BadInput(f"{key}: cannot create {parent}: {existing} is a file, not a directory")
     try:  # a real write into the nearest existing folder (access() is wrong for root)
-        fd, tmp = tempfile.mkstemp(dir=existing, prefix=".balance-write-test-")
+        fd, tmp = tempfile.mkstemp(dir=existing, prefix=f".{path.name}.")  # its name fits
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:
         raise BadInput(f"{key}: cannot write to {existing}: {exc.strerror or exc}") from None
 
 
+MAX_JOBS = 4 * (os.cpu_count() or 1)
+"""Worker processes at most: four per core (more only fill the memory)."""
+
+
+def _finite(ctx, param, value):
+    if value is not None and not math.isfinite(value):
+        raise click.BadParameter(f"must be a finite number of seconds (got {value})")
+    return value
+
+
 def jobs_option(f):
-    f = click.option("--scheduler-timeout", type=click.FloatRange(min=0.1), default=10.0,
-                     show_default=True, help="Seconds to wait for the Dask scheduler.")(f)
+    f = click.option("--scheduler-timeout", type=click.FloatRange(min=0.1, max=3600.0),
+                     default=10.0, show_default=True, callback=_finite,
+                     help="Seconds to wait for the Dask scheduler.")(f)
     f = click.option("--scheduler", metavar="ADDRESS",
                      help="Run the tasks on Dask distributed: tcp://HOST:8786, or local:N "
                           "for a local cluster of N workers (instead of -j).")(f)
-    return click.option("-j", "--jobs", type=click.IntRange(min=1), default=2,
+    return click.option("-j", "--jobs", type=click.IntRange(min=1, max=MAX_JOBS), default=2,
                         show_default=True, help="Worker processes.")(f)
 
 
@@ -77,11 +89,13 @@ def _executor(jobs: int, scheduler: str | None, timeout: float, opts: dict, sour
     if source("jobs") != "commandline":
         jobs = opts.get("jobs", jobs)
 
+    if jobs > MAX_JOBS:
+        raise BadInput(f"runner.jobs: must be at most {MAX_JOBS} (four per core; got {jobs})")
     if scheduler and scheduler.startswith("local:"):
         n = scheduler.split(":", 1)[1]
-        if not n.isdigit() or int(n) < 1:
-            raise BadInput(f"--scheduler: local:N needs a positive number of workers "
-                           f"(got {scheduler!r})")
+        if not n.isdigit() or not 1 <= int(n) <= MAX_JOBS:
+            raise BadInput(f"--scheduler: local:N needs a number of workers from 1 to "
+                           f"{MAX_JOBS} (got {scheduler!r})")
     elif scheduler and not SCHEDULER_ADDRESS.fullmatch(scheduler):
         raise BadInput(f"--scheduler: must be an address PROTOCOL://HOST:PORT (protocol "
                        f"tcp, tls, ws, wss or ucx; e.g. tcp://10.0.0.5:8786) or local:N "
@@ -96,6 +110,12 @@ class BalanceGroup(click.Group):
     """Prints every usage error as one ``Error:`` line (exit 2), as for config errors."""
 
     def main(self, *args, **kwargs):  # type: ignore[override]
+        import warnings
+
+        # Extreme but valid inputs make numpy warn (overflow to inf, which the status
+        # flags report) and matplotlib too (a degenerate axis): the output says it once.
+        warnings.filterwarnings("ignore", category=RuntimeWarning)
+        warnings.filterwarnings("ignore", category=UserWarning, module="matplotlib")
         kwargs["standalone_mode"] = False
         try:
             rv = super().main(*args, **kwargs)
@@ -216,10 +236,13 @@ def _faults():
     """A run's faults as one ``Error:`` line: Ctrl-C (exit 130), a full disk, a lost or
     unreachable scheduler, a busy output, a run too large (exit 1 or 2); the checkpoint
     of the finished tasks is kept in every case."""
-    from .runner import Interrupted, OutputBusy, RunError, SchedulerLost, TooLarge
+    from .runner import Interrupted, OutputBusy, RunError, SchedulerLost, TaskError, TooLarge
 
     try:
         yield
+    except TaskError as exc:  # a point the numerics could not handle; say which
+        _fail(f"{exc} (the finished tasks are kept; an extreme parameter value? if the "
+              f"input is sensible, please report it)", 1)
     except Interrupted as exc:
         _fail(str(exc), EXIT_INTERRUPTED)
     except SchedulerLost as exc:
@@ -394,6 +417,10 @@ def plot(h5_path: Path, output: Path | None) -> None:
         raise BadInput(f"RESULT.h5: {h5_path} lacks {exc.args[0]!r}, which a {kind} figure "
                        f"needs (a damaged or edited file?); recompute it with balance "
                        f"{kind}") from None
+    except (ValueError, TypeError, IndexError) as exc:  # JSONDecodeError is a ValueError
+        raise BadInput(f"RESULT.h5: cannot draw {h5_path} as a {kind} result "
+                       f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
+                       f"a damaged or edited file? recompute it with balance {kind}") from None
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -186,14 +186,15 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
                                                fill=False, ls="--", lw=1.2, ec="tab:blue"))
         for m in spec["markers"]:
             ax.plot(m["x"], m["y"], "o", color="crimson", ms=4)
-            ax.annotate(m["label"], (m["x"], m["y"]), xytext=(4, 4), textcoords="offset points",
+            ax.annotate(safe_text(m["label"]), (m["x"], m["y"]), xytext=(4, 4),
+                        textcoords="offset points",
                         color="crimson", fontsize=9, fontweight="bold")
         if n_ax // ncol == nrow - 1 or n_ax + ncol >= len(views):  # bottom of its column
             ax.set_xlabel(axis_label(model, form, xn))
         if n_ax % ncol == 0:
             ax.set_ylabel(axis_label(model, form, yn))
         labels = spec.get("panel_labels") or []
-        title = (labels[k] if k < len(labels) and labels[k] else
+        title = (safe_text(labels[k]) if k < len(labels) and labels[k] else
                  _panel_title(model, form, panel_names, [main[n][k] for n in panel_names]))
         if v > 0 and plot["views"] == "all":
             title = f"{title} (zoom)" if title else "zoom on the stable domain"
@@ -228,7 +229,7 @@ def _label_unstable(ax, X, Y, unstable) -> None:
 
 def _chart_key(fig, main, xn: str, plot, spec, flagged: bool) -> None:
     """A key for the kinds of line on the chart, each entry a line that is drawn."""
-    handles = []
+    handles: list[Any] = []
     if f"dcurve_{xn}" in main:
         handles.append(plt.Line2D([], [], color="k", lw=0.7, label="D-curves (exact)"))
     if f"taylor_{xn}" in main and np.isfinite(main[f"taylor_{xn}"]).any():
@@ -249,12 +250,25 @@ def _chart_key(fig, main, xn: str, plot, spec, flagged: bool) -> None:
 
 def _mathtext(text: str) -> str:
     """Titles from configs in mathtext: tau_c, ka, 1/s^2 -> $\tau_c$, $k_a$, s$^{-2}$."""
-    for raw, tex in (("tau_c", r"$\tau_c$"), ("tau", r"$\tau$"), ("alpha", r"$\alpha$"),
-                     ("omega", r"$\omega$"), ("phi", r"$\varphi$")):
-        text = re.sub(rf"(?<![A-Za-z\\$]){raw}(?![A-Za-z])", lambda _, t=tex: t, text)
+    for raw, tex in (("tau", "tau"), ("alpha", "alpha"), ("omega", "omega"), ("phi", "varphi"),
+                     ("pi", "pi")):
+        text = re.sub(rf"(?<![A-Za-z\\$]){raw}(_[A-Za-z0-9]+)?(?![A-Za-z])",
+                      lambda m, t=tex: f"$\\{t}{m.group(1) or ''}$", text)
     text = re.sub(r"\b1/s\^2\b", "s$^{-2}$", text)
     text = re.sub(r"\b1/s\b", "s$^{-1}$", text)
-    return re.sub(r"\bka\b", "$k_a$", text)
+    return safe_text(re.sub(r"\bka\b", "$k_a$", text))
+
+
+def safe_text(text: str) -> str:
+    """``text`` if matplotlib can typeset it, else with its dollar signs escaped (a label
+    from a config with broken mathtext is shown as written, not an error)."""
+    from matplotlib.mathtext import MathTextParser
+
+    try:
+        MathTextParser("path").parse(text)
+    except Exception:  # noqa: BLE001  (pyparsing's errors, ValueError)
+        return text.replace("$", r"\$")
+    return text
 
 
 def _save(fig, png_path) -> Path:
@@ -341,7 +355,8 @@ def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
         if text and a_nf.size and not values:  # else the markers' key ties them
             _label(ax, (t_nf[order][-1], a_nf[order][-1]), text, style["color"],
                    xytext=(-3, 3), ha="right")
-    key = {"super": ({**STABLE_STYLE}, "normal form: stable orbits (supercritical)"),
+    key: dict[str, tuple[dict[str, Any], str]] = {
+           "super": ({**STABLE_STYLE}, "normal form: stable orbits (supercritical)"),
            "sub": ({**UNSTABLE_STYLE}, "normal form: unstable orbits (subcritical)"),
            "orbits1": ({"ls": "none", "marker": "o", "color": "k", "ms": 3.2},
                        "continued orbits: stable"),
@@ -533,7 +548,8 @@ def plot_simulate(h5_path, png_path) -> Path:
         if fell.any() and not fell.all():  # scale the angle by the ones that stay up
             up = np.nanmax(np.abs(data["phi"][window][:, :n][:, ~fell]))
             axes[0, col].set_ylim(-1.4 * up, 1.4 * up)
-        for j in np.nonzero(fell)[0]:
+        for jf in np.nonzero(fell)[0]:
+            j = int(jf)
             ft = data["fall_time"][j]
             if window[np.argmin(np.abs(t - ft))] or col == 0:
                 for ax in axes[:, col]:
@@ -650,7 +666,7 @@ def plot_basin(h5_path, png_path) -> Path:
     if spec.get("marker"):
         mx, my, label = spec["marker"]
         handles += ax.plot(mx, my, "*", color="tab:green", ms=10, mec="k", mew=0.5,
-                           ls="none", label=label or "marked point")
+                           ls="none", label=safe_text(label) if label else "marked point")
     ax.set_xlabel(axis_label(model, "physical", xn))
     ax.set_ylabel(axis_label(model, "physical", yn))
     ax.set_xlim(x[0], x[-1])

@@ -269,7 +269,7 @@ class CheckpointStore:
         self.notes: list[str] = []
         stamp = self.path / "fingerprint"
         self.stale = False
-        if self.path.exists() and not self.path.is_dir():
+        if self.path.is_symlink() or (self.path.exists() and not self.path.is_dir()):
             self.path.unlink()  # not ours to keep: a checkpoint is a directory
             self.notes.append(f"removed {self.path}, which was not a checkpoint directory")
         if self.path.exists():
@@ -309,6 +309,8 @@ class CheckpointStore:
         return bad
 
     def save(self, key: str, result: dict[str, np.ndarray]) -> None:
+        result = {**result, DIGEST: np.array(_digest(result))}
+
         def write():
             fd, tmp = tempfile.mkstemp(dir=self.path, suffix=".tmp")
             try:
@@ -332,14 +334,33 @@ class CheckpointStore:
             raise
 
     def load(self, key: str) -> dict[str, np.ndarray]:
-        with np.load(self._file(key)) as data:
-            return {k: data[k] for k in data.files}
+        """A task's arrays, checked against the digest saved with them (a file that reads
+        but holds other arrays -- edited, or from another run -- raises ValueError)."""
+        with np.load(self._file(key), allow_pickle=False) as data:
+            out = {k: data[k] for k in data.files if k != DIGEST}
+            digest = str(data[DIGEST]) if DIGEST in data.files else None
+        if digest != _digest(out):
+            raise ValueError(f"checkpoint {self._file(key)} does not match its digest")
+        return out
 
     def nbytes(self) -> int:
         return sum(p.stat().st_size for p in self.path.glob("task-*.npz"))
 
     def remove(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)
+
+
+DIGEST = "__digest__"
+
+
+def _digest(arrays: dict[str, np.ndarray]) -> str:
+    """A hash of a task's arrays: names, dtypes, shapes and bytes."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -372,7 +393,9 @@ def output_lock(out_path: str | os.PathLike) -> Iterator[None]:
         return
     lock.parent.mkdir(parents=True, exist_ok=True)
     while True:
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        if lock.is_symlink():  # the lock's name is ours: never write through a link
+            lock.unlink()
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

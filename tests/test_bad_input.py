@@ -198,6 +198,37 @@ CASES = [
     ("basin", STICK_BASIN, ["basin.y.name=G"], "basin.y.name: must be one of"),
 ]
 
+# Found by an adversarial review (docs/reliability.md): a list or a mapping where a name
+# belongs, huge integers, degenerate steps, unprintable published values, extreme starts,
+# YAML 1.1 integers, scheduler timeouts that are not numbers.
+CASES += [
+    ("chart", FIG3, ["preset=[zhang2018]"], "preset: must be one of"),
+    ("chart", FIG3, ["form=[zhang2018]"], "form: must be one of"),
+    ("chart", FIG3, ["chart.panels={name: [A], values: [0.2]}"], "chart.panels.name: must be one of"),
+    ("chart", FIG3, ["chart.x.name={a: 1}"], "chart.x.name: must be one of"),
+    ("chart", FIG3, ["chart.markers=[{label: {a: 1}, P: 1, D: 1}]"], "chart.markers[0].label: must be text"),
+    ("chart", FIG3, ["chart.x.num=0x5000"], "chart.x.num: must be at most 20001"),
+    ("hopf", T2, ["preset=[zhang2018]"], "preset: must be one of"),
+    ("hopf", T2, ["published.tau_c=[a, b, c, d, e]"], "published.tau_c[0]: must be a number"),
+    ("hopf", T2, ["published.sense=[{a: 1}, 2, 3, 4, 5]"], "published.sense[0]: must be one of"),
+    ("hopf", T2, ["published.source=[1]"], "published.source: must be text"),
+    ("tau-crit", SW, ["switches.preset=[zhang2018]"], "switches.preset: must be one of"),
+    ("tau-crit", CRIT, ["stabilisability.systems=[[zhang2018]]"], "stabilisability.systems[0]: must be one of"),
+    ("tau-crit", CRIT, ["stabilisability.systems=[{a: 1}]"], "stabilisability.systems[0]: must be one of"),
+    ("tau-crit", SW, ["title=[1, 2]"], "title: must be text"),
+    ("simulate", STICK_SIM, ["preset=[milton2016]"], "preset: must be one of"),
+    ("simulate", FIG7, [f"simulate.every={BIG}"], "simulate.every: must be a positive integer (at most"),
+    ("simulate", FIG7, ["simulate.dt=5e-324"], "simulate.dt: must be at least tau"),
+    ("simulate", FIG7, ["simulate.dphi0=1e308"], "simulate.dphi0: must be within"),
+    ("simulate", FIG7, ["simulate.phi0=[1e308, -1e308]"], "simulate.phi0[0]: must be a lean within"),
+    ("simulate", FIG7, ["simulate.t_end=1:30"], "simulate.t_end: must be a number (got '1:30')"),
+    ("simulate", FIG7, ["title=[1, 2]"], "title: must be text"),
+    ("basin", STICK_BASIN, ["preset=[milton2016]"], "preset: must be one of"),
+    ("basin", BASIN, ["basin.perturbation.shape=[lean]"], "basin.perturbation.shape: must be one of"),
+    ("basin", BASIN, ["basin.marker.label={a: 1}"], "basin.marker.label: must be text"),
+    ("basin", BASIN, ["title={a: 1}"], "title: must be text"),
+]
+
 # Raw config texts: structure and YAML (the key, or the file, named in the line).
 TEXTS = [
     ("chart", "form: zhang2018\nform: insperger2013\n", "form: duplicate key (lines 1 and 2)"),
@@ -212,6 +243,9 @@ TEXTS = [
     ("basin", "- 1\n- 2\n", "config file"),
     ("tau-crit", "title: x\n", "config: give stabilisability"),
     ("chart", "\t\n", "config file is empty"),
+    ("chart", "chart: " + "[" * 20000 + "]" * 20000 + "\n", "nests deeper than 50 levels"),
+    ("chart", "chart: " + "{a: " * 3000 + "1" + "}" * 3000 + "\n", "nests deeper than 50 levels"),
+    ("chart", "form: zhang2018\x00\n", "invalid YAML in"),
 ]
 
 

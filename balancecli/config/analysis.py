@@ -23,10 +23,12 @@ from .fields import (
     Field,
     Integer,
     Number,
+    Text,
     _axis,
     _boolean,
     _check_keys,
     _choice_message,
+    _known,
     _mapping,
     _number,
     _param_value,
@@ -35,6 +37,7 @@ from .fields import (
     model_of,
     read_yaml,
     section,
+    title_of,
 )
 
 
@@ -65,7 +68,7 @@ def _system(model, raw: Mapping, path: str, need: tuple[str, ...], allow_missing
     name = ""
     preset = raw.get("preset")
     if preset is not None:
-        if preset not in model.presets:
+        if not _known(preset, model.presets):
             raise ConfigError(f"{path}preset", _choice_message(preset, model.presets))
         values.update(models.physical_from_preset(preset, model))
         name = preset
@@ -95,6 +98,8 @@ MAX_TAU_SCAN = 100.0
 MAX_STEPS = 10_000_000
 """Steps per trajectory above which a simulation is refused (at dt = tau/50, 200000
 delays; hours of computing for a batch)."""
+MAX_RATE = 100.0
+"""rad/s: the largest initial angular velocity a simulation takes."""
 MAX_HORIZON = 3600.0
 """s: the longest horizon of a fall-risk map (each point bisects over it)."""
 MAX_BISECTIONS = 40
@@ -233,12 +238,17 @@ def hopf_spec(raw: Any) -> HopfSpec:
     n = len(sweep.values) if sweep else 1
     for key, val in published.items():
         if key == "source":
+            if not isinstance(val, str):
+                raise ConfigError("published.source", f"must be text (got {_show(val)})")
             continue
         if not isinstance(val, list) or len(val) != n:
             raise ConfigError(f"published.{key}", f"must be a list of {n} values (one per point)")
-    title = raw.get("title", "")
-    if not isinstance(title, str):
-        raise ConfigError("title", f"must be text (got {_show(title)})")
+        for i, x in enumerate(val):
+            if key == "sense":
+                Choice(("super", "sub")).parse(x, f"published.sense[{i}]")
+            else:
+                _number(x, f"published.{key}[{i}]")
+    title = title_of(raw)
     return HopfSpec(title, system, sweep, branch_tau, branch_num, dict(published),
                     amplitude_max, orbits, model.name)
 
@@ -277,7 +287,7 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
             raise ConfigError("stabilisability.systems", "must be a non-empty list of presets")
         out = []
         for i, name in enumerate(names):
-            if name not in model.presets:
+            if not _known(name, model.presets):
                 raise ConfigError(f"stabilisability.systems[{i}]",
                                   _choice_message(name, model.presets))
             out.append(_system(model, {"preset": name}, f"stabilisability.systems[{i}].",
@@ -294,7 +304,7 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
         numeric = _boolean(st.get("numeric", True), "stabilisability.numeric")
         critical = st.get("critical")
         positive = tuple(n for n in model.body if model.parameters[n].positive)
-        if critical is not None and critical not in positive:
+        if critical is not None and not _known(critical, positive):
             raise ConfigError("stabilisability.critical", _choice_message(critical, positive))
     switches, tau_max, sweep = None, 0.0, None
     if "switches" in raw:
@@ -313,8 +323,8 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
         tau_max = Number(positive=True, units="s", hi=MAX_TAU_SCAN, why=": delays of "
                          "balance are below a few seconds").parse(sw["tau_max"],
                                                                    "switches.tau_max")
-    title = raw.get("title", "")
-    return TauCritSpec(str(title), systems, ka, numeric, switches, tau_max, sweep, critical,
+    title = title_of(raw)
+    return TauCritSpec(title, systems, ka, numeric, switches, tau_max, sweep, critical,
                        model.name)
 
 
@@ -371,7 +381,7 @@ class SimulateSpec(_OfModel):
 
 SIMULATE_FIELDS = {
     "t_end": Number(positive=True, missing="the end time, in s"),
-    "dt": Number(None, positive=True), "steps_per_delay": Integer(50),
+    "dt": Number(None, positive=True), "steps_per_delay": Integer(50, hi=100000),
     "phi0": Field([0.01]), "dphi0": Number(0.0), "geometric": Boolean(True),
     "deadzone": Field(None), "fall_angle": Number(DEFAULT_FALL_ANGLE, positive=True, units="rad"),
     "method": Choice(METHODS, "rk4"), "every": Integer(1), "vary": Field(None)}
@@ -405,6 +415,9 @@ def simulate_spec(raw: Any) -> SimulateSpec:
         raise ConfigError("simulate.dt", "give dt or steps_per_delay, not both")
     if sim["dt"] is not None:
         dt = sim["dt"]
+        if tau / dt > MAX_STEPS:
+            raise ConfigError("simulate.dt", f"must be at least tau / {MAX_STEPS:.0e} = "
+                                             f"{tau / MAX_STEPS:.3g} s (got {dt:g})")
         if dt > tau:
             raise ConfigError("simulate.dt", f"must not exceed the delay tau = {tau:g} s "
                                              f"(got {dt:g})")
@@ -416,7 +429,14 @@ def simulate_spec(raw: Any) -> SimulateSpec:
     if not phi0:
         raise ConfigError("simulate.phi0", "must be a number or a non-empty list of numbers")
     phi0 = [_number(x, f"simulate.phi0[{i}]") for i, x in enumerate(phi0)]
+    for i, x in enumerate(phi0):
+        if abs(x) > np.pi / 2:
+            raise ConfigError(f"simulate.phi0[{i}]", f"must be a lean within +-pi/2 rad (got "
+                                                     f"{x:g})")
     dphi0, geometric = sim["dphi0"], sim["geometric"]
+    if abs(dphi0) > MAX_RATE:
+        raise ConfigError("simulate.dphi0", f"must be within +-{MAX_RATE:g} rad/s (got "
+                                            f"{dphi0:g})")
     deadzone = None
     if sim["deadzone"] is not None:
         dz = _mapping(sim["deadzone"], "simulate.deadzone")
@@ -444,7 +464,7 @@ def simulate_spec(raw: Any) -> SimulateSpec:
         raise ConfigError("simulate.t_end", f"would take {t_end / (tau / steps):.3g} steps per "
                                             f"trajectory (at most {MAX_STEPS:.0e}); shorten it "
                                             f"or take fewer steps per delay")
-    title = raw.get("title", "")
+    title = title_of(raw)
     zoom = None
     plot = _mapping(raw.get("plot", {}) or {}, "plot")
     _check_keys(plot, ("zoom",), "plot")
@@ -570,7 +590,7 @@ def basin_spec(raw: Any) -> BasinSpec:
     per = _mapping(bas["perturbation"], "basin.perturbation")
     _check_keys(per, ("shape", "range", "tol", "duration"), "basin.perturbation")
     shape = per.get("shape", "lean")
-    if shape not in PERTURBATIONS:
+    if not _known(shape, PERTURBATIONS):
         raise ConfigError("basin.perturbation.shape", _choice_message(shape, PERTURBATIONS))
     units = model.pulse.units if shape == "pulse" else PERTURBATIONS[shape]
     rng = per.get("range")
@@ -619,7 +639,8 @@ def basin_spec(raw: Any) -> BasinSpec:
         mk = _mapping(bas["marker"], "basin.marker")
         _check_keys(mk, ("x", "y", "label"), "basin.marker")
         marker = (_number(mk.get("x"), "basin.marker.x"), _number(mk.get("y"), "basin.marker.y"),
-                  str(mk.get("label", "")))
+                  Text("", what="text").parse(mk.get("label", "") or "", "basin.marker.label")
+                  if mk.get("label") not in (None, "") else "")
     orbit_row = None
     if "compare_orbits" in bas:
         co = _mapping(bas["compare_orbits"], "basin.compare_orbits")
@@ -631,7 +652,7 @@ def basin_spec(raw: Any) -> BasinSpec:
         if not y.start <= orbit_row <= y.stop:
             raise ConfigError("basin.compare_orbits.y", f"must lie on the y axis "
                                                         f"[{y.start:g}, {y.stop:g}]")
-    title = raw.get("title", "")
-    return BasinSpec(str(title), system, x, y, str(shape), (lo, hi), tol, duration, horizon,
+    title = title_of(raw)
+    return BasinSpec(title, system, x, y, str(shape), (lo, hi), tol, duration, horizon,
                      fall, ints["steps_per_delay"], ints["ladder"], marker, orbit_row,
                      model=model.name)

@@ -37,6 +37,10 @@ from . import yamlio
 
 MAX_AXIS_POINTS = 20001
 """More points than this on one axis is almost certainly a typo (and would not fit)."""
+MAX_INTEGER = 10**9
+"""The largest count a config may give where no tighter bound is stated."""
+MAX_CONFIG_BYTES = 2**20
+"""A config larger than this is not a config."""
 MAX_WINDOWS = 64
 """Panels, or zoom windows, of one chart (each is a grid of its own)."""
 
@@ -153,7 +157,7 @@ def model_of(raw: Mapping) -> models.Model:
     """The config's ``model:`` (default: the single-link model of every older config)."""
     name = raw.get("model", models.DEFAULT)
     names = models.models()
-    if name not in names:
+    if not _known(name, names):
         raise ConfigError("model", _choice_message(name, names))
     return models.get(name)
 
@@ -162,6 +166,12 @@ TOP_KEYS = ("title", "model", "form", "preset", "parameters", "chart", "plot", "
 CHART_KEYS = ("x", "y", "panels", "markers", "dcurves", "taylor", "zoom")
 AXIS_KEYS = ("name", "start", "stop", "num")
 PLOT_STYLES = ("decay", "shade")
+
+
+def _known(value, choices) -> bool:
+    """``value in choices`` for a name given in a config (a list or a mapping is never a
+    name: it gets the error line, not a TypeError)."""
+    return isinstance(value, str | int | float) and value in choices
 
 
 def _closest(value, choices) -> str | None:
@@ -218,6 +228,14 @@ def _number(value, path: str) -> float:
     return v
 
 
+def title_of(raw: Mapping) -> str:
+    """The config's ``title``: text (default empty)."""
+    title = raw.get("title", "")
+    if not isinstance(title, str):
+        raise ConfigError("title", f"must be text (got {_show(title)})")
+    return title
+
+
 def _boolean(value, path: str) -> bool:
     if not isinstance(value, bool):
         raise ConfigError(path, f"must be true or false (got {_show(value)})")
@@ -266,11 +284,14 @@ class Integer(Field):
         self.lo, self.hi = lo, hi
 
     def parse(self, value, path: str) -> int:
+        hi = self.hi if self.hi is not None else MAX_INTEGER
         if (isinstance(value, bool) or not isinstance(value, int) or value < self.lo
-                or (self.hi is not None and value > self.hi)):
+                or value > hi):
             what = (f"an integer from {self.lo} to {self.hi}" if self.hi is not None
-                    else "a positive integer")
-            raise ConfigError(path, f"must be {what} (got {_show(value)})")
+                    else f"a positive integer (at most {MAX_INTEGER:.0e})")
+            shown = (f"an integer of {len(str(value))} digits" if isinstance(value, int)
+                     and len(str(value)) > 20 else _show(value))
+            raise ConfigError(path, f"must be {what} (got {shown})")
         return int(value)
 
 
@@ -287,7 +308,7 @@ class Choice(Field):
         self.choices = tuple(choices)
 
     def parse(self, value, path: str):
-        if value not in self.choices:
+        if not _known(value, self.choices):
             raise ConfigError(path, _choice_message(value, self.choices))
         return value
 
@@ -338,7 +359,7 @@ def _axis(node, path: str, names, listed: bool = False,
     if "name" not in node:
         raise ConfigError(f"{path}.name", "missing (the parameter to sweep)")
     name = node["name"]
-    if name not in names:
+    if not _known(name, names):
         raise ConfigError(f"{path}.name", _choice_message(name, names))
     if listed and "values" in node:
         vals = node["values"]
@@ -392,6 +413,8 @@ def _panels(node, path: str, names, used) -> tuple[tuple[dict[str, float], ...],
             raise ConfigError(path, "give name and values, or a list of mappings (one per panel)")
         name = node["name"]
         values = node["values"]
+        if not isinstance(name, str):
+            raise ConfigError(f"{path}.name", _choice_message(name, names))
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{path}.values", "must be a non-empty list of numbers")
         node = [{name: v} for v in values]
@@ -419,7 +442,7 @@ def _panels(node, path: str, names, used) -> tuple[tuple[dict[str, float], ...],
         panel = {}
         for k, v in entry.items():
             key = f"{p}.{k}" if entry_path == path else p  # shorthand lists name no keys
-            if k not in names:
+            if not _known(k, names):
                 raise ConfigError(key, _choice_message(k, names))
             if k in used:
                 raise ConfigError(key, f"'{k}' is already swept on the chart axis {used[k]}")
@@ -445,19 +468,17 @@ def chart_spec(raw: Any) -> ChartSpec:
     form = raw.get("form")
     if form is None:
         raise ConfigError("form", f"missing (one of {', '.join(forms.FORM_NAMES)})")
-    if form not in forms.FORM_NAMES:
+    if not _known(form, forms.FORM_NAMES):
         raise ConfigError("form", _choice_message(form, forms.FORM_NAMES))
     names = tuple(n for n in forms.parameters(model, form)
                   if n not in ("alpha", model.saturation_name))
-    title = raw.get("title", "")
-    if not isinstance(title, str):
-        raise ConfigError("title", f"must be text (got {_show(title)})")
+    title = title_of(raw)
 
     fixed: dict[str, float] = dict(model.chart_defaults if form == "physical"
                                    else forms.REDUCED_DEFAULTS[form])
     preset = raw.get("preset")
     if preset is not None:
-        if preset not in model.presets:
+        if not _known(preset, model.presets):
             raise ConfigError("preset", _choice_message(preset, model.presets))
         fixed.update(forms.form_values_from_physical(
             model, form, models.physical_from_preset(preset, model)))
@@ -578,7 +599,10 @@ def _markers(node, path: str, x: Axis, y: Axis) -> tuple[Marker, ...]:
         for key in ("label", x.name, y.name):
             if key not in m:
                 raise ConfigError(f"{p}.{key}", "missing")
-        out.append(Marker(str(m["label"]), _number(m[x.name], f"{p}.{x.name}"),
+        label = m["label"]
+        if not isinstance(label, str | int | float):
+            raise ConfigError(f"{p}.label", f"must be text (got {_show(label)})")
+        out.append(Marker(str(label), _number(m[x.name], f"{p}.{x.name}"),
                           _number(m[y.name], f"{p}.{y.name}")))
     return tuple(out)
 
@@ -642,8 +666,13 @@ def read_yaml(path: str | os.PathLike) -> tuple[str, Any]:
         raise ConfigError("", f"config file not found: {p}")
     if p.is_dir():
         raise ConfigError("", f"config path is a directory, not a file: {p}")
+    if not p.is_file():  # a FIFO or a device would block or never end
+        raise ConfigError("", f"config path is not a regular file: {p}")
+    if p.stat().st_size > MAX_CONFIG_BYTES:
+        raise ConfigError("", f"config file {p} is larger than {MAX_CONFIG_BYTES // 2**20} MiB; "
+                              f"a config is a few kB")
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError("", f"cannot read config file {p}: {exc}") from None
     if not text.strip():
@@ -655,7 +684,7 @@ def read_yaml(path: str | os.PathLike) -> tuple[str, Any]:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc)
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise ConfigError("", f"invalid YAML in {p}{where}: {problem}") from None
     if not isinstance(doc, Mapping):
         raise ConfigError("", f"config file {p} must hold a mapping of keys (got {_show(doc)})")
@@ -675,9 +704,9 @@ def default_output(config_path: str | os.PathLike) -> Path:
     inside ``configs/`` too). A config elsewhere mirrors its path below the working
     directory (``a/b.yaml`` -> ``outputs/a/b.h5``), or its folder's name if outside it.
     Returned relative to the working directory where that is possible."""
-    p = Path(config_path).absolute()
+    p = Path(config_path).resolve()  # no '..' may lead the output out of outputs/
     parts = p.with_suffix(".h5").parts
-    cwd = Path.cwd()
+    cwd = Path.cwd().resolve()
     if "configs" in parts:
         i = len(parts) - 1 - parts[::-1].index("configs")
         out = Path(*parts[:i], "outputs", *parts[i + 1:])

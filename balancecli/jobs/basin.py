@@ -18,7 +18,8 @@ all points still open, until the bracket is narrower than the tolerance.
 Three outcomes are told apart. Where the upright position is linearly stable, the
 critical size is bisected as above. Where it is linearly unstable (a characteristic root
 with Re > 0, by the chart engine), one small perturbation (the tolerance) is simulated:
-if it falls, the body falls from any perturbation (critical size 0, flag
+if it falls (within three horizons: escaping slowly from the lost upright is falling
+too), the body falls from any perturbation (critical size 0, flag
 ``linearly_unstable``); if it does not -- past a supercritical Hopf point the upright is
 replaced by a stable periodic sway (2018 section 3; fig. 5, A < 0.2) -- the point is
 flagged ``bounded_sway``, its sway amplitude is stored, and the critical size is
@@ -126,7 +127,8 @@ def critical_sizes(model, values: dict[str, np.ndarray], shape: str, size_range,
     if lost.size:  # upright lost: does a small perturbation fall, or settle on a sway?
         probe = max(lo, tol, (hi - lo) / 100)
         v = {k: x[lost] for k, x in values.items()}
-        fell, amplitude = falls(model, v, shape, np.full(lost.size, probe), tail=True, **sim)
+        _, amplitude = falls(model, v, shape, np.full(lost.size, probe), tail=True, **sim)
+        fell = ~np.isfinite(amplitude)  # within SETTLE horizons: a slow escape is a fall
         sims[lost] += 1
         status[lost[~fell]] = SWAY
         sway[lost[~fell]] = amplitude[~fell]
