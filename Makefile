@@ -15,7 +15,7 @@ TAUCRIT := insperger2013-critical zhang2018-switches stick-critical stick-switch
 SIMS   := zhang2018-fig7 insperger2013-fig6 stick-simulate
 BASINS := zhang2018-basin-tau-A zhang2018-basin-tau-alpha stick-basin-l-tau
 
-.PHONY: demo test test-slow lint figures bench clean $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS) $(BASINS)
+.PHONY: demo test test-slow lint figures report bench clean $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS) $(BASINS)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -48,6 +48,11 @@ lint: $(STAMP)
 
 ## figures: every figure and table, one target each
 figures: $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS) $(BASINS)
+
+## report: every figure and table, then one HTML page of them all with the papers'
+## printed values and the errata -> outputs/report.html
+report: figures
+	$(BALANCE) report -o outputs/report.html
 
 # A target's config: the first - of its name is the folder's /.
 CONFIG = configs/$(firstword $(subst -, ,$@))/$(patsubst $(firstword $(subst -, ,$@))-%,%,$@).yaml

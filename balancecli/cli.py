@@ -385,6 +385,30 @@ def list_models() -> None:
 
 
 @main.command()
+@click.option("-o", "--output", type=click.Path(path_type=Path),
+              default=Path("outputs/report.html"), show_default=True,
+              help="HTML file to write.")
+@click.option("--root", type=click.Path(path_type=Path, file_okay=False), default=Path("."),
+              show_default=True, help="The project folder (with configs/, outputs/, docs/).")
+def report(output: Path, root: Path) -> None:
+    """One HTML page with every figure and table in outputs/, the papers' printed values
+    beside ours, and the errata (docs/deviations.md).
+
+    \b
+    Example:
+      make figures && balance report      # or: make report
+    """
+    from .report import write_report
+
+    if not (root / "configs").is_dir():
+        raise BadInput(f"--root: {root} has no configs/ folder (run from the project folder)")
+    _check_writable(output, key="output", suffix=".html")
+    path, shown, missing = write_report(root, output)
+    note = f" ({missing} configs without a result: see the page)" if missing else ""
+    click.echo(f"wrote {path} with {shown} items{note}")
+
+
+@main.command()
 @click.argument("h5_path", metavar="RESULT.h5", type=click.Path(path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
               help="PNG file to write [default: beside the result, .png].")

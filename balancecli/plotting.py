@@ -252,8 +252,9 @@ def _mathtext(text: str) -> str:
     """Titles from configs in mathtext: tau_c, ka, 1/s^2 -> $\tau_c$, $k_a$, s$^{-2}$."""
     for raw, tex in (("tau", "tau"), ("alpha", "alpha"), ("omega", "omega"), ("phi", "varphi"),
                      ("pi", "pi")):
-        text = re.sub(rf"(?<![A-Za-z\\$]){raw}(_[A-Za-z0-9]+)?(?![A-Za-z])",
-                      lambda m, t=tex: f"$\\{t}{m.group(1) or ''}$", text)
+        def symbol(m: re.Match, tex: str = tex) -> str:
+            return f"$\\{tex}{m.group(1) or ''}$"
+        text = re.sub(rf"(?<![A-Za-z\\$]){raw}(_[A-Za-z0-9]+)?(?![A-Za-z])", symbol, text)
     text = re.sub(r"\b1/s\^2\b", "s$^{-2}$", text)
     text = re.sub(r"\b1/s\b", "s$^{-1}$", text)
     return safe_text(re.sub(r"\bka\b", "$k_a$", text))
@@ -366,7 +367,7 @@ def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
                     "fold of cycles")}
     first = ax.legend(handles=[plt.Line2D([], [], label=label, **kw)
                                for name, (kw, label) in key.items() if name in drawn],
-                      loc="upper right", frameon=True, framealpha=0.9, fontsize=7)
+                      loc="upper left", frameon=True, framealpha=0.9, fontsize=7)
     if values:  # which markers are which value
         ax.add_artist(first)
         ax.legend(handles=values, loc="center right", frameon=True, framealpha=0.9,
@@ -546,18 +547,22 @@ def plot_simulate(h5_path, png_path) -> Path:
             if col and name in ("ddphi", control_name):
                 _point_at_jumps(ax, t[window], data[name][window, :n])
         if fell.any() and not fell.all():  # scale the angle by the ones that stay up
-            up = np.nanmax(np.abs(data["phi"][window][:, :n][:, ~fell]))
-            axes[0, col].set_ylim(-1.4 * up, 1.4 * up)
+            up = max(1.4 * np.nanmax(np.abs(data["phi"][window][:, :n][:, ~fell])),
+                     1.15 * np.max(np.abs(data["phi0"][:n])))
+            axes[0, col].set_ylim(-up, up)
         for jf in np.nonzero(fell)[0]:
             j = int(jf)
             ft = data["fall_time"][j]
             if window[np.argmin(np.abs(t - ft))] or col == 0:
                 for ax in axes[:, col]:
                     ax.axvline(ft, color=COLOURS[j], ls=":", lw=0.8)
-                axes[0, col].annotate(f"falls, t = {ft:.2f} s", (ft, 1.0), xytext=(-3, -3),
+                x0, x1 = axes[-1, col].get_xlim() if col else (t[0], t[-1])
+                left = ft < x0 + 0.5 * (x1 - x0)  # the text on the side with room
+                axes[0, col].annotate(f"falls, t = {ft:.2f} s", (ft, 1.0),
+                                      xytext=(3 if left else -3, -3),
                                       xycoords=("data", "axes fraction"),
-                                      textcoords="offset points", ha="right", va="top",
-                                      fontsize=7, color=COLOURS[j])
+                                      textcoords="offset points", ha="left" if left else "right",
+                                      va="top", fontsize=7, color=COLOURS[j])
         axes[-1, col].set_xlabel("time $t$ [s]")
         axes[-1, col].set_xlim(*(zoom if col else (t[0], t[-1])))
     handles, labels = axes[0, 0].get_legend_handles_labels()
@@ -588,12 +593,15 @@ def _point_at_jumps(ax, t, y) -> None:
     control that a neutral equation propagates), one per jump, at most ARROWS."""
     step = np.abs(np.diff(y, axis=0))
     step = np.where(np.isfinite(step), step, 0.0).max(axis=1)
-    if not step.size or step.max() <= 0:
+    if step.size < 3 or step.max() <= 0:
         return
-    typical = np.median(step[step > 0]) if (step > 0).any() else 0.0
+    # A jump is a step much larger than both its neighbours (fast smooth growth is not).
+    around = np.maximum(np.r_[step[1], step[:-1]], np.r_[step[1:], step[-2]])
+    jump = step / np.maximum(around, 1e-300)
+    typical = np.median(step[step > 0])
     picked: list[int] = []
-    for k in np.argsort(step)[::-1]:
-        if step[k] < 6 * typical or len(picked) == ARROWS:
+    for k in np.argsort(jump)[::-1]:
+        if jump[k] < 4 or step[k] < 2 * typical or len(picked) == ARROWS:
             break
         if all(abs(t[k] - t[p]) > 0.03 * (t[-1] - t[0]) for p in picked):
             picked.append(int(k))
@@ -672,7 +680,7 @@ def plot_basin(h5_path, png_path) -> Path:
     ax.set_xlim(x[0], x[-1])
     ax.set_ylim(y[0], y[-1])
     if handles:
-        fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 3),
+        fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 2),
                    frameon=False, fontsize=7)
     if with_orbits:
         orb = read(h5_path, "orbits")[0]

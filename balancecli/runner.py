@@ -60,7 +60,21 @@ def _worker_init() -> None:
     from threadpoolctl import threadpool_limits
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
     threadpool_limits(limits=1)
+
+
+def _die_with_parent() -> None:
+    """Linux: a worker gets SIGTERM when the run that started it dies (even by kill -9),
+    instead of computing on as an orphan."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
 
 
 def _single_threaded(fn, item):

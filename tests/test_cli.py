@@ -122,8 +122,10 @@ def test_unwritable_output(runner, small_config, tmp_path):
 def test_usage_errors_are_one_line(runner, small_config):
     code, out = run(runner, "chart", str(small_config), "-j", "0")
     assert code == 2
-    assert out.strip() == ("Error: Invalid value for '-j' / '--jobs': 0 is not in the range x>=1. "
-                           "(see 'balance chart --help')")
+    from balancecli.cli import MAX_JOBS
+
+    assert out.strip() == (f"Error: Invalid value for '-j' / '--jobs': 0 is not in the range "
+                           f"1<=x<={MAX_JOBS}. (see 'balance chart --help')")
     code, out = run(runner, "chart", str(small_config), "--set", "novalue")
     assert (code, out.strip()) == (2, "Error: --set: expected KEY.PATH=VALUE (got 'novalue')")
 

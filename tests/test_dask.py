@@ -206,7 +206,7 @@ def test_lost_scheduler_is_one_line_and_resumes(tmp_path):
 @pytest.mark.parametrize("address, line", [
     ("foo", "Error: --scheduler: must be an address PROTOCOL://HOST:PORT"),
     ("tcp://host", "Error: --scheduler: must be an address PROTOCOL://HOST:PORT"),
-    ("local:0", "Error: --scheduler: local:N needs a positive number of workers"),
+    ("local:0", "Error: --scheduler: local:N needs a number of workers from 1 to"),
 ])
 def test_malformed_scheduler_address_fails_at_once(small_config, address, line):
     t0 = time.time()

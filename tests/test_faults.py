@@ -22,6 +22,7 @@ from click.testing import CliRunner
 from balancecli import runner
 from balancecli.cli import main
 
+from .conftest import CONFIGS
 from .helpers import assert_same_h5
 from .test_runner import RESUME_CHART, _start, _wait_for_tasks
 
@@ -351,3 +352,34 @@ def test_ctrl_c_with_two_workers_is_quiet(tmp_path, reference):
     assert proc.returncode == 130
     line = one_error_line(err, 130)
     assert line.startswith("Error: interrupted: ") and "ForkPoolWorker" not in err
+
+
+def test_workers_die_with_a_killed_run(tmp_path):
+    """kill -9 of a run leaves no orphaned worker computing on (Linux): each basin task
+    here takes tens of seconds, so a worker that outlived its run would be seen."""
+    if not Path("/proc/self/task").exists():
+        pytest.skip("needs /proc")
+    cfg = CONFIGS / "zhang2018" / "basin-tau-A.yaml"
+    proc = subprocess.Popen([sys.executable, "-m", "balancecli.cli", "basin", str(cfg), "-o",
+                             str(tmp_path / "out.h5"), "-j", "2", "--no-plot", "-q", "--set",
+                             "basin.horizon=1200", "--set", "basin.x.num=40", "--set",
+                             "basin.y.num=40"])  # four long tasks: no calibration, both busy
+    children: list[str] = []
+    t0 = time.time()
+    while len(children) < 2:
+        assert proc.poll() is None and time.time() - t0 < 60
+        time.sleep(0.2)
+        children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+    time.sleep(2.0)  # both workers inside their first task
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+
+    def alive(pid):
+        try:
+            return "zombie" not in Path(f"/proc/{pid}/status").read_text().lower()
+        except FileNotFoundError:
+            return False
+    t0 = time.time()
+    while any(alive(c) for c in children):
+        assert time.time() - t0 < 5, "workers outlived the run"
+        time.sleep(0.1)

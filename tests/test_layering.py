@@ -10,11 +10,11 @@ import balancecli
 
 PACKAGE = Path(balancecli.__file__).parent
 IO_AND_UI = {"click", "yaml", "h5py", "matplotlib", "tqdm", "multiprocessing", "concurrent",
-             "distributed", "dask", "threadpoolctl"}
+             "distributed", "dask", "threadpoolctl", "markdown"}
 ONLY_IN = {"h5py": {"h5io.py"}, "matplotlib": {"plotting.py"},
            "tqdm": {"runner.py"}, "multiprocessing": {"runner.py"}, "click": {"cli.py"},
            "distributed": {"runner.py"}, "dask": {"runner.py"}, "threadpoolctl": {"runner.py"},
-           "yaml": {"fields.py", "yamlio.py"}}
+           "yaml": {"fields.py", "yamlio.py"}, "markdown": {"report.py"}}
 
 
 def imports(path: Path) -> set[str]:

@@ -11,3 +11,4 @@ simulate:
   dt: 0.001                 # s; adjusted to divide tau
   phi0: [0.2, 0.45]         # rad, constant history on [-tau, 0]
   fall_angle: 1.0           # rad: the hand cannot hold more than atan(u_max/g) = 0.8 rad
+plot: {zoom: [0.0, 3.0]}    # the first seconds beside the whole run: the fall and the recovery

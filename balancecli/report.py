@@ -1,0 +1,141 @@
+"""``balance report``: one HTML page with every figure and table of the outputs.
+
+For every config under ``configs/`` (in the order of its folder and name) whose result
+is in ``outputs/``: its title, the command that made it (the file's ``history``), its
+figure, and for results that carry a paper's printed values (``published``) a table of
+ours beside them with the relative deviation. Then the errata, docs/deviations.md,
+rendered. Configs without a result are listed with the command that makes them. The page
+links its images and configs by relative paths, so the folder can be moved or served.
+"""
+
+from __future__ import annotations
+
+import html
+import os
+from pathlib import Path
+
+import numpy as np
+
+from . import h5io
+from .config import default_output
+
+DEVIATION_NOTED = 0.01
+"""Relative deviations above this from a printed value are highlighted."""
+
+STYLE = """
+body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
+       color: #222; line-height: 1.45; }
+h1 { font-size: 1.6em; } h2 { font-size: 1.25em; margin-top: 2.2em; border-bottom: 1px solid #ccc; }
+h3 { font-size: 1.05em; margin-top: 1.8em; }
+img { max-width: 100%; border: 1px solid #ddd; }
+code, pre { background: #f5f5f5; padding: 0.1em 0.3em; font-size: 0.9em; }
+pre { padding: 0.6em; overflow-x: auto; }
+table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.88em; }
+th, td { border: 1px solid #ccc; padding: 0.25em 0.5em; text-align: right; }
+th { background: #eee; } td.noted { background: #f4c7c3; } tr.paper td { background: #f7f7f7; }
+.missing { color: #a00; }
+"""
+
+
+def _text(value) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def _command(attrs) -> str:
+    """The command of the file's history line (after its time stamp)."""
+    history = _text(attrs.get("history", ""))
+    return history.split(" ", 1)[1] if " " in history else history
+
+
+def _published_table(path: Path) -> str:
+    """Ours beside the printed values, each with its relative deviation."""
+    ours, attrs, var_attrs = h5io.read(path)
+    printed, _, _ = h5io.read(path, "published")
+    sweep = _text(attrs.get("sweep", "point"))
+    x = ours["A"] if "A" in ours else ours[sweep]
+    keys = [k for k in printed if k not in (sweep, "sense")]
+    head = "".join(f"<th>{html.escape(k)} [{html.escape(_text(var_attrs[k].get('units', '')))}]"
+                   f"</th>" for k in keys)
+    rows = [f"<tr><th>{'A' if 'A' in ours else html.escape(sweep)}</th><th></th>{head}"
+            f"<th>sense</th></tr>"]
+    senses = {1: "super", -1: "sub", 0: "-"}
+    for i, xi in enumerate(x):
+        cells = "".join(f"<td>{ours[k][i]:.5g}</td>" for k in keys)
+        rows.append(f"<tr><td>{xi:g}</td><td>balance</td>{cells}"
+                    f"<td>{senses[int(ours['sense'][i])]}</td></tr>")
+        cells = ""
+        for k in keys:
+            p = float(printed[k][i])
+            dev = (ours[k][i] - p) / abs(p) if p else np.nan
+            noted = ' class="noted"' if abs(dev) > DEVIATION_NOTED else ""
+            cells += f"<td{noted}>{p:.5g} ({100 * dev:+.1f} %)</td>"
+        sense = senses.get(int(printed["sense"][i]), "-") if "sense" in printed else ""
+        rows.append(f'<tr class="paper"><td></td><td>paper</td>{cells}<td>{sense}</td></tr>')
+    source = html.escape(_text(attrs.get("published_source", "the paper")))
+    return (f"<p>Printed values of {source} beside ours, with the relative deviation of "
+            f"<code>balance</code> from print (highlighted above {DEVIATION_NOTED:.0%}; the "
+            f"causes are in the errata below).</p><table>{''.join(rows)}</table>")
+
+
+def _item(config: Path, root: Path, out_dir: Path) -> str:
+    rel_cfg = os.path.relpath(config, out_dir)
+    h5 = default_output(config)
+    h5 = h5 if h5.is_absolute() else Path.cwd() / h5
+    name = config.relative_to(root / "configs").with_suffix("")
+    if not h5.is_file():
+        target = str(name).replace("/", "-")
+        return (f'<h3 id="{html.escape(target)}">{html.escape(str(name))}</h3>'
+                f'<p class="missing">not made yet: <code>make {html.escape(target)}</code> '
+                f'(config <a href="{html.escape(rel_cfg)}">{html.escape(str(name))}.yaml</a>)'
+                f"</p>")
+    _, attrs, _ = h5io.read(h5)
+    title = html.escape(_text(attrs.get("title", name)))
+    parts = [f'<h3 id="{html.escape(str(name).replace("/", "-"))}">{title}</h3>',
+             f"<p>Made by <code>{html.escape(_command(attrs))}</code> from "
+             f'<a href="{html.escape(rel_cfg)}">{html.escape(str(name))}.yaml</a> '
+             f"(balance {html.escape(_text(attrs.get('balance_version', '?')))}, job "
+             f"{html.escape(_text(attrs.get('job', '?')))}, model "
+             f"{html.escape(_text(attrs.get('model', 'single-link')))}).</p>"]
+    png = h5.with_suffix(".png")
+    if png.is_file():
+        parts.append(f'<p><img src="{html.escape(os.path.relpath(png, out_dir))}" '
+                     f'alt="{title}" loading="lazy"></p>')
+    else:
+        parts.append(f'<p class="missing">no figure: <code>balance plot '
+                     f"{html.escape(str(h5.relative_to(root)))}</code></p>")
+    if "published" in attrs["groups"]:
+        parts.append(_published_table(h5))
+    return "\n".join(parts)
+
+
+def write_report(root: str | os.PathLike, out: str | os.PathLike) -> tuple[Path, int, int]:
+    """Write the report of the project at ``root`` (which holds configs/, outputs/ and
+    docs/) to ``out``; returns its path and how many items it shows and misses."""
+    import markdown
+
+    root, out = Path(root).resolve(), Path(out).resolve()
+    configs = sorted((root / "configs").rglob("*.yaml"))
+    items = [_item(c, root, out.parent) for c in configs]
+    missing = sum('class="missing">not made yet' in i for i in items)
+    sections, current = [], None
+    for c, item in zip(configs, items):
+        folder = c.parent.name
+        if folder != current:
+            sections.append(f"<h2>{html.escape(folder)}</h2>")
+            current = folder
+        sections.append(item)
+    errata_md = root / "docs" / "deviations.md"
+    errata = (markdown.markdown(errata_md.read_text(), extensions=["tables"])
+              if errata_md.is_file() else "<p>docs/deviations.md not found</p>")
+    page = (f"<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<title>balance: figures, tables and errata</title><style>{STYLE}</style></head>"
+            f"<body><h1>balance: every figure and table, and the errata</h1>"
+            f"<p>{len(configs) - missing} of {len(configs)} configs have a result. Each item "
+            f"names the command that made it; <code>make report</code> makes them all and "
+            f"this page.</p>{''.join(sections)}"
+            f'<h2 id="errata">Errata (docs/deviations.md)</h2>{errata}</body></html>')
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.write_text(page, encoding="utf-8")
+    os.replace(tmp, out)
+    return out, len(configs) - missing, missing

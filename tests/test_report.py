@@ -1,0 +1,115 @@
+"""``balance report``: the page holds every item, the printed values with deviations and
+the errata; in a real headless browser it loads, every image loads and no link is broken."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from balancecli.cli import main
+
+from .conftest import CONFIGS, ROOT
+
+MADE = {"zhang2018/fig3": ("chart", ["--set", "chart.x.num=31", "--set", "chart.y.num=21"]),
+        "zhang2018/table2": ("hopf", [])}
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory) -> Path:
+    """A project folder with every config, the errata, and two results made."""
+    root = tmp_path_factory.mktemp("project")
+    shutil.copytree(CONFIGS, root / "configs")
+    (root / "docs").mkdir()
+    shutil.copy(ROOT / "docs" / "deviations.md", root / "docs")
+    for name, (command, extra) in MADE.items():
+        out = root / "outputs" / f"{name}.h5"
+        result = CliRunner().invoke(main, [command, str(root / "configs" / f"{name}.yaml"),
+                                           "-o", str(out), "-q", *extra], prog_name="balance")
+        assert result.exit_code == 0, result.output
+    result = CliRunner().invoke(main, ["report", "--root", str(root), "-o",
+                                       str(root / "outputs" / "report.html")],
+                                prog_name="balance")
+    assert result.exit_code == 0, result.output
+    n = len(list((root / "configs").rglob("*.yaml")))
+    assert result.output.strip() == (f"wrote {root / 'outputs' / 'report.html'} with 2 items "
+                                     f"({n - 2} configs without a result: see the page)")
+    return root
+
+
+def test_the_page_holds_every_item_the_printed_values_and_the_errata(project):
+    page = (project / "outputs" / "report.html").read_text()
+    for config in (project / "configs").rglob("*.yaml"):
+        name = str(config.relative_to(project / "configs").with_suffix(""))
+        assert f'id="{name.replace("/", "-")}"' in page, name
+    assert page.count("not made yet") == len(list((project / "configs").rglob("*.yaml"))) - 2
+    assert "make insperger2013-fig8" in page
+    assert page.count("<p>Made by <code>balance") == 2  # the commands that made them
+    # table 2: the printed tau_c at A = 0 beside ours, with the deviation of ours
+    assert re.search(r"<td>0\.14 \(\+0\.1 %\)</td>", page)
+    assert 'class="noted"' in page  # Re Delta at A = 0.2, 12.6 % off print
+    assert '<h2 id="errata">' in page and "<table>" in page.split('id="errata"')[1]
+
+
+def _browser() -> str | None:
+    return next((b for b in ("chromium", "chromium-browser", "google-chrome")
+                 if shutil.which(b)), None)
+
+
+CHECK = """<!DOCTYPE html><html><body><pre id="result">pending</pre>
+<iframe id="page" src="report.html" style="width:1200px;height:800px"></iframe>
+<script>
+const frame = document.getElementById("page");
+function exists(url) {
+  return new Promise(done => {
+    const r = new XMLHttpRequest();
+    r.onload = () => done(r.status === 0 || r.status === 200);
+    r.onerror = () => done(false);
+    try { r.open("GET", url); r.send(); } catch (e) { done(false); }
+  });
+}
+frame.onload = async () => {
+  const d = frame.contentDocument;
+  const images = [...d.images];
+  images.forEach(i => { i.loading = "eager"; });
+  await Promise.all(images.map(i => i.complete ? null :
+                               new Promise(r => { i.onload = i.onerror = r; })));
+  const broken = images.filter(i => !(i.naturalWidth > 0)).map(i => i.getAttribute("src"));
+  const links = [...d.querySelectorAll("a[href]")];
+  const dead = [];
+  for (const a of links) {
+    const href = a.getAttribute("href");
+    if (href.startsWith("#")) { if (!d.getElementById(href.slice(1))) dead.push(href); }
+    else if (!(await exists(a.href))) dead.push(href);
+  }
+  document.getElementById("result").textContent = JSON.stringify(
+    {title: d.title, images: images.length, broken, links: links.length, dead});
+};
+</script></body></html>"""
+
+
+def test_the_page_in_a_headless_browser(project):
+    browser = _browser()
+    if browser is None:
+        pytest.skip("no Chromium: install Debian's package (apt-get install chromium) to load "
+                    "the report in a real headless browser")
+    out = project / "outputs"
+    (out / "check.html").write_text(CHECK)
+    done = subprocess.run([browser, "--headless=new", "--no-sandbox", "--disable-gpu",
+                           "--allow-file-access-from-files", "--virtual-time-budget=30000",
+                           "--dump-dom", (out / "check.html").as_uri()],
+                          capture_output=True, text=True, timeout=120)
+    found = re.search(r'<pre id="result">(.*?)</pre>', done.stdout, re.S)
+    assert found, done.stderr[-2000:]
+    import html
+
+    result = json.loads(html.unescape(found.group(1)))
+    assert result["title"] == "balance: figures, tables and errata"
+    assert result["images"] == 2 and result["broken"] == []
+    assert result["links"] >= len(list((project / "configs").rglob("*.yaml")))
+    assert result["dead"] == []
