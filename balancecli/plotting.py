@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib import patheffects  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 from scipy import ndimage  # noqa: E402
@@ -23,6 +24,7 @@ from scipy import ndimage  # noqa: E402
 from . import models  # noqa: E402
 from .h5io import read  # noqa: E402
 from .models import forms  # noqa: E402
+from .report import DEVIATION_NOTED, deviation_noted  # noqa: E402
 
 plt.rcParams.update({
     "font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9, "legend.fontsize": 8,
@@ -54,7 +56,7 @@ def axis_label(model, form: str, name: str) -> str:
 def value_text(par, value: float) -> str:
     """'$K_a$ = 54 N m s$^{2}$ rad$^{-1}$': a parameter's value with its units."""
     units = "" if par.units in ("", "1") else f" {unit_label(par.units)}"
-    return f"{par.latex} = {value:g}{units}"
+    return f"{par.latex} = {value:.4g}{units}"
 
 
 def _panel_title(model, form: str, names, values) -> str:
@@ -95,14 +97,14 @@ def _omega_marks(ax, omega, x, y, rx, rate_units: str) -> None:
     for i in np.nonzero((side[:-1] * side[1:] < 0) & np.isfinite(x[1:] + x[:-1]))[0]:
         f = (rx - x[i]) / (x[i + 1] - x[i])
         yi, wi = y[i] + f * (y[i + 1] - y[i]), omega[i] + f * (omega[i + 1] - omega[i])
-        if not (x0 <= rx <= x1 and y0 <= yi <= y1) or wi <= 0:
+        margin = 0.06 * (y1 - y0)
+        if not (x0 <= rx <= x1 and y0 + margin <= yi <= y1 - margin) or wi <= 0:
             continue
         ax.plot(rx, yi, "o", ms=2.5, color="k")
         units = "" if rate_units == "1" else f" {rate_units}"
         ax.annotate(rf"$\omega$ = {wi:.3g}{units}", (rx, yi), xytext=(-3, 2),
                     textcoords="offset points", fontsize=6.5, ha="right", va="bottom",
-                    bbox={"boxstyle": "square,pad=0.05", "fc": "white", "ec": "none",
-                          "alpha": 0.8})
+                    path_effects=[patheffects.withStroke(linewidth=2.2, foreground="white")])
 
 
 def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
@@ -173,17 +175,28 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
         bad = g["status"][at] == STATUS_DISAGREE
         if bad.any():
             jj, ii = np.nonzero(bad)
-            ax.plot(X[ii], Y[jj], "r.", ms=2)
+            ax.plot(X[ii], Y[jj], ".", color="r", ms=1.5, alpha=0.7, zorder=1)
         if plot["counts"]:
             _label_domains(ax, X, Y, g["n_unstable"][at])
-        if plot["style"] == "decay" and not stable[v][at].all():
+        if plot["style"] == "decay" and not plot["counts"] and not stable[v][at].all():
             _label_unstable(ax, X, Y, ~stable[v][at])
+        undefined = g["status"][at] >= 3  # |A| = 1 or |A| > 1: no verdict
+        if undefined.any():
+            hatched = ax.contourf(X, Y, undefined.astype(float), levels=[0.5, 1.5],
+                                  colors="none", hatches=["xx"])
+            hatched.set_edgecolor("0.6")
+            hatched.set_linewidth(0)
         if v == 0:
             for w, panels in zip(spec.get("zoom", []), spec.get("zoom_panels") or
                                  [[]] * len(spec.get("zoom", []))):
                 if not panels or k in panels:
                     ax.add_patch(plt.Rectangle((w[0], w[2]), w[1] - w[0], w[3] - w[2],
                                                fill=False, ls="--", lw=1.2, ec="tab:blue"))
+                    if (w[1] - w[0]) < 0.05 * (X[-1] - X[0]):  # a speck: point at it
+                        ax.annotate("zoom", (w[1], w[3]), xytext=(14, 14),
+                                    textcoords="offset points", color="tab:blue", fontsize=7,
+                                    arrowprops={"arrowstyle": "->", "color": "tab:blue",
+                                                "lw": 0.8})
         for m in spec["markers"]:
             ax.plot(m["x"], m["y"], "o", color="crimson", ms=4)
             ax.annotate(safe_text(m["label"]), (m["x"], m["y"]), xytext=(4, 4),
@@ -202,7 +215,8 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
     for ax in axes.flat[len(views):]:
         ax.set_visible(False)
     flagged = any((grids[v]["status"] == STATUS_DISAGREE).any() for v in shown)
-    _chart_key(fig, main, xn, plot, spec, flagged)
+    undefined_any = any((grids[v]["status"] >= 3).any() for v in shown)
+    _chart_key(fig, main, xn, plot, spec, flagged, undefined_any)
     if plot["style"] == "decay" and mappable is not None:
         cb = fig.colorbar(mappable, ax=axes, shrink=0.9, ticks=levels)
         cb.set_label(rf"decay rate $-\max\,\mathrm{{Re}}\,\lambda$ [{rate_units}]")
@@ -227,7 +241,7 @@ def _label_unstable(ax, X, Y, unstable) -> None:
     ax.text(X[j], Y[i], "unstable", ha="center", va="center", fontsize=8, color="0.35")
 
 
-def _chart_key(fig, main, xn: str, plot, spec, flagged: bool) -> None:
+def _chart_key(fig, main, xn: str, plot, spec, flagged: bool, undefined_any: bool) -> None:
     """A key for the kinds of line on the chart, each entry a line that is drawn."""
     handles: list[Any] = []
     if f"dcurve_{xn}" in main:
@@ -240,10 +254,13 @@ def _chart_key(fig, main, xn: str, plot, spec, flagged: bool) -> None:
     if spec.get("zoom") and plot["views"] == "all":
         handles.append(plt.Rectangle((0, 0), 1, 1, fill=False, ls="--", ec="tab:blue",
                                      label="zoom window"))
+    if undefined_any:
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="white", hatch="xx", ec="0.6", lw=0,
+                                     label=r"$|A| \geq 1$: no stable upright (undefined)"))
     if flagged:
-        handles.append(plt.Line2D([], [], ls="none", marker=".", color="r", ms=4,
+        handles.append(plt.Line2D([], [], ls="none", marker=".", color="r", ms=4, alpha=0.7,
                                   label="flagged: root finders disagree (status 2)"))
-    if len(handles) > 1 or (handles and spec.get("taylor")):
+    if len(handles) > 1 or (handles and (spec.get("taylor") or undefined_any)):
         fig.legend(handles=handles, loc="outside lower center", ncol=len(handles),
                    frameon=False)
 
@@ -283,12 +300,18 @@ def _save(fig, png_path) -> Path:
     return out
 
 
+def _gain_ratio(text: str) -> str:
+    """'Ka/J' -> '$K_{a}/J$': a model's ratio of parameters in mathtext."""
+    return "$" + re.sub(r"([A-Za-z])([a-z]+)", r"\1_{\2}", text) + "$"
+
+
 def _sweep_axis(data, attrs):
     """The swept values for plotting: A for a sweep of the acceleration gain."""
     name = attrs["sweep"]
     model = model_of(attrs)
     if name == model.gains[2] and "A" in data:
-        return data["A"], f"acceleration gain $A$ = {model.acceleration_gain_text()} [1]", "A"
+        return data["A"], (f"acceleration gain $A$ = "
+                           f"{safe_text(_gain_ratio(model.acceleration_gain_text()))} [1]"), "A"
     if name == "point":
         return data[name], "", ""
     par = model.parameters[name]
@@ -296,8 +319,9 @@ def _sweep_axis(data, attrs):
 
 
 STABLE_STYLE = {"color": "k", "ls": "-"}
-UNSTABLE_STYLE = {"color": "crimson", "ls": "--"}
-"""2018 figs 5, 6: black for stable orbits, red for unstable ones (their captions)."""
+UNSTABLE_STYLE = {"color": "crimson", "ls": "-"}
+"""2018 figs 5, 6: continuous lines, black for stable orbits, red for unstable ones (their
+captions)."""
 MARKERS = "osD^vpP*"
 """One marker per swept value, so that each series of circles is tied to its value."""
 
@@ -347,15 +371,14 @@ def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
                                          mfc="none", ms=4, label=text))
             if np.isfinite(orb["fold_tau"][i]).any():
                 ax.plot(orb["fold_tau"][i], orb["fold_amplitude"][i], "x", color="tab:blue",
-                        ms=6)
+                        ms=7, mew=1.5, zorder=5)
                 drawn.add("fold")
         order = np.argsort(np.abs(t_nf - tc))
         ax.plot(np.r_[tc, t_nf[order]], np.r_[0.0, a_nf[order]], lw=1.2, **style)
-        ax.plot(tc, 0, "o", color=style["color"], ms=3, clip_on=False)
         drawn.add("super" if data["sense"][i] == 1 else "sub")
-        if text and a_nf.size and not values:  # else the markers' key ties them
-            _label(ax, (t_nf[order][-1], a_nf[order][-1]), text, style["color"],
-                   xytext=(-3, 3), ha="right")
+        if text and a_nf.size:  # the value alone where the markers' key names it
+            _label(ax, (t_nf[order][-1], a_nf[order][-1]), f"{xi:g}" if values else text,
+                   style["color"], xytext=(-2, 2), ha="right")
     key: dict[str, tuple[dict[str, Any], str]] = {
            "super": ({**STABLE_STYLE}, "normal form: stable orbits (supercritical)"),
            "sub": ({**UNSTABLE_STYLE}, "normal form: unstable orbits (subcritical)"),
@@ -363,15 +386,15 @@ def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
                        "continued orbits: stable"),
            "orbits0": ({"ls": "none", "marker": "o", "mec": "crimson", "mfc": "none",
                         "ms": 3.2}, "continued orbits: unstable"),
-           "fold": ({"ls": "none", "marker": "x", "color": "tab:blue", "ms": 6},
+           "fold": ({"ls": "none", "marker": "x", "color": "tab:blue", "ms": 7, "mew": 1.5},
                     "fold of cycles")}
-    first = ax.legend(handles=[plt.Line2D([], [], label=label, **kw)
-                               for name, (kw, label) in key.items() if name in drawn],
-                      loc="upper left", frameon=True, framealpha=0.9, fontsize=7)
-    if values:  # which markers are which value
-        ax.add_artist(first)
-        ax.legend(handles=values, loc="center right", frameon=True, framealpha=0.9,
-                  fontsize=7, title="continued orbits", title_fontsize=7)
+    fig = ax.figure
+    fig.legend(handles=[plt.Line2D([], [], label=label, **kw)
+                        for name, (kw, label) in key.items() if name in drawn],
+               loc="outside lower center", ncol=2, frameon=False, fontsize=7)
+    if values:  # which markers are which value, beside the axes
+        fig.legend(handles=values, loc="outside right center", frameon=False, fontsize=7,
+                   title="continued orbits", title_fontsize=7)
     ax.set_xlabel(r"feedback delay $\tau$ [s]")
     ax.set_ylabel(r"amplitude $\max|\varphi|$ [rad]")
     ax.set_xlim(data["tau"][0], data["tau"][-1])
@@ -383,7 +406,7 @@ def plot_hopf(h5_path, png_path) -> Path:
     data, attrs, _ = read(h5_path)
     x, xlabel, short = _sweep_axis(data, attrs)
     if "amplitude" in data:
-        fig, ax = plt.subplots(figsize=(5.6, 4.0), constrained_layout=True)
+        fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
         _amplitude_diagram(ax, data, attrs, x, short, h5_path)
     elif "published" in attrs["groups"]:
         fig = _published_table(data, attrs, x, short, read(h5_path, "published")[0])
@@ -397,10 +420,12 @@ def plot_hopf(h5_path, png_path) -> Path:
         a1.set_ylabel(r"critical delay $\tau_c$ [s]")
         a1.fill_between(x, 0, data["tau_c"], color="0.9", label="stable upright")
         a1.set_ylim(bottom=0)
-        a1.legend(frameon=False, loc="upper left")
         to_x = x[-1] / data[attrs["sweep"]][-1] if short == "A" else 1.0  # Ka -> A = Ka/J
-        for d in np.atleast_1d(attrs.get("degenerate", [])):
-            a1.axvline(d * to_x, color="0.5", ls=":", lw=1)
+        for i, d in enumerate(np.atleast_1d(attrs.get("degenerate", []))):
+            a1.axvline(d * to_x, color="0.5", ls=":", lw=1,
+                       label=f"sense switches ({short or 'x'} = {d * to_x:.4g})" if i == 0
+                       else None)
+        a1.legend(frameon=False, loc="upper left")
         a2.plot(x, data["f_c"], "k-")
         a2.set_ylabel(r"$\omega_c/2\pi$ [Hz]")
         a2.set_xlabel(xlabel)
@@ -414,46 +439,51 @@ TABLE_COLUMNS = (("tau_c", r"$\tau_c$ [s]", "{:.4f}"), ("f_c", r"$f_c$ [Hz]", "{
                  ("re_delta_g", r"Re $\Delta_g$", "{:.5f}"),
                  ("re_delta_s", r"Re $\Delta_s$", "{:.3f}"), ("re_delta", r"Re $\Delta$", "{:.3f}"))
 """2018 table 2's columns (and its number formats, one more digit)."""
-DEVIATION_NOTED = 0.01
-"""Relative deviations from a printed value above this are shown in red (see the
-errata in docs/deviations.md)."""
 
 
 def _published_table(data, attrs, x, short, pub):
     """A table as in the paper: for every swept value our row and, under it, the printed
-    one with the relative deviation; deviations over 1 % in red."""
+    one (as printed) with the relative deviation; in red where it is over 1 % and beyond
+    the printed rounding."""
     cols = [c for c in TABLE_COLUMNS if c[0] in pub]
-    header = [("$A$" if short == "A" else short)] + [c[1] for c in cols] + ["sense"]
+    header = [("$A$" if short == "A" else short), ""] + [c[1] for c in cols] + ["sense"]
     cells, colours = [], []
     senses = {1: "super", -1: "sub", 0: "-"}
     for i, xi in enumerate(x):
-        cells.append([f"{xi:g}"] + [fmt.format(data[k][i]) for k, _, fmt in cols]
+        cells.append([f"{xi:g}", "balance"] + [fmt.format(data[k][i]) for k, _, fmt in cols]
                      + [senses[int(data["sense"][i])]])
         colours.append(["white"] * len(header))
-        row, colour = ["paper"], ["0.95"]
-        for k, _, fmt in cols:
+        row, colour = ["", "paper"], ["0.95", "0.95"]
+        for k, _, _ in cols:
             p = float(pub[k][i])
             dev = (data[k][i] - p) / abs(p) if p else np.nan
-            row.append(f"{fmt.format(p)} ({100 * dev:+.1f}%)")
-            colour.append("#f4c7c3" if abs(dev) > DEVIATION_NOTED else "0.95")
+            row.append(f"{p:g} ({100 * dev:+.1f}%)")
+            colour.append("#f4c7c3" if deviation_noted(data[k][i], p) else "0.95")
         shown = senses.get(int(pub["sense"][i]), "-") if "sense" in pub else ""
         row.append(shown)
         colour.append("#f4c7c3" if "sense" in pub and int(pub["sense"][i]) !=
                       int(data["sense"][i]) else "0.95")
         cells.append(row)
         colours.append(colour)
-    fig, ax = plt.subplots(figsize=(9.0, 0.3 * len(cells) + 0.9), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(9.6, 0.27 * len(cells) + 0.8), constrained_layout=True)
     ax.axis("off")
-    table = ax.table(cellText=cells, cellColours=colours, colLabels=header, loc="center",
+    table = ax.table(cellText=cells, cellColours=colours, colLabels=header, loc="upper center",
                      cellLoc="center")
     table.auto_set_font_size(False)
     table.set_fontsize(8)
-    table.scale(1, 1.35)
+    table.scale(1, 1.3)
     source = attrs.get("published_source", "the paper")
-    ax.set_title(f"balance (white rows) and {source} (grey rows, deviation of balance from "
-                 f"the printed value; red: over {DEVIATION_NOTED:.0%}, see docs/deviations.md)",
-                 fontsize=7, wrap=True)
+    ax.set_title(f"balance and, below each row, {source} as printed, with the deviation of "
+                 f"balance from it (red: over {DEVIATION_NOTED:.0%} and beyond the printed "
+                 f"rounding; causes in docs/deviations.md)", fontsize=7, wrap=True)
     return fig
+
+
+def _case_text(text: str) -> str:
+    """'PDA, ka=0.9' -> 'PDA, $k_a$ = 0.9'; '->' as an arrow."""
+    text = re.sub(r"\bka\s*=\s*", "$k_a$ = ", text)
+    text = re.sub(r"\bka\b", "$k_a$", text).replace("->", r"$\to$")
+    return safe_text(_mathtext(text))
 
 
 def plot_tau_crit(h5_path, png_path) -> Path:
@@ -465,15 +495,15 @@ def plot_tau_crit(h5_path, png_path) -> Path:
     for ax, g in zip(axes[:, 0], groups):
         data = read(h5_path, g)[0]
         if g == "stabilisability":
-            labels = [f"{s.decode() if isinstance(s, bytes) else s}: "
-                      f"{c.decode() if isinstance(c, bytes) else c}"
+            labels = [_case_text(f"{s.decode() if isinstance(s, bytes) else s}: "
+                                 f"{c.decode() if isinstance(c, bytes) else c}")
                       for s, c in zip(data["system"], data["case"])]
             y = np.arange(len(labels))
             ax.barh(y, data["tau_crit"], color="0.6", label="closed form")
             ax.plot(data["tau_crit_numeric"], y, "k|", ms=10, label="gains search")
             ax.set_yticks(y, labels, fontsize=6)
             ax.invert_yaxis()
-            ax.set_xlabel(r"critical delay $\tau_{crit}$ [s]")
+            ax.set_xlabel(r"critical delay $\tau_\mathrm{crit}$ [s]")
             ax.legend(frameon=False, fontsize=7)
         elif g == "switches":
             t = np.concatenate([[0.0], data["tau"]])
@@ -546,10 +576,18 @@ def plot_simulate(h5_path, png_path) -> Path:
                 ax.set_ylabel(label)
             if col and name in ("ddphi", control_name):
                 _point_at_jumps(ax, t[window], data[name][window, :n])
-        if fell.any() and not fell.all():  # scale the angle by the ones that stay up
+        if fell.any() and not fell.all():  # scale the angle by the ones that stay up,
             up = max(1.4 * np.nanmax(np.abs(data["phi"][window][:, :n][:, ~fell])),
                      1.15 * np.max(np.abs(data["phi0"][:n])))
             axes[0, col].set_ylim(-up, up)
+            if col == 0:  # and show the falls whole in an inset
+                inset = axes[0, 0].inset_axes([0.74, 0.52, 0.24, 0.44])
+                for j in range(n):
+                    inset.plot(t, data["phi"][:, j], lw=0.7, color=COLOURS[j])
+                inset.axhline(0, color="0.6", lw=0.4)
+                inset.set_xlim(t[0], t[-1])
+                inset.tick_params(labelsize=5, length=2)
+                inset.set_title(r"$\varphi$ [rad], whole", fontsize=5.5, pad=2)
         for jf in np.nonzero(fell)[0]:
             j = int(jf)
             ft = data["fall_time"][j]
@@ -572,8 +610,16 @@ def plot_simulate(h5_path, png_path) -> Path:
     if dz:
         handles.append(plt.Rectangle((0, 0), 1, 1, fc="0.85"))
         labels.append("sensory dead zone")
-    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False,
-               fontsize=7)
+    if zoom:
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="tab:blue", alpha=0.08))
+        labels.append("zoom window")
+        if any(getattr(t, "arrow_patch", None) is not None for ax in axes[:, 1]
+               for t in ax.texts):
+            handles.append(plt.Line2D([], [], color="tab:blue", marker=r"$\downarrow$",
+                                      ls="none", ms=8))
+            labels.append("jumps (discontinuities)")
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 4),
+               frameon=False, fontsize=8)
     if zoom:
         axes[0, 1].set_title(f"zoom: {zoom[0]:g} to {zoom[1]:g} s", fontsize=8)
         for ax in axes[:, 0]:
@@ -601,7 +647,8 @@ def _point_at_jumps(ax, t, y) -> None:
     typical = np.median(step[step > 0])
     picked: list[int] = []
     for k in np.argsort(jump)[::-1]:
-        if jump[k] < 4 or step[k] < 2 * typical or len(picked) == ARROWS:
+        if jump[k] < 4 or step[k] < max(2 * typical, 0.1 * step.max()) or \
+                len(picked) == ARROWS:
             break
         if all(abs(t[k] - t[p]) > 0.03 * (t[-1] - t[0]) for p in picked):
             picked.append(int(k))
@@ -654,14 +701,15 @@ def plot_basin(h5_path, png_path) -> Path:
     if (st == UNSTABLE_FLAG).any():
         ax.pcolormesh(x, y, np.where(st == UNSTABLE_FLAG, 1.0, np.nan), cmap=grey,
                       shading="nearest", rasterized=True)
+        noun = {"lean": "lean", "push": "push", "pulse": "pulse"}[attrs["perturbation"]]
         handles.append(plt.Rectangle((0, 0), 1, 1, fc="0.82",
-                                     label="falls from any lean (upright unstable)"))
+                                     label=f"falls from any {noun} (upright unstable)"))
     if sway.any():
         hatched = ax.contourf(x, y, sway.astype(float), levels=[0.5, 1.5], colors="none",
                               hatches=["////"])
-        hatched.set_edgecolor("tab:cyan")  # seen on the dark colours and the light ones
+        hatched.set_edgecolor("tab:green")  # seen on the dark colours and the light ones
         hatched.set_linewidth(0)
-        handles.append(plt.Rectangle((0, 0), 1, 1, fc="white", hatch="////", ec="tab:cyan",
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="white", hatch="////", ec="tab:green",
                                      lw=0, label="upright lost to a bounded sway"))
     if (st == NO_FALL_FLAG).any():
         ax.pcolormesh(x, y, np.where(st == NO_FALL_FLAG, 1.0, np.nan),
@@ -688,13 +736,17 @@ def plot_basin(h5_path, png_path) -> Path:
         k = int(np.argmin(np.abs(y - row)))
         a2 = axes[0, 1]
         mask = (st[k] == 0) | (st[k] == SWAY_FLAG)
+        par = model.axis_parameter(yn) if yn in model.axis_names() else None
+        at = value_text(par, y[k]) if par else f"{yn} = {y[k]:g}"
         a2.plot(x[mask], crit[k][mask], "k.-", ms=3, lw=0.8,
-                label=f"critical initial lean ({yn} = {y[k]:g})")
+                label=f"critical initial lean ({at})")
         a2.plot(orb["tau"], orb["amplitude"] * scale, "--", color="crimson", lw=1.2,
                 label=r"unstable periodic orbit, $\max|\varphi|$")
         a2.set_xlabel(axis_label(model, "physical", xn))
         a2.set_ylabel(f"lean, amplitude [{unit}]")
-        a2.set_xlim(x[0], x[-1])
+        shown_x = np.r_[x[mask], orb["tau"]]
+        a2.set_xlim(x[0], min(x[-1], shown_x.max() + 0.05 * (x[-1] - x[0])) if shown_x.size
+                    else x[-1])
         a2.set_ylim(bottom=0)
         a2.legend(frameon=False, fontsize=7)
     if attrs.get("title"):

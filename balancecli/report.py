@@ -20,7 +20,32 @@ from . import h5io
 from .config import default_output
 
 DEVIATION_NOTED = 0.01
-"""Relative deviations above this from a printed value are highlighted."""
+"""Relative deviations above this from a printed value are highlighted (where they are
+also beyond the printed rounding)."""
+
+COLUMNS = (("tau_c", "&tau;<sub>c</sub> [s]"), ("f_c", "f<sub>c</sub> [Hz]"),
+           ("re_gamma_scaled", "Re &gamma; [s<sup>-1</sup>]"),
+           ("re_delta_g", "Re &Delta;<sub>g</sub>"), ("re_delta_s", "Re &Delta;<sub>s</sub>"),
+           ("re_delta", "Re &Delta;"))
+"""2018 table 2's columns, in its order."""
+
+
+def printed_rounding(p: float) -> float:
+    """Half a unit of the last digit a printed value shows (0.0001 -> 5e-5)."""
+    text = repr(float(p))
+    if "e" in text:
+        mantissa, exp = text.split("e")
+        decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+        return 0.5 * 10.0 ** (int(exp) - decimals)
+    return 0.5 * 10.0 ** -(len(text.split(".")[1]) if "." in text else 0)
+
+
+def deviation_noted(ours: float, p: float) -> bool:
+    """A deviation worth a reader's eye: over 1 % and beyond the printed rounding."""
+    return bool(p) and abs(ours - p) > printed_rounding(p) and \
+        abs((ours - p) / p) > DEVIATION_NOTED
+
+
 
 STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
@@ -49,32 +74,32 @@ def _command(attrs) -> str:
 
 def _published_table(path: Path) -> str:
     """Ours beside the printed values, each with its relative deviation."""
-    ours, attrs, var_attrs = h5io.read(path)
+    ours, attrs, _ = h5io.read(path)
     printed, _, _ = h5io.read(path, "published")
     sweep = _text(attrs.get("sweep", "point"))
     x = ours["A"] if "A" in ours else ours[sweep]
-    keys = [k for k in printed if k not in (sweep, "sense")]
-    head = "".join(f"<th>{html.escape(k)} [{html.escape(_text(var_attrs[k].get('units', '')))}]"
-                   f"</th>" for k in keys)
+    cols = [(k, label) for k, label in COLUMNS if k in printed]
+    head = "".join(f"<th>{label}</th>" for _, label in cols)
     rows = [f"<tr><th>{'A' if 'A' in ours else html.escape(sweep)}</th><th></th>{head}"
             f"<th>sense</th></tr>"]
     senses = {1: "super", -1: "sub", 0: "-"}
     for i, xi in enumerate(x):
-        cells = "".join(f"<td>{ours[k][i]:.5g}</td>" for k in keys)
+        cells = "".join(f"<td>{ours[k][i]:.5g}</td>" for k, _ in cols)
         rows.append(f"<tr><td>{xi:g}</td><td>balance</td>{cells}"
                     f"<td>{senses[int(ours['sense'][i])]}</td></tr>")
         cells = ""
-        for k in keys:
+        for k, _ in cols:
             p = float(printed[k][i])
             dev = (ours[k][i] - p) / abs(p) if p else np.nan
-            noted = ' class="noted"' if abs(dev) > DEVIATION_NOTED else ""
-            cells += f"<td{noted}>{p:.5g} ({100 * dev:+.1f} %)</td>"
+            noted = ' class="noted"' if deviation_noted(ours[k][i], p) else ""
+            cells += f"<td{noted}>{p:g} ({100 * dev:+.1f} %)</td>"
         sense = senses.get(int(printed["sense"][i]), "-") if "sense" in printed else ""
         rows.append(f'<tr class="paper"><td></td><td>paper</td>{cells}<td>{sense}</td></tr>')
     source = html.escape(_text(attrs.get("published_source", "the paper")))
     return (f"<p>Printed values of {source} beside ours, with the relative deviation of "
-            f"<code>balance</code> from print (highlighted above {DEVIATION_NOTED:.0%}; the "
-            f"causes are in the errata below).</p><table>{''.join(rows)}</table>")
+            f"<code>balance</code> from print (highlighted above {DEVIATION_NOTED:.0%} where "
+            f"beyond the printed rounding; the causes are in the errata below).</p>"
+            f"<table>{''.join(rows)}</table>")
 
 
 def _item(config: Path, root: Path, out_dir: Path) -> str:

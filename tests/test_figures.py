@@ -84,6 +84,11 @@ def _drawn_like(handle, axes) -> bool:
     from matplotlib.patches import Patch
 
     for ax in axes:
+        if isinstance(handle, Line2D) and "arrow" in str(handle.get_marker()):
+            arrows = [t for t in ax.texts if getattr(t, "arrow_patch", None) is not None]
+            if any(same_color(t.arrow_patch.get_edgecolor(), handle.get_color())
+                   for t in arrows):
+                return True  # a key for arrows drawn as annotations
         for art in [*ax.lines, *ax.collections, *ax.patches, *ax.images]:
             if isinstance(handle, Line2D) and isinstance(art, Line2D):
                 if handle.get_linestyle() == "None" and handle.get_marker() not in (

@@ -13,4 +13,4 @@ preset: milton2016
 parameters: {kp: 10.2, kd: 2.5}
 hopf:
   sweep: {name: ka, values: [0.0853333, 0.1066667, 0.128, 0.1493333, 0.1706667]}  # A = 0.4 ... 0.8
-  branches: {tau: [0.19, 0.26], num: 401, amplitude_max: 0.35, numerical: {points: 40}}
+  branches: {tau: [0.2, 0.25], num: 401, amplitude_max: 0.35, numerical: {points: 40}}

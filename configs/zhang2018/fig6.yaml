@@ -9,4 +9,4 @@ preset: zhang2018
 parameters: {Kp: 1200.0, Kd: 200.0, Ka: 36.0}
 hopf:
   sweep: {name: alpha, values: [10.0, 15.0, 20.0, 30.0, 50.0]}   # N m
-  branches: {tau: [0.18, 0.24], num: 401, amplitude_max: 0.12, numerical: {points: 50}}
+  branches: {tau: [0.18, 0.23], num: 401, amplitude_max: 0.12, numerical: {points: 50}}
