@@ -127,13 +127,19 @@ def critical_sizes(model, values: dict[str, np.ndarray], shape: str, size_range,
     if lost.size:  # upright lost: does a small perturbation fall, or settle on a sway?
         probe = max(lo, tol, (hi - lo) / 100)
         v = {k: x[lost] for k, x in values.items()}
-        _, amplitude = falls(model, v, shape, np.full(lost.size, probe), tail=True, **sim)
-        fell = ~np.isfinite(amplitude)  # within SETTLE horizons: a slow escape is a fall
+        fell = falls(model, v, shape, np.full(lost.size, probe), **sim)  # most fall: cheap
         sims[lost] += 1
-        status[lost[~fell]] = SWAY
-        sway[lost[~fell]] = amplitude[~fell]
-        lower[lost[~fell]] = probe
+        up = lost[~fell]
+        if up.size:  # the few left: settle them (a slow escape is a fall too)
+            v = {k: x[up] for k, x in values.items()}
+            _, amplitude = falls(model, v, shape, np.full(up.size, probe), tail=True, **sim)
+            sims[up] += 1
+            swaying = up[np.isfinite(amplitude)]
+            status[swaying] = SWAY
+            sway[swaying] = amplitude[np.isfinite(amplitude)]
+            lower[swaying] = probe
     todo = np.nonzero((status == OK) | (status == SWAY))[0]
+
     def run(idx, sizes):
         """Simulate points ``idx`` (repeated along sizes' last axis) at ``sizes``."""
         reps = sizes.shape[1] if sizes.ndim == 2 else 1
