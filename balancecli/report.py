@@ -139,7 +139,9 @@ def write_report(root: str | os.PathLike, out: str | os.PathLike) -> tuple[Path,
     import markdown
 
     root, out = Path(root).resolve(), Path(out).resolve()
-    configs = sorted((root / "configs").rglob("*.yaml"))
+    # The papers' folders (named by year) first, then the models beyond them.
+    configs = sorted((root / "configs").rglob("*.yaml"),
+                     key=lambda c: (not c.parent.name[-4:].isdigit(), str(c)))
     items = [_item(c, root, out.parent) for c in configs]
     missing = sum('class="missing">not made yet' in i for i in items)
     sections, current = [], None
