@@ -572,13 +572,15 @@ def run(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any],
 
     ``progress=None`` shows a bar only when stderr is a terminal. With ``on_estimate``, a
     large run first computes one task alone and passes the :class:`Estimate` of the whole
-    to it (which may raise to refuse the run; the task stays checkpointed).
+    to it (which may raise to refuse the run; the task stays checkpointed); a run of a
+    few tasks is estimated from the first one the workers finish.
     """
     done = store.done()
     pending = [t for t in tasks if t.key not in done]
     show = sys.stderr.isatty() if progress is None else progress
     computed = 0
     bar = None
+    late = on_estimate is not None and 1 < len(pending) <= CALIBRATE_ABOVE * workers
     try:
         if on_estimate is not None and len(pending) > CALIBRATE_ABOVE * workers:
             rss, t0 = _peak_rss(), time.perf_counter()
@@ -591,10 +593,15 @@ def run(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any],
                                  len(pending), workers, copies))
         bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), desc=desc,
                    unit="task", disable=not show, file=sys.stderr, dynamic_ncols=True)
+        t0 = time.perf_counter()
         for key, result in executor.map_unordered(_Call(solve, spec), pending):
             store.save(key, result)
             computed += 1
             bar.update()
+            if late and on_estimate is not None:  # a small run: estimated from its first task
+                late = False
+                on_estimate(estimate(result, time.perf_counter() - t0, 0, len(tasks),
+                                     len(pending) - 1, workers, copies))
     except KeyboardInterrupt:
         raise Interrupted(f"interrupted: {len(done) + computed} of {len(tasks)} tasks are "
                           f"saved in {store.path}; run the same command again to resume") from None

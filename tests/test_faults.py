@@ -383,3 +383,15 @@ def test_workers_die_with_a_killed_run(tmp_path):
     while any(alive(c) for c in children):
         assert time.time() - t0 < 5, "workers outlived the run"
         time.sleep(0.1)
+
+
+def test_a_run_of_few_tasks_is_estimated_from_its_first(tmp_path, monkeypatch):
+    """Six branch tasks on two workers: no calibration, but the first finished task gives
+    the estimate, which refuses a run that would not fit."""
+    monkeypatch.setattr(runner, "available_memory", lambda: 1000)
+    cfg = CONFIGS / "zhang2018" / "fig5.yaml"
+    result = cli("hopf", cfg, "-o", tmp_path / "o.h5", "-j", "2", "--no-plot", "--set",
+                 "hopf.branches.numerical.points=8", "--set", "hopf.branches.num=21")
+    line = one_error_line(result, 2)
+    assert line.startswith("Error: this run needs about ") and "of 6 tasks" in line
+    assert len(list((tmp_path / "o.h5.partial").glob("task-*.npz"))) >= 1
