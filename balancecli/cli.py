@@ -208,11 +208,12 @@ def _run(name: str, config_path: Path, output: Path | None, overrides, no_plot: 
         wrote = f"wrote {out}"
         if not no_plot:
             wrote += f" and {_draw(name, out, png)}"
+        table = reports.REPORTS[name](spec, result.summary)
+        _write_text(out.with_suffix(".txt"), table)  # the report, kept beside the result
     if quiet:
         return
     resumed = result.tasks - result.computed
     note = f" ({resumed} tasks resumed)" if resumed else ""
-    table = reports.REPORTS[name](spec, result.summary)
     if name == "chart":  # the chart's report is one summary line under the file name
         click.echo(wrote)
         click.echo(table + note)
@@ -223,6 +224,12 @@ def _run(name: str, config_path: Path, output: Path | None, overrides, no_plot: 
 
 LONG_RUN = 60.0
 """s: a run estimated to take longer prints its estimate even without a terminal."""
+
+
+def _write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text + "\n", encoding="utf-8")
+    os.replace(tmp, path)
 
 
 def _draw(name: str, h5: Path, png: Path) -> Path:

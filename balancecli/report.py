@@ -1,9 +1,10 @@
 """``balance report``: one HTML page with every figure and table of the outputs.
 
-For every config under ``configs/`` (in the order of its folder and name) whose result
-is in ``outputs/``: its title, the command that made it (the file's ``history``), its
-figure, and for results that carry a paper's printed values (``published``) a table of
-ours beside them with the relative deviation. Then the errata, docs/deviations.md,
+For every config under ``configs/`` (the papers' folders first) whose result is in
+``outputs/``: its title, the command that made it (the file's ``history``), its figure,
+the text report the command printed (``OUT.txt`` beside the result), and for results
+that carry a paper's printed values (``published``) a table of ours beside them with
+the relative deviation. Then the errata, docs/deviations.md,
 rendered. Configs without a result are listed with the command that makes them. The page
 links its images and configs by relative paths, so the folder can be moved or served.
 """
@@ -130,6 +131,10 @@ def _item(config: Path, root: Path, out_dir: Path) -> str:
                      f"{html.escape(str(h5.relative_to(root)))}</code></p>")
     if "published" in attrs["groups"]:
         parts.append(_published_table(h5))
+    text = h5.with_suffix(".txt")
+    if text.is_file():  # what the command printed
+        parts.append(f"<details><summary>The report it printed</summary><pre>"
+                     f"{html.escape(text.read_text(encoding='utf-8'))}</pre></details>")
     return "\n".join(parts)
 
 

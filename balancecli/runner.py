@@ -441,7 +441,8 @@ def remove_stale_temporaries(out_path: str | os.PathLike) -> int:
     (``.OUT.h5.*.tmp``, ``.OUT.png.tmp.png``); only safe under :func:`output_lock`."""
     out = Path(out_path)
     stale = [*out.parent.glob(f".{glob.escape(out.name)}.*.tmp"),
-             *out.parent.glob(f".{glob.escape(out.with_suffix('.png').name)}.tmp.png")]
+             *out.parent.glob(f".{glob.escape(out.with_suffix('.png').name)}.tmp.png"),
+             *out.parent.glob(f".{glob.escape(out.with_suffix('.txt').name)}.tmp")]
     for p in stale:
         p.unlink(missing_ok=True)
     return len(stale)

@@ -54,6 +54,9 @@ def test_the_page_holds_every_item_the_printed_values_and_the_errata(project):
     assert re.search(r"<td>0\.14 \(\+0\.1 %\)</td>", page)
     assert 'class="noted"' in page  # Re Delta at A = 0.2, 12.6 % off print
     assert '<h2 id="errata">' in page and "<table>" in page.split('id="errata"')[1]
+    # what each command printed, kept beside its result (written with -q too)
+    assert page.count("<summary>The report it printed</summary>") == 2
+    assert "closed forms vs numerical methods" in page
 
 
 def _browser() -> str | None:
