@@ -106,6 +106,10 @@ def _executor(jobs: int, scheduler: str | None, timeout: float, opts: dict, sour
         raise BadInput(f"--scheduler: {exc}") from None
 
 
+def _note(message, category, filename, lineno, file=None, line=None) -> None:
+    click.echo(f"note: {message}", err=True)
+
+
 class BalanceGroup(click.Group):
     """Prints every usage error as one ``Error:`` line (exit 2), as for config errors."""
 
@@ -116,6 +120,7 @@ class BalanceGroup(click.Group):
         # flags report) and matplotlib too (a degenerate axis): the output says it once.
         warnings.filterwarnings("ignore", category=RuntimeWarning)
         warnings.filterwarnings("ignore", category=UserWarning, module="matplotlib")
+        warnings.showwarning = _note  # notes (a kernel's fallback) as one line
         kwargs["standalone_mode"] = False
         try:
             rv = super().main(*args, **kwargs)

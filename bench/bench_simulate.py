@@ -67,6 +67,70 @@ def jitcdde_run(solver, tol, t_end, phi0=0.05):
     return end, time.perf_counter() - t0
 
 
+def numpy_path(fn):
+    """Run ``fn`` on the numpy path (the kernels switched off), as before issue 14."""
+    from balancecli.numerics import kernels
+
+    saved = kernels._STATE.get("numba", kernels._numba())
+    kernels._STATE["numba"] = None
+    import warnings
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return fn()
+    finally:
+        kernels._STATE["numba"] = saved
+
+
+def plain_numpy_rk4(phi0, t_end, N):
+    """The baseline of issue 14: the same stage-aligned RK4, a plain numpy loop
+    vectorised over the batch (ring of stage values, no model layer), at point M."""
+    g, k, P, D, A, tau, s = 10.0, 471 / 60, 20.0, 200 / 60, 0.6, 0.2, 4.0
+    h = tau / N
+    B = phi0.size
+    ring = np.zeros((N, 4, 3, B))
+    phi, dphi = phi0.copy(), np.zeros(B)
+    nodes = (0.0, 0.5, 0.5, 1.0)
+    for n in range(int(round(t_end / h))):
+        slot = n % N
+        kv = ka = 0.0
+        sv = np.zeros(B)
+        sa = np.zeros(B)
+        for i, c in enumerate(nodes):
+            if n < N:
+                pd, dd, ad = phi0, 0.0, 0.0
+            else:
+                pd, dd, ad = ring[slot, i]
+            u = np.tanh(s * (P * pd + D * dd + A * ad)) / s
+            sp, sd = (phi, dphi) if i == 0 else (phi + c * h * kv, dphi + c * h * ka)
+            kv, ka = sd, g * np.sin(sp) - k * sp - u
+            ring[slot, i, 0], ring[slot, i, 1], ring[slot, i, 2] = sp, sd, ka
+            w = 1.0 if i in (0, 3) else 2.0
+            sv += w * kv
+            sa += w * ka
+        phi, dphi = phi + h / 6 * sv, dphi + h / 6 * sa
+    return phi
+
+
+def compile_times() -> tuple[float, float]:
+    """Seconds of a first simulation in a fresh process with an empty kernel cache, and
+    with the cache filled (the kernel loaded, not compiled)."""
+    code = ("import time; t0 = time.perf_counter(); from balancecli import models; "
+            "from balancecli.numerics import integrate; integrate.simulate("
+            "models.get('single-link'), dict(J=60.0, mgl=600.0, k_t=471.0, Kp=1200.0, "
+            "Kd=200.0, Ka=36.0, tau=0.2, alpha=15.0), t_end=0.5, phi0=0.01); "
+            "print(time.perf_counter() - t0)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        run = [sys.executable, "-c", code]
+        cold = float(subprocess.run(run, env=env, capture_output=True, text=True,
+                                    check=True).stdout)
+        warm = float(subprocess.run(run, env=env, capture_output=True, text=True,
+                                    check=True).stdout)
+    return cold, warm
+
+
 def best_time(fn, repeat=3):
     times = []
     for _ in range(repeat):
@@ -130,8 +194,51 @@ def main() -> None:
         _, t_j10 = jitcdde_run(solver, 1e-10, 10.0)
         lines.append(f"JiTCDDE, one 10 s trajectory at tol 1e-10: {t_j10 * 1e3:.1f} ms; "
                      f"JiTCDDE / ours per trajectory in the batch = {t_j10 / per:.1f}")
+    lines += kernel_section(solver)
     print("\n".join(lines))
     args.out.write_text("\n".join(lines) + "\n")
+
+
+def kernel_section(solver) -> list[str]:
+    """Issue 14's simulation targets, as ratios measured here: the compiled kernel
+    against today's numpy path and the plain numpy loop, and against JiTCDDE."""
+    out = ["-- compiled kernels (issue 14) --"]
+    B, N, t_end = 2000, 200, 10.0
+    phi0 = np.linspace(0.001, 0.05, B)
+    steps = B * t_end / (0.2 / N)
+    simulate(t_end=0.5, phi0=phi0[:4], steps_per_delay=N)  # compile (or load) first
+    run = lambda: simulate(t_end=t_end, phi0=phi0, steps_per_delay=N, every=100)  # noqa: E731
+    a, t_kernel = best_time(run, 2)
+    b, t_numpy = best_time(lambda: numpy_path(run), 1)
+    c, t_plain = best_time(lambda: plain_numpy_rk4(phi0, t_end, N), 1)
+    diff = np.nanmax(np.abs(a.phi[-1] - b.phi[-1]))
+    out.append(f"batch {B} x {t_end:g} s, h = tau/{N}, one process: kernel {t_kernel:6.2f} s "
+               f"({t_kernel / steps * 1e9:.0f} ns per trajectory-step); today's simulate "
+               f"(numpy path) {t_numpy:6.2f} s: {t_numpy / t_kernel:.1f}x (target >= 5); "
+               f"plain numpy loop {t_plain:6.2f} s: {t_plain / t_kernel:.1f}x (target >= 8)")
+    out.append(f"  kernel vs numpy path, phi at 10 s: max |diff| {diff:.1e} rad; plain loop vs "
+               f"kernel: {np.nanmax(np.abs(c - a.phi[-1])):.1e} rad")
+    ref = simulate(t_end=10.0, phi0=0.05, steps_per_delay=800).phi[-1]
+    for n in (10, 12, 14, 16, 20, 25, 40, 50, 100, 200):
+        one = simulate(t_end=10.0, phi0=0.05, steps_per_delay=n)
+        if abs(one.phi[-1] - ref) < 1e-9:
+            break
+    _, t_one = best_time(lambda: simulate(t_end=10.0, phi0=0.05, steps_per_delay=n), 5)
+    line = (f"one 10 s trajectory within 1e-9 of a refined run: kernel h = tau/{n} "
+            f"{t_one * 1e3:.2f} ms")
+    if solver is not None:
+        for tol in (1e-9, 1e-10, 1e-11, 1e-12):
+            end, _ = jitcdde_run(solver, tol, 10.0)
+            if abs(end - ref) < 1e-9:
+                break
+        t_j = min(jitcdde_run(solver, tol, 10.0)[1] for _ in range(5))
+        line += (f"; JiTCDDE (tol {tol:g}) {t_j * 1e3:.2f} ms: JiTCDDE / kernel = "
+                 f"{t_j / t_one:.1f} (target >= 3; compile excluded for both)")
+    out.append(line)
+    cold, warm = compile_times()
+    out.append(f"first simulation in a fresh process: {cold:.2f} s with an empty kernel "
+               f"cache (compile), {warm:.2f} s cached")
+    return out
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ IO_AND_UI = {"click", "yaml", "h5py", "matplotlib", "tqdm", "multiprocessing", "
 ONLY_IN = {"h5py": {"h5io.py"}, "matplotlib": {"plotting.py"},
            "tqdm": {"runner.py"}, "multiprocessing": {"runner.py"}, "click": {"cli.py"},
            "distributed": {"runner.py"}, "dask": {"runner.py"}, "threadpoolctl": {"runner.py"},
-           "yaml": {"fields.py", "yamlio.py"}, "markdown": {"report.py"}}
+           "yaml": {"fields.py", "yamlio.py"}, "markdown": {"report.py"}, "numba": {"kernels.py"}}
 
 
 def imports(path: Path) -> set[str]:

@@ -32,10 +32,13 @@ defines:
     from a mapping of parameter arrays (they broadcast).
 ``saturation(v)``
     s of the actuator u = tanh(s c)/s (0: linear actuator).
-``rhs(v, geometric=True)``
-    the full right-hand side f(phi, phi', u) with the parameters bound (vectorised over
-    a batch; ``u`` is the actuator output, so the delayed state and the neutral term
-    phi''(t - tau) enter only through c).
+``dynamics(phi, dphi, u, p)`` and ``dynamics_parameters(v, geometric)``
+    the full right-hand side f(phi, phi', u) as one scalar function of plain arithmetic
+    and numpy functions, and its parameters p at ``v`` (``u`` is the actuator output, so
+    the delayed state and the neutral term phi''(t - tau) enter only through c). numpy
+    runs it on arrays (``rhs(v)``, vectorised over a batch) and numba compiles it for
+    the kernels, so the model gets them with no code of its own; a model may instead
+    define ``rhs(v, geometric=True)`` alone (the numpy path then serves it).
 
 and may override, with an exact fast path the tests check against the generic route:
 
@@ -182,11 +185,28 @@ class Model:
         """s of the actuator u(c) = tanh(s c)/s; 0 for a linear actuator."""
         raise NotImplementedError
 
+    dynamics: Any = None
+    """The right-hand side as a scalar function ``dynamics(phi, dphi, u, p)`` -> phi'' of
+    plain arithmetic and numpy functions (a staticmethod), p the sequence of
+    :meth:`dynamics_parameters`: numpy runs it on arrays, numba compiles it for the
+    kernels (:mod:`balancecli.numerics.kernels`). Declare it, or :meth:`rhs` itself."""
+
+    def dynamics_parameters(self, v: Values, geometric: bool = True):
+        """The parameters p of :attr:`dynamics` at ``v`` (arrays broadcast)."""
+        raise NotImplementedError
+
     def rhs(self, v: Values, geometric: bool = True):
         """f(phi, phi', u) -> phi'': the full right-hand side at parameters ``v``, bound
         once (vectorised; ``v`` broadcasts against the state). ``geometric=False``: the
-        linearised body with the nonlinear actuator (:meth:`linear_rhs`)."""
-        raise NotImplementedError
+        linearised body with the nonlinear actuator (:meth:`linear_rhs`). By default
+        :attr:`dynamics` with its parameters bound."""
+        if self.dynamics is None:
+            raise NotImplementedError
+        p, dynamics = self.dynamics_parameters(v, geometric), type(self).dynamics
+
+        def f(phi, dphi, u):
+            return dynamics(phi, dphi, u, p)
+        return f
 
     # -- generic, may be overridden -------------------------------------------------------
 

@@ -127,16 +127,16 @@ class SingleLink(Model):
     def saturation(self, v: Values):
         return np.asarray(v["J"], dtype=float) / np.asarray(v.get("alpha", np.inf), dtype=float)
 
-    def rhs(self, v: Values, geometric: bool = True):
-        """g sin(phi) - k phi - b phi' - u (2018 eq. 2.6 over J); g phi for sin(phi) if not
-        geometric."""
-        g, k, b = (np.asarray(x, dtype=float) / np.asarray(v["J"], dtype=float)
-                   for x in (mgl_of(v), v["k_t"], v.get("b_t", 0.0)))
-        G = np.sin if geometric else (lambda x: x)
+    @staticmethod
+    def dynamics(phi, dphi, u, p):
+        """g G(phi) - k phi - b phi' - u (2018 eq. 2.6 over J), p = (g, k, b, geometric):
+        G = sin, or the identity where p[3] = 0 (both exact: the other term is 0)."""
+        return p[0] * (p[3] * np.sin(phi) + (1.0 - p[3]) * phi) - p[1] * phi - p[2] * dphi - u
 
-        def f(phi, dphi, u):
-            return g * G(phi) - k * phi - b * dphi - u
-        return f
+    def dynamics_parameters(self, v: Values, geometric: bool = True):
+        J = np.asarray(v["J"], dtype=float)
+        return (np.asarray(mgl_of(v), dtype=float) / J, np.asarray(v["k_t"], dtype=float) / J,
+                np.asarray(v.get("b_t", 0.0), dtype=float) / J, float(geometric))
 
     def remainder(self, v: Values, geometric: bool = True):
         """g (sin(phi) - phi): exact, without the cancellation of the generic route."""

@@ -80,15 +80,16 @@ class Stick(Model):
         return np.asarray(v["l"], dtype=float) / (1.5 * np.asarray(v.get("u_max", np.inf),
                                                                    dtype=float))
 
-    def rhs(self, v: Values, geometric: bool = True):
-        """(3 g/(2 l)) sin(phi) - cos(phi) u, u = (3/(2 l)) x fingertip acceleration."""
-        if not geometric:
-            return self.linear_rhs(v)
-        a = 1.5 * np.asarray(v.get("g", G_STANDARD), dtype=float) / np.asarray(v["l"])
+    @staticmethod
+    def dynamics(phi, dphi, u, p):
+        """(3 g/(2 l)) sin(phi) - cos(phi) u, u = (3/(2 l)) x fingertip acceleration;
+        p = (3 g/(2 l), geometric): with p[1] = 0 the linearised body a phi - u."""
+        return p[0] * (p[1] * np.sin(phi) + (1.0 - p[1]) * phi) - \
+            (p[1] * np.cos(phi) + (1.0 - p[1])) * u
 
-        def f(phi, dphi, u):
-            return a * np.sin(phi) - np.cos(phi) * u
-        return f
+    def dynamics_parameters(self, v: Values, geometric: bool = True):
+        return (1.5 * np.asarray(v.get("g", G_STANDARD), dtype=float) / np.asarray(v["l"]),
+                float(geometric))
 
     def control_output(self, u, v: Values):
         return u * np.asarray(v["l"], dtype=float) / 1.5

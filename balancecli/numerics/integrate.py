@@ -110,6 +110,13 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     if pulse is not None:
         f_pulse, pulse_end = (np.broadcast_to(np.asarray(x, dtype=float), phi0.shape)
                               for x in pulse)
+    if method.startswith("rk4") and given is None and pulse is None and \
+            getattr(model, "dynamics", None) is not None and \
+            (thresholds is None or all(np.ndim(x) == 0 for x in thresholds)):
+        compiled = _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0,
+                                      fall, every, lin)
+        if compiled is not None:
+            return compiled
     if method == "rk4" and phi0.size <= INTERVAL_BATCH and given is None and pulse is None:
         return _simulate_by_interval(model, v, t_end, phi0, dphi0, geometric, deadzone, fall, N,
                                      every)
@@ -169,6 +176,31 @@ DENSE_STEPS = 40
 FIXED_POINT_TOL = 1e-12
 """Relative change of the geometric remainder at which the interval iteration stops."""
 _WEIGHTS = (1.0, 2.0, 2.0, 1.0)
+
+
+def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, fall, every,
+                       lin) -> Simulation | None:
+    """:func:`simulate` (rk4) by the compiled kernel, the same scheme and stopping; None
+    where numba or the model's dynamics cannot run it."""
+    from . import kernels
+
+    shape = phi0.shape
+    flat = [np.array(np.broadcast_to(np.asarray(x, dtype=float), shape)).ravel() for x in lin]
+    p = model.dynamics_parameters(v, geometric)
+    prm = np.stack([np.ravel(np.broadcast_to(np.asarray(x, dtype=float), shape))
+                    for x in p], axis=1) if p else np.zeros((phi0.size, 0))
+    s = np.array(np.broadcast_to(np.asarray(model.saturation(v), dtype=float), shape)).ravel()
+    dz = None if thresholds is None else [float(np.max(x)) for x in thresholds]
+    res = kernels.rk4(model.dynamics, np.array(prm), flat, s, dz, N, t_end,
+                      np.array(phi0).ravel(), np.array(dphi0).ravel(), np.array(fall).ravel(),
+                      every)
+    if res is None:
+        return None
+    t, out, fall_time, status = res
+    n_out = out.shape[1]
+    phi, dphi, ddphi, u = (out[i].reshape((n_out,) + shape) for i in range(4))
+    return Simulation(t.reshape((n_out,) + shape), phi, dphi, ddphi, u,
+                      fall_time.reshape(shape), status.reshape(shape))
 
 
 def _rk4_step(phi, dphi, h, delayed, control, rhs, _on=0.0):

@@ -1,0 +1,172 @@
+"""Compiled kernels (numba) for the hot loops, generic over the model contract.
+
+A model that declares its right-hand side as a scalar ``dynamics(phi, dphi, u, *p)``
+(:meth:`balancecli.models.base.Model.dynamics`, plain arithmetic and numpy functions, so
+that numpy and numba both run it) gets these kernels with no code of its own: the
+kernel takes the jitted ``dynamics`` as an argument. Where numba is missing, or a
+model's ``dynamics`` does not compile, the callers fall back to the numpy path, and
+:func:`unavailable` says why once.
+
+Compiled code is cached on disk (``cache=True``) under the user's cache directory
+(``$XDG_CACHE_HOME/balance/numba``, or ``NUMBA_CACHE_DIR`` if set), so worker processes
+and later runs load it instead of compiling again.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+_STATE: dict[object, object] = {}
+
+
+class KernelNote(UserWarning):
+    """A kernel cannot run here; the numpy path runs instead (said once per reason)."""
+
+
+def _numba():
+    """The numba module (its cache directory set first), or None."""
+    if "numba" not in _STATE:
+        cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "balance"
+        os.environ.setdefault("NUMBA_CACHE_DIR", str(cache / "numba"))
+        try:
+            import numba as module
+        except ImportError:
+            module = None  # type: ignore[assignment]
+        _STATE["numba"] = module
+    return _STATE["numba"]
+
+
+def unavailable(reason: str) -> None:
+    """Say once per process why the numpy path runs instead of a kernel."""
+    if reason not in _STATE:
+        _STATE[reason] = True
+        warnings.warn(f"{reason}; using the numpy path", KernelNote, stacklevel=3)
+
+
+def jitted(function):
+    """``function`` compiled (nopython, cached), or None if it does not compile."""
+    numba = _numba()
+    if numba is None:
+        return None
+    key = ("jit", function)
+    if key not in _STATE:
+        _STATE[key] = numba.njit(cache=True)(function)
+    return _STATE[key]
+
+
+def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, fall, every, out,
+                fall_time, status, last):
+    """Stage-aligned RK4 on the method of steps, one trajectory after another (the
+    scheme of :func:`balancecli.numerics.integrate.simulate`, ``rk4``): the delayed
+    values of stage i of step n are the stored stage i of step n - N, before t = 0 the
+    initial line phi0 + dphi0 t. Fills ``out`` (4, n_out, B) with phi, phi', phi'' and
+    u at every ``every``-th step, NaN once a trajectory has stopped."""
+    nodes = (0.0, 0.5, 0.5, 1.0)
+    weights = (1.0, 2.0, 2.0, 1.0)
+    B = phi0.size
+    ring = np.empty((N, 4, 3))
+    for j in range(B):
+        h = tau[j] / N
+        phi = phi0[j]
+        dphi = dphi0[j]
+        sj = s[j]
+        last[j] = n_steps
+        for n in range(n_steps + 1):
+            t = n * h
+            slot = n % N
+            sum_v = 0.0
+            sum_a = 0.0
+            kv = 0.0
+            ka = 0.0
+            u0 = 0.0
+            a0 = 0.0
+            for i in range(4):
+                if n < N:
+                    pd = phi0[j] + dphi0[j] * (t + nodes[i] * h - tau[j])
+                    dd = dphi0[j]
+                    ad = 0.0
+                else:
+                    pd = ring[slot, i, 0]
+                    dd = ring[slot, i, 1]
+                    ad = ring[slot, i, 2]
+                if dz[0] > 0.0 or dz[1] > 0.0 or dz[2] > 0.0:
+                    pd = pd if abs(pd) >= dz[0] else 0.0
+                    dd = dd if abs(dd) >= dz[1] else 0.0
+                    ad = ad if abs(ad) >= dz[2] else 0.0
+                c = P[j] * pd + D[j] * dd + A[j] * ad
+                u = c if sj == 0.0 else np.tanh(sj * c) / sj
+                if i == 0:
+                    sp = phi
+                    sd = dphi
+                    u0 = u
+                else:
+                    sp = phi + nodes[i] * h * kv
+                    sd = dphi + nodes[i] * h * ka
+                kv = sd
+                ka = f(sp, sd, u, prm[j])
+                if i == 0:
+                    a0 = ka
+                ring[slot, i, 0] = sp
+                ring[slot, i, 1] = sd
+                ring[slot, i, 2] = ka
+                sum_v += weights[i] * kv
+                sum_a += weights[i] * ka
+            if n % every == 0:
+                m = n // every
+                out[0, m, j] = phi
+                out[1, m, j] = dphi
+                out[2, m, j] = a0
+                out[3, m, j] = u0
+            if n == n_steps:
+                break
+            new_phi = phi + h / 6 * sum_v
+            new_dphi = dphi + h / 6 * sum_a
+            if not (np.isfinite(new_phi) and np.isfinite(new_dphi)):
+                status[j] = 2
+                fall_time[j] = t
+                last[j] = n
+                break
+            if abs(new_phi) > fall[j]:
+                status[j] = 1
+                fall_time[j] = t + h
+                last[j] = n
+                break
+            phi = new_phi
+            dphi = new_dphi
+
+
+def rk4(dynamics, prm, lin, s, deadzone, N: int, t_end, phi0, dphi0, fall, every: int):
+    """Run the compiled RK4 kernel over a flat batch; None if it cannot run here.
+
+    Returns (t, out, fall_time, status) as :func:`integrate.simulate` shapes them (flat),
+    or None (then the caller runs the numpy path)."""
+    numba = _numba()
+    if numba is None:
+        unavailable("numba is not installed")
+        return None
+    f = jitted(dynamics)
+    if "rk4" not in _STATE:
+        _STATE["rk4"] = numba.njit(cache=True)(_rk4_source)
+    _, _, P, D, A, tau = lin
+    B = phi0.size
+    n_steps = int(np.ceil(np.max(np.asarray(t_end) / (tau / N))))
+    out = np.full((4, n_steps // every + 1, B), np.nan)
+    fall_time = np.full(B, np.nan)
+    status = np.zeros(B, dtype=np.int8)
+    last = np.zeros(B, dtype=np.int64)
+    dz = np.zeros(3) if deadzone is None else np.array([float(x) for x in deadzone])
+    try:
+        _STATE["rk4"](f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, fall, every,  # type: ignore[operator]
+                      out, fall_time, status, last)
+    except Exception as exc:  # noqa: BLE001  (a model function numba cannot type)
+        unavailable(f"the model's dynamics do not compile ({type(exc).__name__})")
+        return None
+    if (status != 0).all():  # all stopped: the samples end at the last stop, as numpy's
+        out = out[:, : int(last.max()) // every + 1]
+    h = tau / N
+    t = np.arange(out.shape[1])[:, None] * every * h[None, :]
+    return t, out, fall_time, status
