@@ -52,7 +52,7 @@ def main() -> None:
         wall_fine = time.perf_counter() - t0
         fine, _, _ = h5io.read(Path(tmp) / "f.h5")
     diff = np.abs(fine["critical_size"] - data["critical_size"])
-    traj_seconds = float(data["simulations"].sum()) * spec.horizon
+    traj_seconds = float(data["simulations"].sum()) * spec.horizon  # (settling runs 3x)
     per = wall / traj_seconds
     st = data["status"]
     lines = [
@@ -60,7 +60,8 @@ def main() -> None:
         f"101 x 101 (tau, A) map, tol {spec.tol:g} rad, horizon {spec.horizon:g} s, step "
         f"tau/{spec.steps_per_delay}, CLI -j 2: {wall:7.1f} s (target < 600 s)",
         f"  {int(np.sum(st == 0))} points bisected, {int(np.sum(st == 1))} linearly unstable "
-        f"(not simulated); {int(data['simulations'].sum())} trajectories, "
+        f"and falling (one probe each), {int(np.sum(st == 6))} swaying (probe, settling, "
+        f"bisection); {int(data['simulations'].sum())} trajectories, "
         f"{traj_seconds:.3g} trajectory-seconds",
         f"  wall time per simulated trajectory-second (2 cores): {per * 1e6:.2f} us",
         f"same map at step tau/{2 * spec.steps_per_delay}: {wall_fine:.1f} s; critical lean "
