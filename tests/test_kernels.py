@@ -55,6 +55,16 @@ CASES = [
           steps_per_delay=20)),
     ("gains per trajectory", SL, {**M, "Kp": np.array([1100.0, 1200.0, 1300.0])},
      dict(t_end=4.0, phi0=0.02, steps_per_delay=30, method="rk4-steps")),
+    ("a push from upright (basin)", SL, {**M, "b_t": 0.0},
+     dict(t_end=20.0, phi0=np.zeros(3), dphi0=np.array([0.02, 0.1, 0.4]),
+          history=integrate.upright, fall_angle=0.5, steps_per_delay=20,
+          method="rk4-steps")),
+    ("a torque pulse (basin)", SL, {**M, "b_t": 0.0},
+     dict(t_end=20.0, phi0=np.zeros(3), pulse=(np.array([5.0, 20.0, 60.0]), 0.0105),
+          fall_angle=0.5, steps_per_delay=40, method="rk4-steps")),
+    ("the stick pushed", STICK, dict(l=0.5, kp=15.0, kd=3.0, ka=0.15, tau=0.15, u_max=10.0),
+     dict(t_end=10.0, phi0=np.zeros(2), dphi0=np.array([0.5, 3.0]), history=integrate.upright,
+          fall_angle=1.0, steps_per_delay=20, method="rk4-steps")),
 ]
 
 

@@ -80,7 +80,7 @@ def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: fl
         kw["phi0"] = size
     elif shape == "push":
         kw["dphi0"] = size
-        kw["history"] = lambda t: (zero, zero, zero)
+        kw["history"] = integrate.upright
     else:
         kw["pulse"] = (model.pulse_acceleration(size, values), duration)
     t_end = SETTLE * horizon if tail else horizon

@@ -110,11 +110,14 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     if pulse is not None:
         f_pulse, pulse_end = (np.broadcast_to(np.asarray(x, dtype=float), phi0.shape)
                               for x in pulse)
-    if method.startswith("rk4") and given is None and pulse is None and \
+    if method.startswith("rk4") and given in (None, upright) and \
             getattr(model, "dynamics", None) is not None and \
             (thresholds is None or all(np.ndim(x) == 0 for x in thresholds)):
+        line_ = np.zeros(phi0.shape + (2,)) if given is upright else np.stack([phi0, dphi0], -1)
+        pulse_ = (np.zeros(phi0.shape + (2,)) if pulse is None
+                  else np.stack([f_pulse, pulse_end], -1))
         compiled = _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0,
-                                      fall, every, lin)
+                                      line_, pulse_, fall, every, lin)
         if compiled is not None:
             return compiled
     if method == "rk4" and phi0.size <= INTERVAL_BATCH and given is None and pulse is None:
@@ -178,8 +181,14 @@ FIXED_POINT_TOL = 1e-12
 _WEIGHTS = (1.0, 2.0, 2.0, 1.0)
 
 
-def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, fall, every,
-                       lin) -> Simulation | None:
+def upright(t):
+    """The upright history (phi = phi' = phi'' = 0 before t = 0), e.g. before a push:
+    ``simulate(..., history=upright)`` (the compiled kernel knows it by name)."""
+    return 0.0, 0.0, 0.0
+
+
+def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, line, pulse,
+                       fall, every, lin) -> Simulation | None:
     """:func:`simulate` (rk4) by the compiled kernel, the same scheme and stopping; None
     where numba or the model's dynamics cannot run it."""
     from . import kernels
@@ -192,8 +201,9 @@ def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, f
     s = np.array(np.broadcast_to(np.asarray(model.saturation(v), dtype=float), shape)).ravel()
     dz = None if thresholds is None else [float(np.max(x)) for x in thresholds]
     res = kernels.rk4(model.dynamics, np.array(prm), flat, s, dz, N, t_end,
-                      np.array(phi0).ravel(), np.array(dphi0).ravel(), np.array(fall).ravel(),
-                      every)
+                      np.array(phi0).ravel(), np.array(dphi0).ravel(),
+                      np.array(line).reshape(-1, 2), np.array(pulse).reshape(-1, 2),
+                      np.array(fall).ravel(), every)
     if res is None:
         return None
     t, out, fall_time, status = res

@@ -58,13 +58,15 @@ def jitted(function):
     return _STATE[key]
 
 
-def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, fall, every, out,
-                fall_time, status, last):
+def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, pulse, fall,
+                every, out, fall_time, status, last):
     """Stage-aligned RK4 on the method of steps, one trajectory after another (the
     scheme of :func:`balancecli.numerics.integrate.simulate`, ``rk4``): the delayed
     values of stage i of step n are the stored stage i of step n - N, before t = 0 the
-    initial line phi0 + dphi0 t. Fills ``out`` (4, n_out, B) with phi, phi', phi'' and
-    u at every ``every``-th step, NaN once a trajectory has stopped."""
+    initial line ``line[j, 0] + line[j, 1] t``; ``pulse[j] = (f, end)`` adds f over
+    [0, end) (the step holding the end by its covered fraction). Fills ``out``
+    (4, n_out, B) with phi, phi', phi'' and u at every ``every``-th step, NaN once a
+    trajectory has stopped."""
     nodes = (0.0, 0.5, 0.5, 1.0)
     weights = (1.0, 2.0, 2.0, 1.0)
     B = phi0.size
@@ -84,10 +86,11 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, fall, ever
             ka = 0.0
             u0 = 0.0
             a0 = 0.0
+            on = pulse[j, 0] * min(max((pulse[j, 1] - t) / h, 0.0), 1.0)
             for i in range(4):
                 if n < N:
-                    pd = phi0[j] + dphi0[j] * (t + nodes[i] * h - tau[j])
-                    dd = dphi0[j]
+                    pd = line[j, 0] + line[j, 1] * (t + nodes[i] * h - tau[j])
+                    dd = line[j, 1]
                     ad = 0.0
                 else:
                     pd = ring[slot, i, 0]
@@ -107,7 +110,7 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, fall, ever
                     sp = phi + nodes[i] * h * kv
                     sd = dphi + nodes[i] * h * ka
                 kv = sd
-                ka = f(sp, sd, u, prm[j])
+                ka = f(sp, sd, u, prm[j]) + on
                 if i == 0:
                     a0 = ka
                 ring[slot, i, 0] = sp
@@ -139,8 +142,11 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, fall, ever
             dphi = new_dphi
 
 
-def rk4(dynamics, prm, lin, s, deadzone, N: int, t_end, phi0, dphi0, fall, every: int):
+def rk4(dynamics, prm, lin, s, deadzone, N: int, t_end, phi0, dphi0, line, pulse, fall,
+        every: int):
     """Run the compiled RK4 kernel over a flat batch; None if it cannot run here.
+    ``line`` (B, 2): the initial function phi = line0 + line1 t on [-tau, 0); ``pulse``
+    (B, 2): an external acceleration f over [0, end).
 
     Returns (t, out, fall_time, status) as :func:`integrate.simulate` shapes them (flat),
     or None (then the caller runs the numpy path)."""
@@ -160,8 +166,8 @@ def rk4(dynamics, prm, lin, s, deadzone, N: int, t_end, phi0, dphi0, fall, every
     last = np.zeros(B, dtype=np.int64)
     dz = np.zeros(3) if deadzone is None else np.array([float(x) for x in deadzone])
     try:
-        _STATE["rk4"](f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, fall, every,  # type: ignore[operator]
-                      out, fall_time, status, last)
+        _STATE["rk4"](f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0,  # type: ignore[operator]
+                      line, pulse, fall, every, out, fall_time, status, last)
     except Exception as exc:  # noqa: BLE001  (a model function numba cannot type)
         unavailable(f"the model's dynamics do not compile ({type(exc).__name__})")
         return None
