@@ -339,13 +339,9 @@ class CheckpointStore:
         self._guard(write)
 
     def _guard(self, write: Callable[[], None]) -> None:
-        try:
+        with disk_full(lambda: f"while checkpointing in {self.path}; the "
+                               f"{len(self.done())} finished tasks are kept"):
             write()
-        except OSError as exc:
-            if exc.errno in DISK_FULL:
-                raise DiskFull(f"{exc.strerror} while checkpointing in {self.path}; the "
-                               f"{len(self.done())} finished tasks are kept") from None
-            raise
 
     def load(self, key: str) -> dict[str, np.ndarray]:
         """A task's arrays, checked against the digest saved with them (a file that reads
@@ -531,6 +527,18 @@ def check_resources(est: Estimate, out_path: str | os.PathLike) -> None:
 
 DISK_FULL = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
 """The errors of a full disk, a quota reached or a file-size limit."""
+
+
+@contextmanager
+def disk_full(where: Callable[[], str]) -> Iterator[None]:
+    """A full disk (or quota, or file-size limit) in the block as :class:`DiskFull`, its
+    message the system's followed by ``where()``; other errors pass."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.errno not in DISK_FULL:
+            raise
+        raise DiskFull(f"{exc.strerror or 'No space left on device'} {where()}") from None
 
 
 def check_space(out_path: str | os.PathLike, nbytes: int, kept: str) -> None:

@@ -71,16 +71,8 @@ def numpy_path(fn):
     """Run ``fn`` on the numpy path (the kernels switched off), as before issue 14."""
     from balancecli.numerics import kernels
 
-    saved = kernels._STATE.get("numba", kernels._numba())
-    kernels._STATE["numba"] = None
-    import warnings
-
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            return fn()
-    finally:
-        kernels._STATE["numba"] = saved
+    with kernels.numpy_path():
+        return fn()
 
 
 def plain_numpy_rk4(phi0, t_end, N):

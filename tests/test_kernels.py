@@ -9,8 +9,6 @@ without numba, gets the numpy path and one note.
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
 
@@ -23,17 +21,6 @@ pytest.importorskip("numba")
 SL, STICK = models.get("single-link"), models.get("stick")
 M = dict(J=60.0, mgl=600.0, k_t=471.0, b_t=4.0, Kp=1200.0, Kd=200.0, Ka=36.0, alpha=15.0,
          tau=0.21)
-
-
-def numpy_path(fn):
-    saved = kernels._STATE.get("numba", kernels._numba())
-    kernels._STATE["numba"] = None
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            return fn()
-    finally:
-        kernels._STATE["numba"] = saved
 
 
 CASES = [
@@ -71,7 +58,8 @@ CASES = [
 @pytest.mark.parametrize("name, model, values, kw", CASES, ids=[c[0] for c in CASES])
 def test_kernel_equals_the_numpy_path(name, model, values, kw):
     fast = integrate.simulate(model, values, **kw)
-    ref = numpy_path(lambda: integrate.simulate(model, values, **kw))
+    with kernels.numpy_path():
+        ref = integrate.simulate(model, values, **kw)
     assert fast.status.tolist() == ref.status.tolist()
     assert np.array_equal(np.isnan(fast.fall_time), np.isnan(ref.fall_time))
     assert np.allclose(fast.fall_time, ref.fall_time, rtol=0, atol=1e-12, equal_nan=True)
@@ -134,3 +122,19 @@ def test_a_model_that_does_not_compile_gets_the_numpy_path_and_one_note(recwarn)
     notes = [str(w.message) for w in recwarn if issubclass(w.category, kernels.KernelNote)]
     assert len(notes) == 1 and "do not compile" in notes[0] and "numpy path" in notes[0]
     assert np.array_equal(a.phi, b.phi) and a.status == 0
+
+
+def test_the_compiled_code_is_cached_outside_the_package():
+    """cache=True writes beside the module unless told otherwise: the kernels go to the
+    user's cache folder (shared by worker processes), even when numba was imported
+    before balance set it."""
+    import os
+    from pathlib import Path
+
+    import numba
+
+    integrate.simulate(SL, M, t_end=0.5, phi0=0.01)
+    package = Path(kernels.__file__).resolve().parents[1]
+    where = numba.config.CACHE_DIR or os.environ.get("NUMBA_CACHE_DIR", "")
+    assert where and package not in Path(where).resolve().parents
+    assert not list(package.rglob("*.nbi"))

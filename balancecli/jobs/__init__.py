@@ -78,14 +78,9 @@ def run(job: ModuleType, spec, out_path: str | os.PathLike, *, config_text: str,
                  "run_fingerprint": store.fingerprint, **extra}
         runner.check_space(out_path, store.nbytes(), f"the finished tasks are kept in "
                                                      f"{store.path}")
-        try:
+        with runner.disk_full(lambda: f"while writing {out_path}; the finished tasks are "
+                                      f"kept in {store.path}"):
             h5io.write(out_path, groups, attrs)
-        except OSError as exc:
-            if exc.errno not in runner.DISK_FULL:
-                raise
-            raise runner.DiskFull(f"{exc.strerror or 'no space left'} while writing "
-                                  f"{out_path}; the finished tasks are kept in "
-                                  f"{store.path}") from None
         store.remove()
     notes = store.notes + ([f"removed {removed} temporary file{'s' * (removed > 1)} of an "
                             f"interrupted write"] if removed else [])

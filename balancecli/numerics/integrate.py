@@ -117,7 +117,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
         pulse_ = (np.zeros(phi0.shape + (2,)) if pulse is None
                   else np.stack([f_pulse, pulse_end], -1))
         compiled = _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0,
-                                      line_, pulse_, fall, every, lin)
+                                      line_, pulse_, fall, every, (P, D, A, tau, sat))
         if compiled is not None:
             return compiled
     if method == "rk4" and phi0.size <= INTERVAL_BATCH and given is None and pulse is None:
@@ -188,22 +188,22 @@ def upright(t):
 
 
 def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, line, pulse,
-                       fall, every, lin) -> Simulation | None:
+                       fall, every, gains) -> Simulation | None:
     """:func:`simulate` (rk4) by the compiled kernel, the same scheme and stopping; None
-    where numba or the model's dynamics cannot run it."""
+    where numba or the model's dynamics cannot run it. ``gains`` = (P, D, A, tau, s), all
+    arrays of the batch shape."""
     from . import kernels
 
     shape = phi0.shape
-    flat = [np.array(np.broadcast_to(np.asarray(x, dtype=float), shape)).ravel() for x in lin]
-    p = model.dynamics_parameters(v, geometric)
-    prm = np.stack([np.ravel(np.broadcast_to(np.asarray(x, dtype=float), shape))
-                    for x in p], axis=1) if p else np.zeros((phi0.size, 0))
-    s = np.array(np.broadcast_to(np.asarray(model.saturation(v), dtype=float), shape)).ravel()
-    dz = None if thresholds is None else [float(np.max(x)) for x in thresholds]
-    res = kernels.rk4(model.dynamics, np.array(prm), flat, s, dz, N, t_end,
-                      np.array(phi0).ravel(), np.array(dphi0).ravel(),
-                      np.array(line).reshape(-1, 2), np.array(pulse).reshape(-1, 2),
-                      np.array(fall).ravel(), every)
+
+    def flat(x):  # a writeable, contiguous copy per trajectory
+        return np.array(np.broadcast_to(np.asarray(x, dtype=float), shape)).ravel()
+    prm = np.stack([flat(x) for x in model.dynamics_parameters(v, geometric)], axis=1)
+    dz = None if thresholds is None else [float(x) for x in thresholds]
+    P, D, A, tau, s = (flat(x) for x in gains)
+    res = kernels.rk4(model.dynamics, prm, P, D, A, tau, s, dz, N, t_end,
+                      flat(phi0), flat(dphi0), np.array(line).reshape(-1, 2),
+                      np.array(pulse).reshape(-1, 2), flat(fall), every)
     if res is None:
         return None
     t, out, fall_time, status = res

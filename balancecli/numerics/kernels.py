@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -31,13 +32,30 @@ def _numba():
     """The numba module (its cache directory set first), or None."""
     if "numba" not in _STATE:
         cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "balance"
-        os.environ.setdefault("NUMBA_CACHE_DIR", str(cache / "numba"))
         try:
             import numba as module
         except ImportError:
             module = None  # type: ignore[assignment]
+        if module is not None and not os.environ.get("NUMBA_CACHE_DIR"):
+            # set here, not in the environment: numba may have been imported (and read
+            # its environment) before, and the package's folder may not be writable
+            module.config.CACHE_DIR = str(cache / "numba")  # type: ignore[attr-defined]
         _STATE["numba"] = module
     return _STATE["numba"]
+
+
+@contextmanager
+def numpy_path():
+    """Within the block every caller runs its numpy path (the reference the kernels are
+    checked and timed against), without the fallback note."""
+    saved = _numba()
+    _STATE["numba"] = None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", KernelNote)
+            yield
+    finally:
+        _STATE["numba"] = saved
 
 
 def unavailable(reason: str) -> None:
@@ -71,6 +89,7 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
     weights = (1.0, 2.0, 2.0, 1.0)
     B = phi0.size
     ring = np.empty((N, 4, 3))
+    dead = dz[0] > 0.0 or dz[1] > 0.0 or dz[2] > 0.0
     for j in range(B):
         h = tau[j] / N
         phi = phi0[j]
@@ -96,7 +115,7 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
                     pd = ring[slot, i, 0]
                     dd = ring[slot, i, 1]
                     ad = ring[slot, i, 2]
-                if dz[0] > 0.0 or dz[1] > 0.0 or dz[2] > 0.0:
+                if dead:
                     pd = pd if abs(pd) >= dz[0] else 0.0
                     dd = dd if abs(dd) >= dz[1] else 0.0
                     ad = ad if abs(ad) >= dz[2] else 0.0
@@ -142,8 +161,8 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
             dphi = new_dphi
 
 
-def rk4(dynamics, prm, lin, s, deadzone, N: int, t_end, phi0, dphi0, line, pulse, fall,
-        every: int):
+def rk4(dynamics, prm, P, D, A, tau, s, deadzone, N: int, t_end, phi0, dphi0, line, pulse,
+        fall, every: int):
     """Run the compiled RK4 kernel over a flat batch; None if it cannot run here.
     ``line`` (B, 2): the initial function phi = line0 + line1 t on [-tau, 0); ``pulse``
     (B, 2): an external acceleration f over [0, end).
@@ -157,7 +176,6 @@ def rk4(dynamics, prm, lin, s, deadzone, N: int, t_end, phi0, dphi0, line, pulse
     f = jitted(dynamics)
     if "rk4" not in _STATE:
         _STATE["rk4"] = numba.njit(cache=True)(_rk4_source)
-    _, _, P, D, A, tau = lin
     B = phi0.size
     n_steps = int(np.ceil(np.max(np.asarray(t_end) / (tau / N))))
     out = np.full((4, n_steps // every + 1, B), np.nan)
