@@ -86,20 +86,28 @@ def _single_threaded(fn, item):
 
 
 class ProcessExecutor:
-    """A local pool of ``jobs`` worker processes, one BLAS thread each."""
+    """A local pool of ``jobs`` worker processes, one BLAS thread each.
+
+    The workers are started at the first :meth:`map_unordered`, so that they are forked
+    from a parent that has already run a task (the calibration of :func:`run`): what it
+    loaded (compiled kernels, tables) they inherit instead of loading it again."""
 
     def __init__(self, jobs: int):
         if jobs < 1:
             raise ValueError(f"jobs must be a positive integer (got {jobs})")
-        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        self._pool = mp.get_context(method).Pool(jobs, initializer=_worker_init)
+        self.jobs = jobs
+        self._pool: Any = None
 
     def map_unordered(self, fn, items):
+        if self._pool is None:
+            method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+            self._pool = mp.get_context(method).Pool(self.jobs, initializer=_worker_init)
         return self._pool.imap_unordered(fn, items, chunksize=1)
 
     def close(self) -> None:
-        self._pool.terminate()
-        self._pool.join()
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
 
 
 class DaskExecutor:
@@ -328,10 +336,10 @@ class CheckpointStore:
         def write():
             fd, tmp = tempfile.mkstemp(dir=self.path, suffix=".tmp")
             try:
+                # No fsync: a kill leaves the page cache to the kernel, and a file that a
+                # system crash cut short fails its digest and is computed again.
                 with os.fdopen(fd, "wb") as fh:
                     np.savez(fh, **result)  # type: ignore[arg-type]
-                    fh.flush()
-                    os.fsync(fh.fileno())
                 os.replace(tmp, self._file(key))
             except BaseException:
                 Path(tmp).unlink(missing_ok=True)

@@ -3,20 +3,23 @@
 Figures, all measured in this run on this machine:
 
 1. Baseline: a straightforward per-point method of the same accuracy, one dense
-   eigenvalue problem per grid point (Chebyshev discretisation of the infinitesimal
-   generator, balancecli.numerics.generator, n = 48) then Newton polishing. Timed on a random
-   sample of the 2018 fig. 3 grid (401 x 401 per panel, six panels); the chart engine
-   is timed on the whole grid, serially. Ratio = baseline time per point / engine time
-   per point (target >= 20).
-2. Agreement on the sampled points: identical stability verdicts (target >= 99.9 %),
-   spectral abscissae within 1e-8 where both converge.
-3. The six-panel 401 x 401 chart through the CLI with -j 2 (target < 30 s).
+   eigenvalue problem per grid point (Chebyshev collocation of the infinitesimal
+   generator, balancecli.numerics.generator, 20 nodes, then Newton polish), on a random
+   sample of the 2018 fig. 3 grid (401 x 401 per panel, six panels); the eigenvalue
+   problem alone is timed too (a floor for any such baseline). The chart engine (the
+   compiled kernel) is timed on the whole grid, serially, and the numpy engine on a
+   sample. Ratio = baseline time per point / engine time per point (issue 14: >= 50).
+2. Agreement on the sampled points: identical stability verdicts, spectral abscissae
+   within 1e-8 where both converge.
+3. The six-panel 401 x 401 chart through the CLI with -j 2 (issue 14: <= 4 s), with the
+   compiled code cached, and its first run with an empty cache (the compile time).
 4. Peak memory of a 2001 x 2001 single-panel chart through the CLI (target < 2 GB).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import resource
 import subprocess
@@ -26,10 +29,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from balancecli.config import load_chart
 from balancecli.jobs import chart
-from balancecli.numerics import generator, roots
+from balancecli.numerics import generator, kernels, roots
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG3 = ROOT / "configs" / "zhang2018" / "fig3.yaml"
@@ -56,23 +60,42 @@ def engine(spec):
     return abscissa, n_unstable, status, elapsed
 
 
+NODES = 20
+
+
 def baseline(coeffs, idx):
+    """The dense per-point method at the sampled points: abscissae, unstable counts,
+    time, and the time of its eigenvalue problems alone."""
     alpha, beta, p, d, ka, _ = coeffs
     out = np.empty(idx.size)
     n_unstable = np.empty(idx.size, dtype=int)
     t0 = time.perf_counter()
     for j, i in enumerate(idx):
         _, out[j], n_unstable[j] = generator.generator_spectrum(alpha[i], beta[i], p[i], d[i],
-                                                                ka[i], n=48)
-    return out, n_unstable, time.perf_counter() - t0
+                                                                ka[i], n=NODES)
+    elapsed = time.perf_counter() - t0
+    matrices = [generator.generator_matrix(alpha[i], beta[i], p[i], d[i], ka[i], n=NODES)
+                for i in idx]
+    t0 = time.perf_counter()
+    for m in matrices:
+        np.linalg.eigvals(m)
+    return out, n_unstable, elapsed, time.perf_counter() - t0
 
 
-def cli_run(args, tmp: Path):
+def numpy_engine(coeffs, idx):
+    """The numpy engine (the reference the kernel is checked against) at the samples."""
+    with kernels.numpy_path():
+        t0 = time.perf_counter()
+        sp = roots.rightmost(*(c[idx] for c in coeffs[:5]))
+    return sp, time.perf_counter() - t0
+
+
+def cli_run(args, tmp: Path, env=None):
     """Run `balance` in a child process: wall time and the child's peak RSS [MB]."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "balancecli.cli", *args, "--no-plot", "-q"],
-                   check=True, cwd=tmp)
+                   check=True, cwd=tmp, env=env)
     wall = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     return wall, max(peak, before) / 1024
@@ -95,8 +118,17 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmpd = Path(tmp)
         cli_over = sum((["--set", o] for o in over), [])
-        wall, _ = cli_run(["chart", str(FIG3), "-o", "f3.h5", "-j", "2", *cli_over], tmpd)
-        lines.append(f"six-panel chart via CLI, -j 2:    {wall:8.2f} s   (target < 30 s)")
+        fig3 = ["chart", str(FIG3), "-o", "f3.h5", "-j", "2", *cli_over]
+        cold = cli_run(fig3, tmpd, {**os.environ, "NUMBA_CACHE_DIR": str(tmpd / "cache")})[0]
+        (tmpd / "f3.h5").unlink()
+        walls = []
+        for _ in range(3):
+            walls.append(cli_run(fig3, tmpd)[0])
+            (tmpd / "f3.h5").unlink()
+        lines.append(f"six-panel chart via CLI, -j 2:    {min(walls):8.2f} s   (best of 3: "
+                     f"{', '.join(f'{w:.2f}' for w in walls)}; issue 14: <= 4 s)")
+        lines.append(f"  its first run, empty kernel cache: {cold:8.2f} s   (compile "
+                     f"{cold - min(walls):.1f} s)")
         n_big = 401 if args.quick else 2001
         big = ["chart", str(FIG3), "-o", "big.h5", "-j", "2", "--set", "chart.panels=null",
                "--set", "parameters.A=0.6", "--set", f"chart.x.num={n_big}",
@@ -112,20 +144,34 @@ def main() -> None:
     abscissa, n_unstable, status, t_engine = engine(spec)
     rng = np.random.default_rng(2018)
     idx = np.sort(rng.choice(npts, size=min(args.sample, npts), replace=False))
-    abscissa_b, n_b, t_base = baseline(coeffs, idx)
+    with threadpool_limits(limits=1):  # serial, as the engine
+        abscissa_b, n_b, t_base, t_eig = baseline(coeffs, idx)
+    big = np.sort(rng.choice(npts, size=min(30 * args.sample, npts), replace=False))
+    ref, t_numpy = numpy_engine(coeffs, big)
 
     per_engine = t_engine / npts
     per_base = t_base / idx.size
+    per_eig = t_eig / idx.size
+    per_numpy = t_numpy / big.size
     same = np.mean((n_unstable[idx] == 0) == (n_b == 0))
     both = (status[idx] == roots.OK) & np.isfinite(abscissa_b)
     diff = np.abs(abscissa[idx] - abscissa_b)[both]
+    ref_diff = np.abs(abscissa[big] - ref.spectral_abscissa)  # both in units of 1/tau
     more = [
         f"grid: 2018 fig. 3, {len(spec.panels)} panels x {spec.y.num} x {spec.x.num} "
         f"= {npts} points",
-        f"engine (serial, task by task):    {t_engine:8.2f} s  = {per_engine * 1e6:8.1f} us/point",
-        f"baseline (generator n=48 + Newton, {idx.size} sampled points): {t_base:8.2f} s "
-        f"= {per_base * 1e6:8.1f} us/point",
-        f"speed-up engine vs baseline:      {per_base / per_engine:8.1f} x   (target >= 20)",
+        f"engine, compiled (serial, task by task): {t_engine:8.2f} s  = "
+        f"{per_engine * 1e6:8.2f} us/point",
+        f"numpy engine ({big.size} sampled points): {t_numpy:8.2f} s  = "
+        f"{per_numpy * 1e6:8.2f} us/point  -> compiled {per_numpy / per_engine:.1f} x faster; "
+        f"same status at {100 * np.mean(status[big] == ref.status):.3f} %, unstable counts "
+        f"{100 * np.mean(n_unstable[big] == ref.n_unstable):.3f} %, abscissa max |diff| "
+        f"{np.nanmax(ref_diff):.1e} /tau",
+        f"baseline (generator {NODES} nodes + Newton, {idx.size} sampled points): "
+        f"{t_base:8.2f} s = {per_base * 1e6:8.1f} us/point; its eigenvalue problems alone "
+        f"{per_eig * 1e6:.1f} us/point",
+        f"speed-up engine vs baseline:      {per_base / per_engine:8.1f} x   (issue 14: >= 50; "
+        f"vs the eigenvalue problems alone {per_eig / per_engine:.1f} x)",
         f"identical stability verdicts:     {100 * same:8.3f} %  (target >= 99.9)",
         f"spectral abscissa, both converged: {both.sum()} points, max |diff| = "
         f"{diff.max() if diff.size else float('nan'):.2e} (units of 1/tau), "

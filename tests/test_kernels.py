@@ -1,10 +1,12 @@
 """The compiled kernels (balancecli.numerics.kernels) against the numpy path they replace.
 
-The kernel runs the same stage-aligned RK4 on the method of steps, one trajectory at a
+The simulation kernel runs the same stage-aligned RK4 on the method of steps, one trajectory at a
 time; the numpy path runs it vectorised over the batch (or by whole delay intervals for
-small batches, iterated to 1e-12). Verdicts must be identical and numbers equal to
-1e-9 relative (issue 14); a model whose dynamics numba cannot compile, or a machine
-without numba, gets the numpy path and one note.
+small batches, iterated to 1e-12). The chart kernel runs the certified rightmost-root
+engine point by point; the numpy path runs it in lockstep over blocks of points.
+Verdicts must be identical and numbers equal to 1e-9 relative (issue 14); a model whose
+dynamics numba cannot compile, or a machine without numba, gets the numpy path and one
+note.
 """
 
 from __future__ import annotations
@@ -13,8 +15,12 @@ import numpy as np
 import pytest
 
 from balancecli import models
+from balancecli.config import load_chart
+from balancecli.jobs import chart
 from balancecli.models.base import Model
-from balancecli.numerics import integrate, kernels
+from balancecli.numerics import generator, integrate, kernels, roots
+
+from .conftest import CONFIGS
 
 pytest.importorskip("numba")
 
@@ -138,3 +144,93 @@ def test_the_compiled_code_is_cached_outside_the_package():
     where = numba.config.CACHE_DIR or os.environ.get("NUMBA_CACHE_DIR", "")
     assert where and package not in Path(where).resolve().parents
     assert not list(package.rglob("*.nbi"))
+
+
+# -- the chart engine ---------------------------------------------------------------
+
+CHARTS = ["zhang2018/fig3", "insperger2013/fig3", "insperger2013/fig4", "insperger2013/fig5",
+          "insperger2013/fig7", "insperger2013/fig8", "stick/chart-kp-kd", "stick/chart-l-tau"]
+
+
+def both_engines(*coeffs):
+    """The compiled and the numpy :func:`roots.rightmost` at the same points."""
+    compiled = roots.rightmost(*coeffs)
+    with kernels.numpy_path():
+        reference = roots.rightmost(*coeffs)
+    return compiled, reference
+
+
+def assert_same_spectrum(compiled, reference, coeffs, flagged_share=1e-3):
+    """Verdicts identical; roots and abscissae equal to 1e-9 relative (issue 14).
+
+    The one exception: inside a cluster of roots at the imaginary axis (fig. 8's corner
+    P = D = alpha, a near-triple root at s = 0) Newton is chaotic, and rounding decides
+    whether an engine settles a count or flags the point (boundary, methods disagree).
+    There a settled count must equal the generator's (n = 96), and such points stay
+    below ``flagged_share`` of the chart."""
+    settled = (compiled.status == roots.OK) & (reference.status == roots.OK)
+    np.testing.assert_array_equal(compiled.n_unstable[settled], reference.n_unstable[settled])
+    flagged = np.nonzero(compiled.status != reference.status)[0]
+    assert flagged.size <= flagged_share * compiled.status.size
+    for i in flagged:
+        lam = np.linalg.eigvals(generator.generator_matrix(*(c[i] for c in coeffs), n=96))
+        for sp in (compiled, reference):
+            if sp.status[i] == roots.OK:
+                assert sp.n_unstable[i] == np.sum(lam[np.abs(lam) < 48].real > 0)
+    same = compiled.status == reference.status
+    np.testing.assert_array_equal(compiled.n_unstable[same], reference.n_unstable[same])
+    np.testing.assert_array_equal(np.isnan(compiled.root[same]), np.isnan(reference.root[same]))
+    np.testing.assert_allclose(compiled.root[same], reference.root[same], rtol=1e-9,
+                               atol=1e-12)
+    np.testing.assert_allclose(compiled.spectral_abscissa[same],
+                               reference.spectral_abscissa[same], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", CHARTS)
+def test_the_compiled_chart_engine_gives_the_numpy_engines_charts(name):
+    """Every chart of both papers and of the stick, every panel and view on a 21 x 21 grid
+    (41 x 41 in the slow suite): the same status, unstable count and rightmost root."""
+    chart_points_agree(name, 21)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", CHARTS)
+def test_the_compiled_chart_engine_gives_the_numpy_engines_charts_finer(name):
+    chart_points_agree(name, 41)
+
+
+def chart_points_agree(name, num):
+    _, spec = load_chart(CONFIGS / f"{name}.yaml", [f"chart.x.num={num}", f"chart.y.num={num}"])
+    parts = [chart.scaled_grid(spec, k, view=v) for v in range(len(spec.views()))
+             for k in spec.view_panels(v)]
+    coeffs = [np.concatenate([getattr(q, f).ravel() for q in parts])
+              for f in ("alpha", "beta", "p", "d", "ka")]
+    compiled, reference = both_engines(*coeffs)
+    assert_same_spectrum(compiled, reference, coeffs)
+    assert (reference.status == roots.OK).mean() > 0.9
+
+
+def test_the_compiled_chart_engine_on_hard_points():
+    """Random points over wide ranges, and the special ones: |A| = 1 and |A| > 1, no
+    neutral term, a root placed on the imaginary axis, points next to the neutral chain
+    (fine sample grids beyond the kernel's cos/sin table) and with long counting lines
+    (beyond its work array)."""
+    rng = np.random.default_rng(14)
+    n = 3000
+    a, b = rng.uniform(-5, 40, n), rng.uniform(-1, 2, n)
+    p, d = rng.uniform(-10, 80, n), rng.uniform(-10, 30, n)
+    ka = rng.uniform(-0.99, 0.99, n)
+    ka[:200] = 0.0
+    ka[200:210] = [1, -1, 1.5, -2, 1 + 1e-13, 0.998, -0.995, 0.999, 0.999, -0.9995]
+    a[207:210], b[207:210], p[207:210], d[207:210] = 0.05, 0.01, 0.1, 0.02
+    # a root at s = i w: D(i w) = 0 fixes p and d for the given alpha, beta, ka
+    w = rng.uniform(0.5, 4, 100)
+    s = 1j * w
+    rest = -(s * s + b[300:400] * s - a[300:400]) * np.exp(s) - ka[300:400] * s * s
+    p[300:400], d[300:400] = rest.real, rest.imag / w
+    a[400:405] = 1e7  # counting lines of 32 000 samples, far beyond the work array
+    compiled, reference = both_engines(a, b, p, d, ka)
+    assert_same_spectrum(compiled, reference, (a, b, p, d, ka), flagged_share=0)
+    counts = np.bincount(reference.status, minlength=5)
+    assert counts[roots.BOUNDARY] >= 90 and counts[roots.NEUTRAL_UNSTABLE] >= 2
+    assert counts[roots.NEUTRAL_DEGENERATE] >= 3

@@ -19,13 +19,13 @@ from balancecli.jobs import chart
 
 from .helpers import assert_same_h5
 
-# Many small tasks (2 rows of 2000 points each) so that a kill lands mid-run.
+# Many small tasks (2 rows of 8192 points each) so that a kill lands mid-run.
 RESUME_CHART = """\
 form: zhang2018
 preset: zhang2018
 parameters: {A: 0.6}
 chart:
-  x: {name: P, start: 0.0, stop: 40.0, num: 2048}
+  x: {name: P, start: 0.0, stop: 40.0, num: 8192}
   y: {name: D, start: 0.0, stop: 10.0, num: 40}
 """
 

@@ -23,7 +23,7 @@ NAME = "chart"
 TITLE = "stability chart"
 load_spec = chart_spec
 
-POINTS_PER_TASK = 4096
+POINTS_PER_TASK = 16384
 """Grid rows are grouped into tasks of about this many points (one checkpoint each)."""
 ASSEMBLY_COPIES = 0
 """The blocks stream from the checkpoints into the file: the assembly holds one task."""

@@ -18,6 +18,7 @@ import os
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -194,3 +195,28 @@ def rk4(dynamics, prm, P, D, A, tau, s, deadzone, N: int, t_end, phi0, dphi0, li
     h = tau / N
     t = np.arange(out.shape[1])[:, None] * every * h[None, :]
     return t, out, fall_time, status
+
+
+TABLE_LEVELS, TABLE_SAMPLES = 8, 1 << 14
+
+
+def rightmost(alpha, beta, p, d, ka, rounds: int):
+    """The compiled :func:`balancecli.numerics.roots.rightmost` (no fallback) over flat
+    arrays: (root, abscissa, n_unstable, status), or None if it cannot run here."""
+    if _numba() is None:
+        unavailable("numba is not installed")
+        return None
+    if "rightmost" not in _STATE:
+        from . import rightmost_kernel
+
+        # cos and sin of the sample grids w_j = j h, h = 0.1 / 2^k, as the numpy path
+        # computes them (a point beyond the table computes its own)
+        w = (0.1 / 2.0 ** np.arange(TABLE_LEVELS))[:, None] * np.arange(TABLE_SAMPLES)
+        _STATE["rightmost"] = (rightmost_kernel.rightmost, np.cos(w), np.sin(w))
+    entry: Any = _STATE["rightmost"]
+    kernel, cos_tab, sin_tab = entry
+    n = alpha.size
+    out = (np.empty(n, dtype=complex), np.empty(n), np.empty(n, dtype=np.int64),
+           np.empty(n, dtype=np.int8))
+    kernel(alpha, beta, p, d, ka, rounds, cos_tab, sin_tab, *out)
+    return out

@@ -23,6 +23,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import kernels
+
 # Status flag values (CF flag variable; see FLAG_MEANINGS).
 OK = 0
 BOUNDARY = 1  # a root lies on (numerically at) the line used for counting
@@ -421,10 +423,16 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3, fallback=None) -> Spectrum
     4. Where the line through the axis lies left of the certifying line, the unstable
        count must also equal the number of certified roots with Re s > 0.
 
-    Arguments are arrays of one shape; results are flattened to 1-D.
+    Arguments are arrays of one shape; results are flattened to 1-D. Without a
+    ``fallback`` the compiled engine runs (:func:`kernels.rightmost`, the same algorithm
+    point by point) where numba is available.
     """
-    alpha, beta, p, d, ka = (np.ravel(np.asarray(x, dtype=float)) for x in
-                             np.broadcast_arrays(alpha, beta, p, d, ka))
+    alpha, beta, p, d, ka = (np.ascontiguousarray(np.ravel(np.asarray(x, dtype=float)))
+                             for x in np.broadcast_arrays(alpha, beta, p, d, ka))
+    if fallback is None:
+        compiled = kernels.rightmost(alpha, beta, p, d, ka, rounds)
+        if compiled is not None:
+            return Spectrum(*compiled)
     npts = alpha.size
     status = np.zeros(npts, dtype=np.int8)
     n_unstable = np.full(npts, -1, dtype=np.int64)
