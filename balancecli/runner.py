@@ -89,8 +89,8 @@ class ProcessExecutor:
     """A local pool of ``jobs`` worker processes, one BLAS thread each.
 
     The workers are started at the first :meth:`map_unordered`, so that they are forked
-    from a parent that has already run a task (the calibration of :func:`run`): what it
-    loaded (compiled kernels, tables) they inherit instead of loading it again."""
+    from a parent that has prepared the job (:func:`balancecli.jobs.run`): what it loaded
+    (compiled kernels, tables) they inherit instead of loading it again."""
 
     def __init__(self, jobs: int):
         if jobs < 1:
@@ -588,9 +588,10 @@ def run(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any],
     """Run the tasks not yet in ``store``; returns how many were computed now.
 
     ``progress=None`` shows a bar only when stderr is a terminal. With ``on_estimate``, a
-    large run first computes one task alone and passes the :class:`Estimate` of the whole
-    to it (which may raise to refuse the run; the task stays checkpointed); a run of a
-    few tasks is estimated from the first one the workers finish.
+    large run computes its first task in this process (timed, its memory measured) while
+    the workers start on the rest, and passes the :class:`Estimate` of the whole to it
+    (which may raise to refuse the run; the task stays checkpointed, the workers are
+    stopped); a run of a few tasks is estimated from the first one the workers finish.
     """
     done = store.done()
     pending = [t for t in tasks if t.key not in done]
@@ -600,6 +601,8 @@ def run(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any],
     late = on_estimate is not None and 1 < len(pending) <= CALIBRATE_ABOVE * workers
     try:
         if on_estimate is not None and len(pending) > CALIBRATE_ABOVE * workers:
+            # the workers start on the rest while this process times the first task
+            results = executor.map_unordered(_Call(solve, spec), pending[1:])
             rss, t0 = _peak_rss(), time.perf_counter()
             key, first = _Call(solve, spec)(pending[0])
             seconds = time.perf_counter() - t0
@@ -608,10 +611,12 @@ def run(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any],
             pending = pending[1:]
             on_estimate(estimate(first, seconds, max(_peak_rss() - rss, 0), len(tasks),
                                  len(pending), workers, copies))
+        else:
+            results = executor.map_unordered(_Call(solve, spec), pending)
         bar = tqdm(total=len(tasks), initial=len(tasks) - len(pending), desc=desc,
                    unit="task", disable=not show, file=sys.stderr, dynamic_ncols=True)
         t0 = time.perf_counter()
-        for key, result in executor.map_unordered(_Call(solve, spec), pending):
+        for key, result in results:
             store.save(key, result)
             computed += 1
             bar.update()

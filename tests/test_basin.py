@@ -203,3 +203,40 @@ def test_bisection_finds_each_points_own_threshold(monkeypatch):
     low = critical_sizes(points(k_t=0.013), "lean", (0.05, 1.0), 1e-4)
     assert low["status"][0] == basin.BELOW_RANGE and np.isnan(low["critical"][0])
     assert (low["lower"][0], low["upper"][0]) == (0.0, 0.05)
+
+
+def test_stopping_settled_trajectories_leaves_every_verdict():
+    """Trajectories that recover are stopped once |phi| and tau |phi'| stayed below
+    basin.SETTLED for a whole delay: a (tau, A) patch across tau_c (stable, unstable and
+    swaying points) gives the same brackets, statuses and counts as running every
+    trajectory to the horizon; and a settled trajectory stops (its samples turn NaN)
+    only where it would have stayed that small."""
+    tau, A = np.meshgrid(np.linspace(0.12, 0.3, 7), np.linspace(0.0, 0.8, 5))
+    v = points(tau=tau.ravel(), Ka=60.0 * A.ravel())
+    with_stop = critical_sizes(v, "lean", (0.0, 0.15), 1e-3, **SIM)
+    saved = basin.SETTLED
+    try:
+        basin.SETTLED = 0.0
+        full = critical_sizes(v, "lean", (0.0, 0.15), 1e-3, **SIM)
+    finally:
+        basin.SETTLED = saved
+    for k in full:
+        np.testing.assert_array_equal(with_stop[k], full[k], err_msg=k)
+    assert {basin.OK, basin.UNSTABLE} <= set(full["status"].tolist())
+
+    from balancecli.numerics import integrate
+    lean = np.array([0.001, 0.01, 0.05])
+    run = dict(t_end=60.0, phi0=lean, steps_per_delay=10, method="rk4-steps")
+    fast = {**M_POINT, "tau": 0.12, "Ka": 6.0}  # decays at 0.5 /s
+    s = integrate.simulate(SINGLE_LINK, fast, settle=basin.SETTLED, **run)
+    ref = integrate.simulate(SINGLE_LINK, fast, **run)
+    n = s.phi.shape[0]  # all stopped: the samples end at the last stop
+    assert n < ref.phi.shape[0] and (s.status == ref.status).all()
+    stopped = np.isnan(s.phi)
+    assert np.all(np.abs(ref.phi[:n][stopped]) < 10 * basin.SETTLED)
+    assert np.all(np.abs(ref.phi[n:]) < 10 * basin.SETTLED)
+    np.testing.assert_array_equal(s.phi[~stopped], ref.phi[:n][~stopped])
+    from balancecli.numerics import kernels
+    with kernels.numpy_path():  # the numpy path stops them at the same step
+        s_np = integrate.simulate(SINGLE_LINK, fast, settle=basin.SETTLED, **run)
+    np.testing.assert_array_equal(np.isnan(s_np.phi), np.isnan(s.phi))

@@ -10,6 +10,9 @@ A job module defines
     the independent pieces of work, each with a ``key`` (its checkpoint name);
 ``solve(spec, task)``
     the science of one task: a dict of numpy arrays (pure, picklable, any process);
+``prepare(spec)`` (optional)
+    load what every task needs (the compiled kernels) once, before the worker
+    processes are forked, so that they inherit it;
 ``assemble(spec, load)``
     the output from the finished tasks (``load(task)`` returns one task's arrays):
     ``(groups, attrs, summary)``, the groups of typed :class:`balancecli.h5io.Variable`
@@ -64,6 +67,8 @@ def run(job: ModuleType, spec, out_path: str | os.PathLike, *, config_text: str,
         removed = runner.remove_stale_temporaries(out_path)
         prov = h5io.provenance()
         todo = job.tasks(spec)
+        if hasattr(job, "prepare"):
+            job.prepare(spec)
         store, computed = runner.run_job(job.solve, spec, todo, out_path,
                                          version=prov["balance_version"], jobs=jobs,
                                          resume=resume, progress=progress, executor=executor,

@@ -30,6 +30,7 @@ runner.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -62,16 +63,26 @@ limit after 60 s and 1e-5 after 180 s)."""
 POINTS_PER_TASK = 512
 
 
+SETTLED = 1e-6
+"""|phi| and tau |phi'| [rad] below which, for a whole delay, a trajectory at a linearly
+stable point has recovered (:func:`integrate.simulate`'s ``settle``) and stops, sparing
+the rest of the horizon. At 1e-6 rad the models are linear to ~1e-9 relative (the
+actuators saturate at torques ~1e4 times larger), far inside the stability margins of
+the maps' points, so the decay that follows is the linear one; the 101 x 101 maps come
+out bit-identical with and without it (tests/test_basin.py, make bench)."""
+
+
 def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: float,
           fall_angle: float, steps_per_delay: int, duration: float = 0.0,
-          tail: bool = False):
+          tail: bool = False, settle=0.0):
     """Whether each trajectory falls (or blows up) before ``horizon`` [s]; with ``tail``
     also max|phi| [rad] over the last :data:`TAIL` of :data:`SETTLE` horizons (NaN if
     it fell by then).
 
     ``values``: physical parameters per trajectory; ``size``: phi0 [rad] (lean), v0
     [rad/s] (push) or the pulse (the model's ``pulse`` units, e.g. a torque [N m]) over
-    ``duration`` s from t = 0.
+    ``duration`` s from t = 0; ``settle``: see :data:`SETTLED` (linearly stable points
+    only).
     """
     size = np.asarray(size, dtype=float)
     zero = np.zeros_like(size)
@@ -87,7 +98,8 @@ def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: fl
     every = max(1, int(TAIL * t_end / np.min(values["tau"]) * steps_per_delay) // 100) \
         if tail else 10**9
     s = integrate.simulate(model, values, **kw, t_end=t_end, fall_angle=fall_angle,
-                           steps_per_delay=steps_per_delay, every=every, method="rk4-steps")
+                           steps_per_delay=steps_per_delay, every=every, method="rk4-steps",
+                           settle=0.0 if tail else settle)
     # A batch runs as many steps as its smallest delay needs: count only what happened
     # within the horizon, so that each trajectory's verdict is its own.
     with np.errstate(invalid="ignore"):
@@ -145,7 +157,8 @@ def critical_sizes(model, values: dict[str, np.ndarray], shape: str, size_range,
         reps = sizes.shape[1] if sizes.ndim == 2 else 1
         v = {k: np.repeat(x[idx], reps) for k, x in values.items()}
         sims[idx] += reps
-        return falls(model, v, shape, sizes.ravel(), **sim).reshape(sizes.shape)
+        settle = np.repeat(np.where(n_unst.ravel()[idx] == 0, SETTLED, 0.0), reps)
+        return falls(model, v, shape, sizes.ravel(), settle=settle, **sim).reshape(sizes.shape)
 
     if todo.size:
         rungs = lo + (hi - lo) * np.arange(1, ladder + 1) / ladder
@@ -184,11 +197,39 @@ def critical_sizes(model, values: dict[str, np.ndarray], shape: str, size_range,
             "n_unstable": n_unst.astype(np.int32), "simulations": sims, "sway": sway}
 
 
-def tasks(spec: BasinSpec) -> list[RangeTask]:
-    return range_tasks(spec.x.num * spec.y.num, POINTS_PER_TASK)
+@dataclass(frozen=True)
+class OrbitTask:
+    """The continuation of the unstable orbits along tau (``compare_orbits``), one task
+    that runs beside the grid."""
+
+    key: str = "orbits"
 
 
-def solve(spec: BasinSpec, task: RangeTask) -> dict[str, np.ndarray]:
+def tasks(spec: BasinSpec) -> list[RangeTask | OrbitTask]:
+    """Blocks of POINTS_PER_TASK grid points; the orbit continuation second, so that a
+    worker starts on it at once (the first task times the run, see the runner)."""
+    grid: list[RangeTask | OrbitTask] = list(range_tasks(spec.x.num * spec.y.num,
+                                                         POINTS_PER_TASK))
+    if spec.orbit_row is not None:
+        grid.insert(1, OrbitTask())
+    return grid
+
+
+def prepare(spec: BasinSpec) -> None:
+    """One point solved here, before the workers are forked: they inherit the loaded
+    kernels (see :mod:`balancecli.jobs`)."""
+    grid_points(spec, RangeTask(0, 1))
+
+
+def solve(spec: BasinSpec, task: RangeTask | OrbitTask) -> dict[str, np.ndarray]:
+    if isinstance(task, OrbitTask):
+        tau, amplitude = orbit_row(spec)
+        return {"tau": tau, "amplitude": amplitude}
+    return grid_points(spec, task)
+
+
+def grid_points(spec: BasinSpec, task: RangeTask) -> dict[str, np.ndarray]:
+    """:func:`critical_sizes` at the grid points of one task."""
     pts = spec.points(slice(task.start, task.stop))
     values = {k: v for k, v in pts.items() if k not in ("iy", "ix")}
     return critical_sizes(spec.model_object(), values, spec.shape, spec.size_range, spec.tol,
@@ -209,11 +250,10 @@ def stability_boundary(spec: BasinSpec) -> np.ndarray | None:
     return np.where(hp.status == 0, hp.tau_c, np.nan)
 
 
-def orbit_row(spec: BasinSpec):
+def orbit_row(spec: BasinSpec) -> tuple[np.ndarray, np.ndarray]:
     """The unstable orbits along tau at y = spec.orbit_row (balancecli.orbits), as
-    (tau, amplitude) of the branch up to its first fold, or None."""
-    if spec.orbit_row is None:
-        return None
+    (tau, amplitude) of the branch up to its first fold."""
+    assert spec.orbit_row is not None
     br = analyses.continue_orbits(spec.model_object(), spec.row(spec.orbit_row),
                                   parameter="tau", p_range=(spec.x.start, spec.x.stop),
                                   amplitude_max=spec.size_range[1])
@@ -225,7 +265,7 @@ def orbit_row(spec: BasinSpec):
 
 def assemble(spec: BasinSpec, load) -> tuple[dict[str, Group], dict[str, Any], dict]:
     model = spec.model_object()
-    parts = [load(t) for t in tasks(spec)]
+    parts = [load(t) for t in tasks(spec) if isinstance(t, RangeTask)]
     flat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     pts = spec.points()
     shape = (spec.y.num, spec.x.num)
@@ -269,9 +309,9 @@ def assemble(spec: BasinSpec, load) -> tuple[dict[str, Group], dict[str, Any], d
                               "critical delay of the linear stability boundary")
         res["tau_c"] = tau_c
     groups = {"/": Group(v)}
-    row = orbit_row(spec)
-    if row is not None:
-        tau, amp = row
+    if spec.orbit_row is not None:
+        orbits = load(OrbitTask())
+        tau, amp = orbits["tau"], orbits["amplitude"]
         groups["orbits"] = Group({
             "point": index_dimension("point", tau.size, "index along the branch"),
             "tau": Variable(("point",), tau, "s", "delay"),

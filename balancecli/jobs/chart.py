@@ -64,6 +64,13 @@ def scaled_grid(spec: ChartSpec, panel: int, rows: slice | None = None,
     return forms.to_scaled(spec.model_object(), spec.form, values)
 
 
+def prepare(spec: ChartSpec) -> None:
+    """One grid row solved here, before the workers are forked: they inherit the loaded
+    kernel (see :mod:`balancecli.jobs`)."""
+    sc = scaled_grid(spec, spec.view_panels(0)[0], slice(0, 1))
+    roots.rightmost(sc.alpha, sc.beta, sc.p, sc.d, sc.ka)
+
+
 def solve(spec: ChartSpec, task: Task) -> dict[str, np.ndarray]:
     """Spectrum at the points of one task: arrays of shape (rows, nx), chart units."""
     sc = scaled_grid(spec, task.panel, slice(task.row_start, task.row_stop), task.view)

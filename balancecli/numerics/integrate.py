@@ -59,7 +59,7 @@ class Simulation(NamedTuple):
 
 def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
              deadzone=None, fall_angle=np.inf, steps_per_delay: int = 50, every: int = 1,
-             method: str = "rk4", history=None, pulse=None) -> Simulation:
+             method: str = "rk4", history=None, pulse=None, settle=0.0) -> Simulation:
     """Integrate ``model`` at parameters ``values`` from the history phi(t) = phi0 +
     dphi0 t on [-tau, 0] to ``t_end``.
 
@@ -76,13 +76,19 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     torque are the limits from the right at each sample. A trajectory stops (its
     samples are NaN from then on) when |phi| > fall_angle or the solution is no longer
     finite.
+
+    ``settle`` (per trajectory, 0: off) also stops a trajectory, as not fallen (status
+    OK), once |phi| and tau |phi'| have stayed below it for a whole delay: where the
+    upright is linearly stable and no dead zone acts, a state that small can no longer
+    fall (the model is linear there to ~settle^2), so its fall verdict is final. For the
+    fall-risk maps, which need only that verdict; with a dead zone it is ignored.
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)} (got {method!r})")
     lin = model.linear(values)
-    _, b, P, D, A, tau, phi0, dphi0, sat, fall = np.broadcast_arrays(
+    _, b, P, D, A, tau, phi0, dphi0, sat, fall, settle = np.broadcast_arrays(
         *(np.asarray(x, dtype=float) for x in (*lin, phi0, dphi0, model.saturation(values),
-                                                fall_angle)))
+                                                fall_angle, settle)))
     v = {k: np.broadcast_to(np.asarray(x, dtype=float), phi0.shape) for k, x in values.items()}
     N = int(steps_per_delay)
     h = tau / N
@@ -90,6 +96,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     linear = sat == 0
     safe = np.where(linear, 1.0, sat)
     thresholds = None if deadzone is None else [np.asarray(x, dtype=float) for x in deadzone]
+    settle = np.zeros_like(settle) if thresholds is not None else settle
 
     def control(pt, dpt, ddpt):  # actuator.saturated, its branch decided once per batch
         if thresholds is not None:
@@ -117,10 +124,12 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
         pulse_ = (np.zeros(phi0.shape + (2,)) if pulse is None
                   else np.stack([f_pulse, pulse_end], -1))
         compiled = _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0,
-                                      line_, pulse_, fall, every, (P, D, A, tau, sat))
+                                      line_, pulse_, fall, every, (P, D, A, tau, sat),
+                                      settle)
         if compiled is not None:
             return compiled
-    if method == "rk4" and phi0.size <= INTERVAL_BATCH and given is None and pulse is None:
+    if method == "rk4" and phi0.size <= INTERVAL_BATCH and given is None and pulse is None \
+            and not settle.any():
         return _simulate_by_interval(model, v, t_end, phi0, dphi0, geometric, deadzone, fall, N,
                                      every)
     step = (_rk4_step if method.startswith("rk4")
@@ -132,6 +141,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     out_t = np.empty((n_out,) + shape)
     phi, dphi = phi0.copy(), dphi0.copy()
     alive = np.ones(shape, dtype=bool)
+    quiet = np.zeros(shape, dtype=np.int64)  # steps in a row below ``settle``
     status = np.zeros(shape, dtype=np.int8)
     fall_time = np.full(shape, np.nan)
     # Overflow is data here (status NONFINITE), not an error to warn about.
@@ -166,6 +176,9 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
             alive &= ~(bad | fell)
             phi = np.where(alive | fell, new_phi, phi)
             dphi = np.where(alive | fell, new_dphi, dphi)
+            small = (np.abs(new_phi) < settle) & (np.abs(new_dphi) * tau < settle)
+            quiet = np.where(small, quiet + 1, 0)
+            alive &= quiet <= N
             if not alive.any():
                 out = out[:, : n // every + 1]
                 out_t = out_t[: n // every + 1]
@@ -188,7 +201,7 @@ def upright(t):
 
 
 def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, line, pulse,
-                       fall, every, gains) -> Simulation | None:
+                       fall, every, gains, settle) -> Simulation | None:
     """:func:`simulate` (rk4) by the compiled kernel, the same scheme and stopping; None
     where numba or the model's dynamics cannot run it. ``gains`` = (P, D, A, tau, s), all
     arrays of the batch shape."""
@@ -203,7 +216,7 @@ def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, l
     P, D, A, tau, s = (flat(x) for x in gains)
     res = kernels.rk4(model.dynamics, prm, P, D, A, tau, s, dz, N, t_end,
                       flat(phi0), flat(dphi0), np.array(line).reshape(-1, 2),
-                      np.array(pulse).reshape(-1, 2), flat(fall), every)
+                      np.array(pulse).reshape(-1, 2), flat(fall), every, flat(settle))
     if res is None:
         return None
     t, out, fall_time, status = res

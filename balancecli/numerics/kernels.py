@@ -9,7 +9,9 @@ model's ``dynamics`` does not compile, the callers fall back to the numpy path, 
 
 Compiled code is cached on disk (``cache=True``) under the user's cache directory
 (``$XDG_CACHE_HOME/balance/numba``, or ``NUMBA_CACHE_DIR`` if set), so worker processes
-and later runs load it instead of compiling again.
+and later runs load it instead of compiling again: the chart engine and the models'
+dynamics. The simulation kernel is compiled in each run (about 0.6 s), once, before the
+workers are forked (:func:`balancecli.jobs.run`, a job's ``prepare``).
 """
 
 from __future__ import annotations
@@ -67,7 +69,7 @@ def unavailable(reason: str) -> None:
 
 
 def jitted(function):
-    """``function`` compiled (nopython, cached), or None if it does not compile."""
+    """``function`` compiled (nopython, cached), or None if numba is missing."""
     numba = _numba()
     if numba is None:
         return None
@@ -78,14 +80,15 @@ def jitted(function):
 
 
 def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, pulse, fall,
-                every, out, fall_time, status, last):
+                every, settle, out, fall_time, status, last):
     """Stage-aligned RK4 on the method of steps, one trajectory after another (the
     scheme of :func:`balancecli.numerics.integrate.simulate`, ``rk4``): the delayed
     values of stage i of step n are the stored stage i of step n - N, before t = 0 the
     initial line ``line[j, 0] + line[j, 1] t``; ``pulse[j] = (f, end)`` adds f over
     [0, end) (the step holding the end by its covered fraction). Fills ``out``
     (4, n_out, B) with phi, phi', phi'' and u at every ``every``-th step, NaN once a
-    trajectory has stopped."""
+    trajectory has stopped: fallen, not finite, or settled (|phi| and tau |phi'| below
+    ``settle[j]`` for a whole delay, see :func:`integrate.simulate`)."""
     nodes = (0.0, 0.5, 0.5, 1.0)
     weights = (1.0, 2.0, 2.0, 1.0)
     B = phi0.size
@@ -97,6 +100,7 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
         dphi = dphi0[j]
         sj = s[j]
         last[j] = n_steps
+        quiet = 0
         for n in range(n_steps + 1):
             t = n * h
             slot = n % N
@@ -160,10 +164,17 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
                 break
             phi = new_phi
             dphi = new_dphi
+            if abs(phi) < settle[j] and abs(dphi) * tau[j] < settle[j]:
+                quiet += 1
+                if quiet > N:
+                    last[j] = n
+                    break
+            else:
+                quiet = 0
 
 
 def rk4(dynamics, prm, P, D, A, tau, s, deadzone, N: int, t_end, phi0, dphi0, line, pulse,
-        fall, every: int):
+        fall, every: int, settle=None):
     """Run the compiled RK4 kernel over a flat batch; None if it cannot run here.
     ``line`` (B, 2): the initial function phi = line0 + line1 t on [-tau, 0); ``pulse``
     (B, 2): an external acceleration f over [0, end).
@@ -176,7 +187,11 @@ def rk4(dynamics, prm, P, D, A, tau, s, deadzone, N: int, t_end, phi0, dphi0, li
         return None
     f = jitted(dynamics)
     if "rk4" not in _STATE:
-        _STATE["rk4"] = numba.njit(cache=True)(_rk4_source)
+        # Not cached: its type holds the model's jitted dynamics, a type of its own in
+        # each process, so every process would miss the cache and add an entry to it.
+        # (Passed as a C function it caches, but the call, no longer inlined, made a
+        # step 1.6x slower.) Compiled once per run, before the workers are forked.
+        _STATE["rk4"] = numba.njit(_rk4_source)
     B = phi0.size
     n_steps = int(np.ceil(np.max(np.asarray(t_end) / (tau / N))))
     out = np.full((4, n_steps // every + 1, B), np.nan)
@@ -185,12 +200,13 @@ def rk4(dynamics, prm, P, D, A, tau, s, deadzone, N: int, t_end, phi0, dphi0, li
     last = np.zeros(B, dtype=np.int64)
     dz = np.zeros(3) if deadzone is None else np.array([float(x) for x in deadzone])
     try:
+        settle = np.zeros(B) if settle is None else settle
         _STATE["rk4"](f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0,  # type: ignore[operator]
-                      line, pulse, fall, every, out, fall_time, status, last)
+                      line, pulse, fall, every, settle, out, fall_time, status, last)
     except Exception as exc:  # noqa: BLE001  (a model function numba cannot type)
         unavailable(f"the model's dynamics do not compile ({type(exc).__name__})")
         return None
-    if (status != 0).all():  # all stopped: the samples end at the last stop, as numpy's
+    if (last < n_steps).all():  # all stopped: the samples end at the last stop, as numpy's
         out = out[:, : int(last.max()) // every + 1]
     h = tau / N
     t = np.arange(out.shape[1])[:, None] * every * h[None, :]
