@@ -54,6 +54,33 @@ def generator_matrix(alpha, beta, p, d, ka, n: int = 48) -> np.ndarray:
     return M
 
 
+def system_generator_matrix(alpha, beta, p, d, ka, n: int = 40) -> np.ndarray:
+    """:func:`generator_matrix` for m joints: alpha, beta, p, d, ka are m x m matrices
+    of theta'' + beta theta' - alpha theta = -(p theta + d theta' + ka theta'')(t - 1)
+    (the scaled, mass-normalised linearisation, e.g.
+    :func:`balancecli.models.ankle_hip.scaled_matrices`). The history (theta, theta')
+    is collocated at the n + 1 Chebyshev points, node by node; for m = 1 this is
+    :func:`generator_matrix`. Its 2 m (n + 1) eigenvalues approximate the roots of
+    det Delta(s)."""
+    alpha, beta, p, d, ka = (np.atleast_2d(np.asarray(x, dtype=float))
+                             for x in (alpha, beta, p, d, ka))
+    m = alpha.shape[0]
+    _, Dm = chebyshev_differentiation(n)
+    eye = np.eye(m)
+    N = (n + 1) * m
+    M = np.zeros((2 * N, 2 * N))
+    M[m:N, :N] = np.kron(Dm[1:], eye)  # theta' = d theta / d sigma at sigma < 0
+    M[N + m:, N:] = np.kron(Dm[1:], eye)  # v' = d v / d sigma at sigma < 0
+    M[:m, N:N + m] = eye  # theta'(0) = v(0)
+    row = slice(N, N + m)  # v'(0) from the equation of motion
+    M[row, :m] = alpha
+    M[row, N:N + m] = -beta
+    M[row, n * m:N] -= p  # theta(-1)
+    M[row, N + n * m:] -= d  # v(-1)
+    M[row, N:] -= ka @ np.kron(Dm[n:n + 1], eye)  # v'(-1), the neutral term
+    return M
+
+
 def generator_roots(alpha, beta, p, d, ka, n: int = 48) -> np.ndarray:
     """Roots of D(s) for one point: generator eigenvalues, Newton-polished, deduplicated.
 

@@ -1,0 +1,156 @@
+"""The ankle-hip model: a sagittal double inverted pendulum with delayed PDA feedback.
+
+theta1 is the angle of the legs from the vertical at the ankle, theta2 the angle of the
+trunk (head, arms and trunk) relative to the legs at the hip. Link 1: mass m1, length l1
+(ankle to hip), centre of mass c1 above the ankle, moment of inertia I1 about its centre
+of mass; link 2: m2, centre of mass c2 above the hip, I2. Lagrange's equations with the
+joint torques T = (T1, T2) as generalised forces (issue 15; the ankle and hip strategies
+of quiet standing that Insperger, Milton & Stepan 2013 discuss):
+
+    M(theta) theta'' + h(theta, theta') = g_vec(theta) + T,
+    M11 = I1 + m1 c1^2 + I2 + m2 (l1^2 + c2^2 + 2 l1 c2 cos theta2),
+    M12 = M21 = I2 + m2 (c2^2 + l1 c2 cos theta2),   M22 = I2 + m2 c2^2,
+    h1 = -m2 l1 c2 sin(theta2) (2 theta1' theta2' + theta2'^2),
+    h2 = m2 l1 c2 sin(theta2) theta1'^2,
+    g1 = g (m1 c1 + m2 l1) sin(theta1) + m2 g c2 sin(theta1 + theta2),
+    g2 = m2 g c2 sin(theta1 + theta2),
+
+with delayed PDA feedback through 2 x 2 gain matrices, saturated per joint, and passive
+stiffness K and damping B:
+
+    T_i = -alpha_i tanh([Kp theta + Kd theta' + Ka theta'']_i(t - tau) / alpha_i)
+          - [K theta + B theta']_i.
+
+Linearised about upright: M0 theta'' + B theta' + (K - G0) theta = -(Kp theta + Kd
+theta' + Ka theta'')(t - tau), M0 = M(0), G0 = g [[m1 c1 + m2 (l1 + c2), m2 c2],
+[m2 c2, m2 c2]]. In the scaled time of the single-link numerics (s = lambda tau) and
+per unit of M0 this is the matrix form of Insperger et al. 2013 eq. (A1),
+
+    Delta(s) = I s^2 + beta s - alpha + (p + d s + ka s^2) exp(-s),
+
+beta = tau M0^-1 B, alpha = tau^2 M0^-1 (G0 - K), p = tau^2 M0^-1 Kp, d = tau M0^-1 Kd,
+ka = M0^-1 Ka (:func:`scaled_matrices`); its roots are those of det Delta(s)
+(:mod:`balancecli.numerics.matrix_roots`) and its neutral chains lie at
+Re s = ln |kappa| for the eigenvalues kappa of ka.
+
+This module is the only place these equations are written. The model is not yet in the
+registry (issue 15: the matrix characteristic equation is analysed here and in
+:mod:`balancecli.numerics.matrix_roots`; the jobs follow).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .base import G_STANDARD
+
+SCALARS = ("m1", "c1", "I1", "l1", "m2", "c2", "I2", "g", "tau", "alpha1", "alpha2")
+MATRICES = ("Kp", "Kd", "Ka", "K", "B")
+"""Parameter names; the gains and the passive terms are 2 x 2 matrices."""
+
+# Winter, Biomechanics and Motor Control of Human Movement (4th ed., 2009), table 4.1:
+# segment masses as fractions of the body mass, centres of mass and radii of gyration
+# about them as fractions of the segment's length, joint heights as fractions of the
+# body height (fig. 4.1). docs/models.md gives the derivation of the preset.
+WINTER = {
+    "shank": {"mass": 0.0465, "com_from_proximal": 0.433, "gyration": 0.302},
+    "thigh": {"mass": 0.100, "com_from_proximal": 0.433, "gyration": 0.323},
+    "hat": {"mass": 0.678, "com_from_proximal": 0.626, "gyration": 0.496},
+    "height": {"ankle": 0.039, "knee": 0.285, "hip": 0.530, "shoulder": 0.818},
+}
+
+
+def winter(mass: float = 70.0, height: float = 1.75) -> dict[str, float]:
+    """Link parameters m1, c1, I1, l1, m2, c2, I2 [SI] of a body of ``mass`` [kg] and
+    ``height`` [m] from Winter's segment table (:data:`WINTER`): link 1 is both legs
+    (shanks and thighs, without the feet) from the ankle to the hip, link 2 the head,
+    arms and trunk (HAT) above the hip."""
+    h = WINTER["height"]
+    knee, hip = (h["knee"] - h["ankle"]) * height, (h["hip"] - h["ankle"]) * height
+    parts = []  # (mass, centre of mass above the ankle, moment of inertia about it)
+    for name, top, bottom in (("shank", knee, 0.0), ("thigh", hip, knee)):
+        seg = WINTER[name]
+        length = top - bottom
+        m = 2 * seg["mass"] * mass
+        parts.append((m, top - seg["com_from_proximal"] * length,
+                      m * (seg["gyration"] * length) ** 2))
+    m1 = sum(p[0] for p in parts)
+    c1 = sum(p[0] * p[1] for p in parts) / m1
+    I1 = sum(p[2] + p[0] * (p[1] - c1) ** 2 for p in parts)
+    hat = WINTER["hat"]
+    trunk = (h["shoulder"] - h["hip"]) * height
+    m2 = hat["mass"] * mass
+    return {"m1": m1, "c1": c1, "I1": I1, "l1": hip, "m2": m2,
+            "c2": hat["com_from_proximal"] * trunk, "I2": m2 * (hat["gyration"] * trunk) ** 2}
+
+
+def matrix(x) -> np.ndarray:
+    """A gain given as a 2 x 2 nested list, a pair (its diagonal) or a scalar (times the
+    identity), as an array (..., 2, 2)."""
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 0:
+        return x * np.eye(2)
+    if x.shape == (2,):
+        return np.diag(x)
+    if x.shape[-2:] != (2, 2):
+        raise ValueError(f"a gain matrix must be 2 x 2, a diagonal pair or a scalar "
+                         f"(got shape {x.shape})")
+    return x
+
+
+def mass_matrix(theta2, v) -> np.ndarray:
+    """M(theta) (..., 2, 2), which depends on the hip angle theta2 only."""
+    m2, l1, c2, I2 = (np.asarray(v[k], dtype=float) for k in ("m2", "l1", "c2", "I2"))
+    cos = np.cos(theta2)
+    m11 = v["I1"] + v["m1"] * v["c1"] ** 2 + I2 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * cos)
+    m12 = I2 + m2 * (c2**2 + l1 * c2 * cos)
+    m22 = I2 + m2 * c2**2 + 0 * cos
+    return np.stack([np.stack([m11, m12], -1), np.stack([m12, m22], -1)], -2)
+
+
+def gravity_stiffness(v) -> np.ndarray:
+    """G0 = d g_vec / d theta at upright (..., 2, 2)."""
+    g = np.asarray(v.get("g", G_STANDARD), dtype=float)
+    m1, c1, m2, l1, c2 = (np.asarray(v[k], dtype=float) for k in ("m1", "c1", "m2", "l1", "c2"))
+    g11 = g * (m1 * c1 + m2 * (l1 + c2))
+    g22 = g * m2 * c2
+    return np.stack([np.stack([g11, g22], -1), np.stack([g22, g22], -1)], -2)
+
+
+def accelerations(theta, dtheta, torque, v) -> np.ndarray:
+    """theta'' from M(theta) theta'' + h = g_vec + torque; the last axis holds the two
+    joints of ``theta``, ``dtheta`` and ``torque``."""
+    t1, t2 = theta[..., 0], theta[..., 1]
+    d1, d2 = dtheta[..., 0], dtheta[..., 1]
+    g = v.get("g", G_STANDARD)
+    k = v["m2"] * v["l1"] * v["c2"] * np.sin(t2)
+    h = np.stack([-k * (2 * d1 * d2 + d2**2), k * d1**2], -1)
+    up = np.sin(t1 + t2) * v["m2"] * g * v["c2"]
+    gv = np.stack([g * (v["m1"] * v["c1"] + v["m2"] * v["l1"]) * np.sin(t1) + up, up], -1)
+    return np.linalg.solve(mass_matrix(t2, v), (gv + torque - h)[..., None])[..., 0]
+
+
+class ScaledMatrices(NamedTuple):
+    """The scaled, M0-normalised linearisation (module doc), arrays (..., 2, 2), and tau."""
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    p: np.ndarray
+    d: np.ndarray
+    ka: np.ndarray
+    tau: np.ndarray
+
+
+def scaled_matrices(v) -> ScaledMatrices:
+    """The matrices of Delta(s) (module doc) at the parameters ``v``: scalars m1, ...,
+    tau, and gains Kp, Kd, Ka, K, B as accepted by :func:`matrix` (K and B default 0)."""
+    tau = np.asarray(v["tau"], dtype=float)
+    T = tau[..., None, None]
+    M0 = mass_matrix(0.0, v)
+    inv = np.linalg.inv(M0)
+    K, B = (matrix(v.get(name, 0.0)) for name in ("K", "B"))
+    Kp, Kd, Ka = (matrix(v[name]) for name in ("Kp", "Kd", "Ka"))
+    return ScaledMatrices(T**2 * inv @ (gravity_stiffness(v) - K), T * inv @ B,
+                          T**2 * inv @ Kp, T * inv @ Kd, inv @ Ka, tau)
