@@ -91,3 +91,75 @@ def test_modal_decoupling(seed):
         if np.isfinite(single.root[best]):
             assert abs(lead - single.root[best]) <= 1e-10 * (1 + abs(lead))
         assert n_two == single.n_unstable.sum()
+
+
+def modal_gains(rng, n, stable_only=False):
+    """(c, d, k, tau) of the modal form, drawn at random (optionally where both modes
+    are stable, by the single-link engine), and the parameters they give."""
+    M0, G0 = ah.mass_matrix(0.0, BODY), ah.gravity_stiffness(BODY)
+    mu = np.linalg.eigvals(np.linalg.solve(M0, G0)).real
+    out = []
+    for _ in range(100 * n):  # a quarter of the draws is stable
+        if len(out) == n:
+            break
+        tau = rng.uniform(0.05, 0.2)
+        c, dg, k = rng.uniform(1.0, 2.0), rng.uniform(0.2, 1.5) / tau, rng.uniform(-0.5, 0.7)
+        single = roots.rightmost(tau**2 * mu, 0.0, c * tau**2 * mu, dg * tau, k)
+        if stable_only and single.n_unstable.max() != 0:
+            continue
+        out.append(((c, dg, k, tau), single,
+                    {**BODY, "tau": tau, "Kp": c * G0, "Kd": dg * M0, "Ka": k * M0}))
+    assert len(out) == n
+    return out
+
+
+def stack(points):
+    mats = [ah.scaled_matrices(v) for v in points]
+    return [np.array([m[i] for m in mats]) for i in range(5)]
+
+
+def test_modal_decoupling_of_the_certified_engine():
+    """The certified two-joint engine (argument principle and Newton on det Delta) at
+    120 random modal points: the rightmost root of the larger mode to 1e-10, the counts
+    added, every point certified."""
+    draws = modal_gains(np.random.default_rng(150), 120)
+    sp = matrix_roots.rightmost(*stack([v for _, _, v in draws]))
+    assert (sp.status == roots.OK).all()
+    for i, (_, single, _) in enumerate(draws):
+        best = np.argmax(single.spectral_abscissa)
+        assert abs(sp.spectral_abscissa[i] - single.spectral_abscissa[best]) <= 1e-10
+        if np.isfinite(single.root[best]):
+            assert abs(sp.root[i] - single.root[best]) <= 1e-10 * (1 + abs(sp.root[i]))
+        assert sp.n_unstable[i] == single.n_unstable.sum()
+
+
+def test_the_certified_engine_against_the_generator_on_general_gains():
+    """Full 2 x 2 gain matrices (the modal ones of stable points perturbed by 5 %, with
+    passive stiffness and damping): the spectral abscissa equals the generator's (n = 64)
+    to 1e-8 and the unstable counts agree, at points stable and unstable."""
+    rng = np.random.default_rng(151)
+    draws = modal_gains(rng, 40, stable_only=True) + modal_gains(rng, 20)
+    points = []
+    for _, _, v in draws:
+        w = dict(v)
+        for name in ("Kp", "Kd", "Ka"):
+            w[name] = v[name] * (1 + 0.05 * rng.normal(size=(2, 2)))
+        w["K"], w["B"] = np.abs(rng.normal(size=(2, 2))) * 30, np.abs(rng.normal(size=(2, 2)))
+        points.append(w)
+    mats = stack(points)
+    sp = matrix_roots.rightmost(*mats)
+    assert (sp.status == roots.OK).all()
+    reference = [matrix_roots.generator_spectrum(*(m[i] for m in mats), n=64)
+                 for i in range(len(points))]
+    np.testing.assert_allclose(sp.spectral_abscissa, [r[1] for r in reference], atol=1e-8)
+    np.testing.assert_array_equal(sp.n_unstable, [r[2] for r in reference])
+    assert 10 <= np.sum(sp.n_unstable == 0) < len(points)
+
+
+def test_neutral_chains_beyond_the_axis_are_flagged():
+    """max|kappa| > 1: infinitely many unstable roots; = 1: the degenerate boundary."""
+    (_, _, v), = modal_gains(np.random.default_rng(3), 1)
+    M0 = ah.mass_matrix(0.0, BODY)
+    cases = [{**v, "Ka": M0 @ np.diag([0.5, 1.3])}, {**v, "Ka": M0 @ np.diag([1.0, 0.2])}]
+    sp = matrix_roots.rightmost(*stack(cases))
+    assert list(sp.status) == [roots.NEUTRAL_UNSTABLE, roots.NEUTRAL_DEGENERATE]

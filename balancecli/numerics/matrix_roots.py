@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import roots
 from .generator import system_generator_matrix
 from .roots import NEWTON_MAXITER, NEWTON_TOL, RESIDUAL_TOL
 
@@ -130,3 +131,223 @@ def generator_spectrum(alpha, beta, p, d, ka, n: int = 40) -> tuple[complex, flo
     abscissa = max(lead.real, bound) if right.size else bound
     n_unstable = int(sum(1 if z.imag == 0 else 2 for z in roots if z.real > 0))
     return lead, abscissa, n_unstable
+
+
+# -- the certified engine: the argument principle and Newton, as for one joint ---------
+
+def _flat(coeffs, idx):
+    return tuple(c[idx] for c in coeffs)
+
+
+def line_length(sigma, coeffs, kappa_abs):
+    """Length W of the segment sigma + i[0, W] that the argument principle needs.
+
+    The count follows F(s) = det Delta(s) / Q(e^-s), Q(z) = det(I + ka z), which has
+    the roots of det Delta right of the neutral chains and no poles there. Write
+    det Delta = s^4 Q + r with r = sum_j z^j (c_j minus its s^4 term), of degree 3 in s.
+    On the half circle |s - sigma| = W, Re s >= sigma, with u = s - sigma + 1:
+    |F/u^4 - 1| <= (1 + |sigma - 1|/(W - 1))^4 - 1 + R(W + |sigma|) / (q (W - 1)^4),
+    where R bounds |r| (the moduli of its coefficients, |z| <= e^-sigma) and
+    q = prod(1 - |kappa_i| e^-sigma) bounds |Q| from below. W is taken where that is
+    below 1 (no winding on the arc). Requires max|kappa| e^-sigma < 1.
+    """
+    E = np.exp(-sigma)
+    q = np.prod(1 - kappa_abs * E[:, None], axis=1)
+    a = np.abs(sigma - 1)
+
+    def excess(W):
+        x = W + np.abs(sigma)
+        R = sum(E**j * sum(np.abs(c[:, k]) * x**k for k in range(4))
+                for j, c in enumerate(coeffs))
+        return (1 + a / (W - 1)) ** 4 - 1 + R / (q * (W - 1) ** 4)
+
+    hi = np.full(sigma.shape, 2.0)
+    for _ in range(60):  # doubling, then bisection: the bound falls with W
+        hi = np.where(excess(hi) < 1, hi, 2 * hi)
+    lo = np.maximum(hi / 2, 1.0 + 1e-9)
+    for _ in range(12):
+        mid = 0.5 * (lo + hi)
+        ok = excess(mid) < 1
+        hi, lo = np.where(ok, mid, hi), np.where(ok, lo, mid)
+    return 1.05 * hi + 1.0
+
+
+def count_right_of(sigma, coeffs, kappa_abs, n_seeds: int = 3) -> roots.LineCount:
+    """Number of roots of det Delta with Re s > sigma, by the argument principle, as
+    :func:`balancecli.numerics.roots.count_right_of` does for one joint: the winding of
+    F(sigma + i w) / (i w + 1)^4 (:func:`line_length`) followed by the quadrant of each
+    sample, fixed from the last one; a turn of more than a right angle between
+    neighbours is settled by placing that root with Newton, else the point is
+    ambiguous. Points are flat; ``coeffs`` (npts, 5) each, ``kappa_abs`` (npts, 2)."""
+    sigma = np.asarray(sigma, dtype=float)
+    npts = sigma.size
+    W = line_length(sigma, coeffs, kappa_abs)
+    level = np.ceil(np.log2(0.1 / roots.sample_step(sigma, kappa_abs.max(axis=1)))).astype(
+        np.int64)
+    length = np.ceil(W / (0.1 / 2.0**level) / roots.LENGTH_QUANTUM).astype(np.int64)
+    groups = level * (1 << 32) + length
+    quarters = np.zeros(npts, dtype=np.int64)
+    theta0, end, w_end = np.zeros(npts), np.zeros(npts), np.zeros(npts)
+    ambiguous = np.zeros(npts, dtype=bool)
+    seeds = np.full((npts, n_seeds), np.nan + 0j)
+    for g in np.unique(groups):
+        members = np.nonzero(groups == g)[0]
+        h = 0.1 / 2.0 ** (g >> 32)
+        ns = int(g & 0xFFFFFFFF) * roots.LENGTH_QUANTUM
+        for start in range(0, members.size, max(1, roots.MAX_BLOCK // (ns + 1))):
+            m = members[start:start + max(1, roots.MAX_BLOCK // (ns + 1))]
+            (quarters[m], theta0[m], end[m], w_end[m], ambiguous[m],
+             seeds[m]) = _count_block(sigma[m], _flat(coeffs, m), h, ns, n_seeds)
+    estimate = theta0 + quarters * (np.pi / 2)
+    theta_end = end + 2 * np.pi * np.round((estimate - end) / (2 * np.pi))
+    Theta = theta_end - 4 * np.arctan(w_end)  # argument of F(s)/(s - sigma + 1)^4
+    k = np.round(Theta / (2 * np.pi))
+    off_arc = np.abs(Theta - 2 * np.pi * k) > np.pi / 2
+    n = np.round(theta0 / np.pi - 2 * k).astype(np.int64)
+    return roots.LineCount(n, ambiguous | off_arc | (n < 0), seeds)
+
+
+def _count_block(sigma, coeffs, h, ns, n_seeds):
+    """Winding data of F for a block of points sharing the samples w_j = j h."""
+    w = h * np.arange(ns + 1)
+    s = sigma[:, None] + 1j * w
+    z = np.exp(-s)
+    c0, c1, c2 = (c[:, None, :] for c in coeffs)
+    D = _poly(c0, s)[0] + (_poly(c1, s)[0] + _poly(c2, s)[0] * z) * z
+    Q = 1 + (c1[..., 4] + c2[..., 4] * z) * z  # det(I + ka z): tr ka, det ka
+    F = D * np.conj(Q)  # the argument of D / Q
+    re, im = F.real, F.imag
+    q = ((im < 0).view(np.int8) << 1) + ((re < 0) ^ (im < 0)).view(np.int8)
+    dq = np.diff(q, axis=1) & 3
+    sharp = re[:, 1:] * re[:, :-1] + im[:, 1:] * im[:, :-1] < 0
+    rows, cols = np.nonzero(sharp)
+    step_dq = dq[rows, cols].astype(np.int64)
+    quarters = ((dq + 1) & 3).sum(axis=1, dtype=np.int64) - ns
+    np.subtract.at(quarters, rows, ((step_dq + 1) & 3) - 1)
+    ambiguous = np.abs(D[:, 0]) <= 1e-12 * characteristic(sigma + 0j, coeffs)[2]
+    if rows.size:  # a root within about h of the line: place it with Newton
+        mid = sigma[rows] + 1j * (w[cols] + h / 2)
+        r, ok = newton(mid, _flat(coeffs, rows))
+        side = r.real - sigma[rows]
+        decided = ok & (np.abs(r - mid) <= 4 * h) & \
+            (np.abs(side) > roots.BOUNDARY_TOL * (1 + np.abs(r))) & (step_dq != 0)
+        np.add.at(quarters, rows, np.where(decided, np.where(side > 0, step_dq - 4, step_dq),
+                                           0))
+        ambiguous[rows[~decided]] = True
+    theta0 = np.where(D[:, 0].real < 0, np.pi, 0.0)
+    end = np.arctan2(im[:, -1], re[:, -1])
+    seeds = np.full((sigma.size, n_seeds), np.nan + 0j)
+    if n_seeds:  # the deepest local minima of |D| / |s - sigma + 1|^4 along the line
+        mag = np.abs(D) ** 2 / (1 + w * w) ** 4
+        padded = np.concatenate([mag[:, 1:2], mag], axis=1)
+        inner = padded[:, 1:-1]
+        score = np.where((inner <= padded[:, :-2]) & (inner <= padded[:, 2:]), inner, np.inf)
+        take = min(n_seeds, score.shape[1])
+        part = np.argpartition(score, take - 1, axis=1)[:, :take]
+        picked = np.take_along_axis(score, part, axis=1)
+        seeds[:, :take] = np.where(np.isfinite(picked), sigma[:, None] + 1j * w[:-1][part],
+                                   np.nan)
+    return quarters, theta0, end, np.full(sigma.size, w[-1]), ambiguous, seeds
+
+
+def _chain_seeds(kappa):
+    """Two seeds per eigenvalue kappa of ka on its neutral chain, e^-s = -1/kappa."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        re = np.log(np.abs(kappa))
+        im = np.mod(np.angle(-kappa), 2 * np.pi)
+    im = np.where(im == 0, 2 * np.pi, im)
+    chain = np.concatenate([re + 1j * im, re + 1j * (im + 2 * np.pi)], axis=1)
+    return np.where(np.abs(np.concatenate([kappa, kappa], axis=1)) > 0, chain, np.nan)
+
+
+FALLBACK_NODES = 48
+"""Chebyshev nodes of the generator whose eigenvalues seed the last reseeding round."""
+SEED_LINE = 0.5
+"""A second line (besides the imaginary axis) whose minima of |det Delta| seed Newton:
+the quartic has more roots near the axis than the single-link quadratic, and roots
+right of the axis are found from it."""
+
+
+def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
+    """Rightmost root of det Delta and number of unstable roots, certified, as
+    :func:`balancecli.numerics.roots.rightmost` for one joint: Newton from fixed
+    seeds, the neutral chains and the minima of |det Delta| on the axis; the argument
+    principle on a line left of the rightmost root found must count exactly the roots
+    found there (else reseeding, up to ``rounds`` times, the last from the eigenvalues
+    of the discretised generator); the axis count cross-checks
+    the unstable count. Matrices (..., 2, 2); results flat, statuses of
+    :data:`balancecli.numerics.roots.FLAG_MEANINGS` (|A| read as max|kappa|)."""
+    shape = np.broadcast_shapes(*(np.shape(x) for x in (alpha, beta, p, d, ka)))
+    mats = [np.broadcast_to(np.asarray(x, dtype=float), shape).reshape(-1, 2, 2)
+            for x in (alpha, beta, p, d, ka)]
+    coeffs = det_coefficients(*mats)
+    kappa = np.linalg.eigvals(mats[4])
+    kabs = np.abs(kappa)
+    npts = kabs.shape[0]
+    status = np.zeros(npts, dtype=np.int8)
+    n_unstable = np.full(npts, -1, dtype=np.int64)
+    root = np.full(npts, np.nan + 0j)
+    absabscissa = np.full(npts, np.nan)
+    rho = kabs.max(axis=1)
+    degenerate = np.abs(rho - 1) <= roots.NEUTRAL_TOL
+    status[degenerate] = roots.NEUTRAL_DEGENERATE
+    status[(rho > 1) & ~degenerate] = roots.NEUTRAL_UNSTABLE
+    live = np.nonzero(status == roots.OK)[0]
+    if live.size == 0:
+        return roots.Spectrum(root, absabscissa, n_unstable, status)
+    c, ka_abs = _flat(coeffs, live), kabs[live]
+    with np.errstate(divide="ignore"):
+        bound = np.log(rho[live])
+
+    def polish(seeds, idx):
+        return newton(seeds, tuple(x[idx][:, None, :] for x in coeffs))[0]
+
+    axis = count_right_of(np.zeros(live.size), c, ka_abs)
+    fixed = np.broadcast_to(roots._fixed_seeds(np.zeros(1))[:, :5], (live.size, 5))
+    right = count_right_of(np.full(live.size, SEED_LINE), c, ka_abs).seeds
+    found = roots._merge(polish(np.concatenate([fixed, _chain_seeds(kappa[live]),
+                                                axis.seeds, right], axis=1), live))
+    certified = np.zeros(live.size, dtype=bool)
+    line = np.zeros(live.size)
+    for attempt in range(rounds + 1):
+        todo = np.nonzero(~certified)[0]
+        if todo.size == 0:
+            break
+        line[todo] = roots._certifying_line(found[todo], bound[todo])
+        cnt = count_right_of(line[todo], _flat(c, todo), ka_abs[todo], n_seeds=0)
+        ok = (cnt.n == roots._multiplicity_right_of(found[todo], line[todo])) & ~cnt.ambiguous
+        certified[todo[ok]] = True
+        retry = todo[~ok]
+        if retry.size == 0 or attempt == rounds:
+            break
+        if attempt < rounds - 1:
+            more = np.concatenate([
+                count_right_of(line[retry] + shift, _flat(c, retry), ka_abs[retry],
+                               n_seeds=8).seeds for shift in (0.0, 0.4, 1.0)]
+                + [line[retry, None] + np.array([0.5, 1.5, 3.0, 6.0])], axis=1)
+        else:  # the last round: the generator's eigenvalues (a dense method) as seeds
+            lam = [np.linalg.eigvals(system_generator_matrix(
+                *[m[live[i]] for m in mats], n=FALLBACK_NODES)) for i in retry]
+            more = np.full((retry.size, max(x.size for x in lam)), np.nan + 0j)
+            for row, x in enumerate(lam):
+                more[row, :x.size] = x
+        merged = roots._merge(np.concatenate([found[retry], polish(more, live[retry])], axis=1))
+        width = max(found.shape[1], merged.shape[1])
+        found = np.pad(found, ((0, 0), (0, width - found.shape[1])), constant_values=np.nan)
+        found[retry] = np.pad(merged, ((0, 0), (0, width - merged.shape[1])),
+                              constant_values=np.nan)
+    lead = found[:, 0]
+    right_of_chain = lead.real > bound
+    known = certified & (line < 0)
+    from_roots = roots._multiplicity_right_of(found, np.zeros(live.size))
+    n_ax = np.where(known, from_roots, axis.n)
+    st = np.where(certified, roots.OK, roots.DISAGREE).astype(np.int8)
+    st[known & ~axis.ambiguous & (axis.n != from_roots)] = roots.DISAGREE
+    on_axis = (np.abs(found.real) <= roots.BOUNDARY_TOL * (1 + np.abs(found))).any(axis=1)
+    boundary = axis.ambiguous | on_axis
+    st[boundary] = roots.BOUNDARY
+    n_ax[boundary] = -1
+    root[live] = np.where(right_of_chain, lead, np.nan + 0j)
+    absabscissa[live] = np.where(right_of_chain, lead.real, bound)
+    n_unstable[live], status[live] = n_ax, st
+    return roots.Spectrum(root, absabscissa, n_unstable, status)
