@@ -326,8 +326,11 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
                                n_seeds=8).seeds for shift in (0.0, 0.4, 1.0)]
                 + [line[retry, None] + np.array([0.5, 1.5, 3.0, 6.0])], axis=1)
         else:  # the last round: the generator's eigenvalues (a dense method) as seeds
-            lam = [np.linalg.eigvals(system_generator_matrix(
-                *[m[live[i]] for m in mats], n=FALLBACK_NODES)) for i in retry]
+            lam = []
+            for i in retry:
+                a, b, pp, dd, kk = (m[live[i]] for m in mats)
+                lam.append(np.linalg.eigvals(system_generator_matrix(a, b, pp, dd, kk,
+                                                                     FALLBACK_NODES)))
             more = np.full((retry.size, max(x.size for x in lam)), np.nan + 0j)
             for row, x in enumerate(lam):
                 more[row, :x.size] = x
