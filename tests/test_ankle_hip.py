@@ -163,3 +163,101 @@ def test_neutral_chains_beyond_the_axis_are_flagged():
     cases = [{**v, "Ka": M0 @ np.diag([0.5, 1.3])}, {**v, "Ka": M0 @ np.diag([1.0, 0.2])}]
     sp = matrix_roots.rightmost(*stack(cases))
     assert list(sp.status) == [roots.NEUTRAL_UNSTABLE, roots.NEUTRAL_DEGENERATE]
+
+
+# -- simulation of the full equations -------------------------------------------------
+
+def stable_point():
+    """A stable modal point with full gain matrices, saturated torques and passive terms."""
+    (_, single, v), = modal_gains(np.random.default_rng(31), 1, stable_only=True)
+    return {**v, "Kp": v["Kp"] * [[1.0, 1.03], [0.97, 1.0]], "K": np.diag([40.0, 10.0]),
+            "B": np.diag([4.0, 1.0]), "alpha1": 120.0, "alpha2": 60.0}
+
+
+def dop853_reference(v, t_end, theta0, dtheta0):
+    """The method of steps with SciPy's DOP853 (rtol 1e-12), interval by interval: the
+    delayed state from the dense output of the interval before, the delayed acceleration
+    from the equations there (recursively), the history at rest before t = 0."""
+    from scipy.integrate import solve_ivp
+
+    tau = v["tau"]
+    Kp, Kd, Ka = (ah.matrix(v[k]) for k in ("Kp", "Kd", "Ka"))
+    K, B = ah.matrix(v["K"]), ah.matrix(v["B"])
+    alpha = np.array([v["alpha1"], v["alpha2"]])
+    pieces = []
+
+    def state(t):
+        if t < 0 or not pieces:
+            return np.asarray(theta0, float), np.zeros(2)
+        y = pieces[min(int(t // tau), len(pieces) - 1)](t)
+        return y[:2], y[2:]
+
+    def acc(t):
+        """theta''(t) on the computed solution (0 before t = 0)."""
+        if t < 0:
+            return np.zeros(2)
+        th, dth = state(t)
+        return rhs_at(t, th, dth)
+
+    def rhs_at(t, th, dth):
+        pd, dd = state(t - tau)
+        c = Kp @ pd + Kd @ dd + Ka @ acc(t - tau)
+        T = -alpha * np.tanh(c / alpha) - K @ th - B @ dth
+        return ah.accelerations(th, dth, T, v)
+
+    y = np.concatenate([theta0, dtheta0])
+    for k in range(int(np.ceil(t_end / tau - 1e-9))):
+        sol = solve_ivp(lambda t, y: np.concatenate([y[2:], rhs_at(t, y[:2], y[2:])]),
+                        (k * tau, (k + 1) * tau), y, method="DOP853", rtol=1e-12,
+                        atol=1e-14, dense_output=True)
+        pieces.append(sol.sol)
+        y = sol.y[:, -1]
+    return state
+
+
+def test_simulation_against_a_second_integrator():
+    """The stage-aligned RK4 against DOP853 on the method of steps, neutral case
+    (Ka != 0) with saturation and passive terms: fourth order, and within 1e-9 rad at
+    h = tau/64 over 1.5 s."""
+    v = stable_point()
+    t_end, theta0, dtheta0 = 1.5, np.array([0.02, -0.03]), np.array([0.05, 0.1])
+    ref = dop853_reference(v, t_end, theta0, dtheta0)
+    errors = []
+    for N in (16, 32, 64):
+        s = ah.simulate(v, t_end=t_end, theta0=theta0, dtheta0=dtheta0, steps_per_delay=N)
+        err = max(np.max(np.abs(s.theta[j] - ref(t)[0])) for j, t in enumerate(s.t)
+                  if t <= t_end - 1e-9)
+        errors.append(err)
+    assert errors[-1] < 1e-9
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all((orders > 3.5) & (orders < 4.6)), orders
+
+
+def test_small_motions_decay_at_the_rightmost_root():
+    """In the linear range the sway decays at Re lambda of the certified rightmost root:
+    the envelope of |theta| over the last delays, fitted, within 2 %."""
+    v = stable_point()
+    sp = matrix_roots.rightmost(*ah.scaled_matrices(v)[:5])
+    rate = sp.spectral_abscissa[0] / v["tau"]
+    assert sp.status[0] == roots.OK and rate < 0
+    t_end = 12 / -rate
+    s = ah.simulate(v, t_end=t_end, theta0=np.array([1e-6, -1e-6]), steps_per_delay=20)
+    amp = np.linalg.norm(np.concatenate([s.theta, s.dtheta * v["tau"]], axis=-1), axis=-1)
+    period = 2 * np.pi * v["tau"] / max(abs(sp.root[0].imag), 1e-9)
+    window = int(min(period, t_end / 24) / (s.t[1] - s.t[0])) + 1
+    env = np.array([amp[j:j + window].max() for j in range(0, amp.size - window, window)])
+    tt = s.t[: env.size * window: window]
+    half = env.size // 2
+    fit = np.polyfit(tt[half:], np.log(env[half:]), 1)[0]
+    assert fit == pytest.approx(rate, rel=0.02)
+
+
+def test_a_push_that_is_too_strong_falls():
+    """The same point recovers from a small push at the hip and falls from a large one
+    (|theta1 + theta2| passes the fall angle); the fall stops the trajectory."""
+    v = stable_point()
+    s = ah.simulate(v, t_end=5.0, theta0=np.zeros((2, 2)),
+                    dtheta0=np.array([[0.0, 0.05], [0.0, 20.0]]), fall_angle=0.5)
+    assert list(s.status) == [0, 1]
+    assert np.isnan(s.theta[-1, 1]).all() and np.isfinite(s.fall_time[1])
+    assert np.abs(s.theta[-1, 0]).max() < 0.05

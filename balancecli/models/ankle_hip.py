@@ -154,3 +154,25 @@ def scaled_matrices(v) -> ScaledMatrices:
     Kp, Kd, Ka = (matrix(v[name]) for name in ("Kp", "Kd", "Ka"))
     return ScaledMatrices(T**2 * inv @ (gravity_stiffness(v) - K), T * inv @ B,
                           T**2 * inv @ Kp, T * inv @ Kd, inv @ Ka, tau)
+
+
+def simulate(v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf, steps_per_delay=50,
+             every=1):
+    """The full nonlinear equations (M(theta), Coriolis, sin, tanh) from the constant
+    history theta = theta0 on [-tau, 0) (joints last), theta'(0) = dtheta0, by the
+    stage-aligned RK4 of :func:`balancecli.numerics.integrate_joints.simulate`. A
+    trajectory falls when |theta1| or |theta1 + theta2| (the trunk from the vertical)
+    passes ``fall_angle``. Scalar parameters ``v`` as in :func:`scaled_matrices`."""
+    from ..numerics import integrate_joints
+
+    alpha = np.array([v.get("alpha1", np.inf), v.get("alpha2", np.inf)], dtype=float)
+
+    def fall(theta):
+        return (np.abs(theta[..., 0]) > fall_angle) | \
+            (np.abs(theta[..., 0] + theta[..., 1]) > fall_angle)
+
+    return integrate_joints.simulate(
+        lambda th, dth, T: accelerations(th, dth, T, v), tau=v["tau"], Kp=matrix(v["Kp"]),
+        Kd=matrix(v["Kd"]), Ka=matrix(v["Ka"]), alpha=alpha, K=matrix(v.get("K", 0.0)),
+        B=matrix(v.get("B", 0.0)), t_end=t_end, theta0=theta0, dtheta0=dtheta0,
+        steps_per_delay=steps_per_delay, every=every, fall=fall)

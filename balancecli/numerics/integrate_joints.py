@@ -1,0 +1,126 @@
+"""Time histories of a body with several joints under delayed, saturated PDA feedback.
+
+The equations (for two joints :mod:`balancecli.models.ankle_hip`):
+
+    theta'' = f(theta, theta', T),
+    T = -alpha tanh(c / alpha) - K theta - B theta',   c = (Kp theta + Kd theta'
+        + Ka theta'')(t - tau),
+
+per joint (alpha a vector, the gains matrices; alpha = inf: linear actuator), with
+``f`` the model's accelerations. The scheme is the stage-aligned RK4 of
+:func:`balancecli.numerics.integrate.simulate` in vector form: the step divides the
+delay (tau = N h), so the delayed state and acceleration at each stage are the stored
+stage values of the step N before (order 4, breakpoints honoured). Vectorised over a
+batch of trajectories (leading axes); joints on the last axis.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .integrate import FELL, NONFINITE, OK, STAGE_NODES
+
+WEIGHTS = (1.0, 2.0, 2.0, 1.0)
+
+
+class JointSimulation(NamedTuple):
+    """Samples t (n_out,), theta, theta', theta'' and the torques T (n_out, *batch, m);
+    ``fall_time`` [s] (NaN if none) and ``status`` (integrate's flags) per trajectory."""
+
+    t: np.ndarray
+    theta: np.ndarray
+    dtheta: np.ndarray
+    ddtheta: np.ndarray
+    torque: np.ndarray
+    fall_time: np.ndarray
+    status: np.ndarray
+
+
+def torques(c, theta, dtheta, alpha, K, B):
+    """T = -alpha tanh(c/alpha) - K theta - B theta' (alpha = inf: -c)."""
+    alpha = np.asarray(alpha, dtype=float)
+    finite = np.isfinite(alpha)
+    safe = np.where(finite, alpha, 1.0)
+    active = np.where(finite, safe * np.tanh(c / safe), c)
+    return -active - (K @ theta[..., None])[..., 0] - (B @ dtheta[..., None])[..., 0]
+
+
+def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, theta0,
+             dtheta0=None, steps_per_delay: int = 50, every: int = 1, fall=None
+             ) -> JointSimulation:
+    """Integrate from the history theta = theta0 (constant) on [-tau, 0), with
+    theta'(0) = dtheta0 (a push if theta0 = 0), to ``t_end``.
+
+    ``accelerations(theta, dtheta, T)`` gives theta'' (batch shapes, joints last);
+    gains are (m, m) matrices, ``alpha`` (m,) torque limits; ``fall(theta)`` -> bool
+    per trajectory stops it (status FELL; its samples are NaN from then on).
+    """
+    theta0 = np.asarray(theta0, dtype=float)
+    m = theta0.shape[-1]
+    dtheta0 = np.zeros_like(theta0) if dtheta0 is None else np.broadcast_to(
+        np.asarray(dtheta0, dtype=float), theta0.shape).copy()
+    K = np.zeros((m, m)) if K is None else np.asarray(K, dtype=float)
+    B = np.zeros((m, m)) if B is None else np.asarray(B, dtype=float)
+    Kp, Kd, Ka = (np.asarray(x, dtype=float) for x in (Kp, Kd, Ka))
+    N = int(steps_per_delay)
+    h = float(tau) / N
+    n_steps = int(np.ceil(t_end / h - 1e-9))
+    batch = theta0.shape[:-1]
+    ring = np.zeros((N, 4, 3) + theta0.shape)  # stage values of the last N steps
+    n_out = n_steps // every + 1
+    out = np.full((4, n_out) + theta0.shape, np.nan)
+    theta, dtheta = theta0.copy(), dtheta0.copy()
+    alive = np.ones(batch, dtype=bool)
+    status = np.zeros(batch, dtype=np.int8)
+    fall_time = np.full(batch, np.nan)
+
+    def gain(M, x):
+        return (M @ x[..., None])[..., 0]
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        for n in range(n_steps + 1):
+            slot = n % N
+            sum_v = np.zeros_like(theta)
+            sum_a = np.zeros_like(theta)
+            kv = ka = sum_v
+            first = None
+            for i, node in enumerate(STAGE_NODES):
+                if n < N:  # the history: constant theta0, at rest
+                    pd, dd, ad = theta0, np.zeros_like(theta0), np.zeros_like(theta0)
+                else:
+                    pd, dd, ad = ring[slot, i]
+                sp = theta + node * h * kv if i else theta
+                sd = dtheta + node * h * ka if i else dtheta
+                T = torques(gain(Kp, pd) + gain(Kd, dd) + gain(Ka, ad), sp, sd, alpha, K, B)
+                kv, ka = sd, accelerations(sp, sd, T)
+                if i == 0:
+                    first = (ka, T)
+                ring[slot, i, 0], ring[slot, i, 1], ring[slot, i, 2] = sp, sd, ka
+                sum_v = sum_v + WEIGHTS[i] * kv
+                sum_a = sum_a + WEIGHTS[i] * ka
+            if n % every == 0:
+                j = n // every
+                for row, x in enumerate((theta, dtheta, first[0], first[1])):
+                    out[row, j] = np.where(alive[..., None], x, np.nan)
+            if n == n_steps:
+                break
+            new_theta = theta + h / 6 * sum_v
+            new_dtheta = dtheta + h / 6 * sum_a
+            bad = alive & ~(np.isfinite(new_theta).all(-1) & np.isfinite(new_dtheta).all(-1))
+            fell = alive & ~bad & (fall(new_theta) if fall is not None else False)
+            status[bad], status[fell] = NONFINITE, FELL
+            fall_time = np.where(fell, (n + 1) * h, np.where(bad, n * h, fall_time))
+            alive &= ~(bad | fell)
+            keep = (alive | fell)[..., None]
+            theta = np.where(keep, new_theta, theta)
+            dtheta = np.where(keep, new_dtheta, dtheta)
+            if not alive.any():
+                out = out[:, : n // every + 1]
+                break
+    t = np.arange(out.shape[1]) * every * h
+    return JointSimulation(t, out[0], out[1], out[2], out[3], fall_time, status)
+
+
+__all__ = ["JointSimulation", "simulate", "torques", "OK", "FELL", "NONFINITE"]
