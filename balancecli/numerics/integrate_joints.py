@@ -85,7 +85,7 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
             sum_v = np.zeros_like(theta)
             sum_a = np.zeros_like(theta)
             kv = ka = sum_v
-            first = None
+            first = (sum_v, sum_v)  # stage 1's theta'' and torque, set below
             for i, node in enumerate(STAGE_NODES):
                 if n < N:  # the history: constant theta0, at rest
                     pd, dd, ad = theta0, np.zeros_like(theta0), np.zeros_like(theta0)
