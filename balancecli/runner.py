@@ -601,14 +601,17 @@ def run(solve: Callable[[Any, Any], dict], spec: Any, tasks: Sequence[Any],
     late = on_estimate is not None and 1 < len(pending) <= CALIBRATE_ABOVE * workers
     try:
         if on_estimate is not None and len(pending) > CALIBRATE_ABOVE * workers:
-            # the workers start on the rest while this process times the first task
-            results = executor.map_unordered(_Call(solve, spec), pending[1:])
-            rss, t0 = _peak_rss(), time.perf_counter()
-            key, first = _Call(solve, spec)(pending[0])
-            seconds = time.perf_counter() - t0
+            # The workers start on the rest while this process computes a typical task
+            # (not one a job marks ``calibrates = False``), timed by its CPU time: the
+            # workers share the cores with it meanwhile.
+            pick = next((i for i, t in enumerate(pending) if getattr(t, "calibrates", True)), 0)
+            sample, pending = pending[pick], pending[:pick] + pending[pick + 1:]
+            results = executor.map_unordered(_Call(solve, spec), pending)
+            rss, t0 = _peak_rss(), time.process_time()
+            key, first = _Call(solve, spec)(sample)
+            seconds = time.process_time() - t0
             store.save(key, first)
             computed += 1
-            pending = pending[1:]
             on_estimate(estimate(first, seconds, max(_peak_rss() - rss, 0), len(tasks),
                                  len(pending), workers, copies))
         else:

@@ -146,14 +146,19 @@ def invoke(*args):
 
 
 def test_basin_j1_equals_j2(tmp_path):
+    """One process or two: the same file, the orbit continuation (a task of its own,
+    one BLAS thread wherever it runs) included."""
     cfg = tmp_path / "b.yaml"
     cfg.write_text(BASIN)
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"
     for out, j in ((a, "1"), (b, "2")):
         res = invoke("basin", cfg, "-o", out, "-j", j, "--no-plot", "-q",
-                     "--set", "basin.x.num=4")
+                     "--set", "basin.x.num=4", "--set", "basin.compare_orbits={y: 0.6}")
         assert res.exit_code == 0, res.output
     assert_same_h5(a, b)
+    import h5py
+    with h5py.File(b) as fh:
+        assert fh["orbits/tau"].size > 0
 
 
 @pytest.mark.parametrize("edit, line", [

@@ -234,3 +234,15 @@ def test_the_compiled_chart_engine_on_hard_points():
     counts = np.bincount(reference.status, minlength=5)
     assert counts[roots.BOUNDARY] >= 90 and counts[roots.NEUTRAL_UNSTABLE] >= 2
     assert counts[roots.NEUTRAL_DEGENERATE] >= 3
+
+
+def test_the_kernel_cache_follows_the_reference_constants(monkeypatch):
+    """numba checks only a kernel's own file for changes and freezes the constants it
+    takes from roots.py: the cache folder is named after them, so a changed tolerance
+    compiles afresh instead of running stale code."""
+    before = kernels._constants_tag()
+    monkeypatch.setattr(roots, "NEUTRAL_TOL", 0.5)
+    assert kernels._constants_tag() != before
+    monkeypatch.undo()
+    assert kernels._constants_tag() == before
+    assert kernels._numba().config.CACHE_DIR.endswith(before)

@@ -126,6 +126,30 @@ def test_checkpoint_store_is_atomic(tmp_path):
     assert (store.load("a")["x"] == np.arange(3)).all()
 
 
+def test_the_estimate_is_made_on_a_typical_task(tmp_path):
+    """A task that a job marks ``calibrates = False`` (the basin's orbit continuation) is
+    not the one timed for the estimate, even first in the queue (a resumed run)."""
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class T:
+        key: str
+        calibrates: bool = True
+
+    order, seen = [], []
+
+    def solve(spec, task):
+        order.append(task.key)
+        return {"x": np.zeros(3)}
+
+    tasks = [T("odd", calibrates=False)] + [T(f"t{i}") for i in range(12)]
+    store = runner.CheckpointStore(tmp_path / "s", "fp")
+    runner.run(solve, None, tasks, store, runner.SerialExecutor(), progress=False,
+               on_estimate=seen.append)
+    assert order[0] == "t0" and sorted(order) == sorted(t.key for t in tasks)
+    assert seen[0].pending == 12
+
+
 HOPF_BRANCHES = """\
 preset: zhang2018
 parameters: {Kp: 1200.0, Kd: 200.0, alpha: 15.0}

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..config import BasinSpec, basin_spec
 from ..config.analysis import PERTURBATIONS
@@ -203,6 +204,7 @@ class OrbitTask:
     that runs beside the grid."""
 
     key: str = "orbits"
+    calibrates = False  # not a typical task: the runner times a grid task instead
 
 
 def tasks(spec: BasinSpec) -> list[RangeTask | OrbitTask]:
@@ -223,8 +225,10 @@ def prepare(spec: BasinSpec) -> None:
 
 def solve(spec: BasinSpec, task: RangeTask | OrbitTask) -> dict[str, np.ndarray]:
     if isinstance(task, OrbitTask):
-        tau, amplitude = orbit_row(spec)
-        return {"tau": tau, "amplitude": amplitude}
+        with threadpool_limits(limits=1):  # the same numbers in a worker and here
+            row = orbit_row(spec)
+        assert row is not None
+        return {"tau": row[0], "amplitude": row[1]}
     return grid_points(spec, task)
 
 
@@ -250,10 +254,11 @@ def stability_boundary(spec: BasinSpec) -> np.ndarray | None:
     return np.where(hp.status == 0, hp.tau_c, np.nan)
 
 
-def orbit_row(spec: BasinSpec) -> tuple[np.ndarray, np.ndarray]:
+def orbit_row(spec: BasinSpec) -> tuple[np.ndarray, np.ndarray] | None:
     """The unstable orbits along tau at y = spec.orbit_row (balancecli.orbits), as
-    (tau, amplitude) of the branch up to its first fold."""
-    assert spec.orbit_row is not None
+    (tau, amplitude) of the branch up to its first fold, or None."""
+    if spec.orbit_row is None:
+        return None
     br = analyses.continue_orbits(spec.model_object(), spec.row(spec.orbit_row),
                                   parameter="tau", p_range=(spec.x.start, spec.x.stop),
                                   amplitude_max=spec.size_range[1])

@@ -16,6 +16,7 @@ workers are forked (:func:`balancecli.jobs.run`, a job's ``prepare``).
 
 from __future__ import annotations
 
+import hashlib
 import os
 import warnings
 from contextlib import contextmanager
@@ -39,12 +40,25 @@ def _numba():
             import numba as module
         except ImportError:
             module = None  # type: ignore[assignment]
-        if module is not None and not os.environ.get("NUMBA_CACHE_DIR"):
+        if module is not None:
             # set here, not in the environment: numba may have been imported (and read
-            # its environment) before, and the package's folder may not be writable
-            module.config.CACHE_DIR = str(cache / "numba")  # type: ignore[attr-defined]
+            # its environment) before, and the package's folder may not be writable.
+            # numba checks only a kernel's own file for changes, and freezes the
+            # constants it reads from others (the tolerances of roots.py): the folder
+            # is named after those, so that a change compiles afresh.
+            base = os.environ.get("NUMBA_CACHE_DIR") or cache / "numba"
+            module.config.CACHE_DIR = str(Path(base) / _constants_tag())  # type: ignore[attr-defined]
         _STATE["numba"] = module
     return _STATE["numba"]
+
+
+def _constants_tag() -> str:
+    """A digest of the numeric constants of :mod:`balancecli.numerics.roots`."""
+    from . import roots
+
+    constants = sorted((k, repr(v)) for k, v in vars(roots).items()
+                       if k.isupper() and isinstance(v, int | float))
+    return "roots-" + hashlib.sha256(repr(constants).encode()).hexdigest()[:12]
 
 
 @contextmanager

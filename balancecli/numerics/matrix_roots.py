@@ -185,12 +185,15 @@ def count_right_of(sigma, coeffs, kappa_abs, n_seeds: int = 3) -> roots.LineCoun
     level = np.ceil(np.log2(0.1 / roots.sample_step(sigma, kappa_abs.max(axis=1)))).astype(
         np.int64)
     length = np.ceil(W / (0.1 / 2.0**level) / roots.LENGTH_QUANTUM).astype(np.int64)
+    too_long = length * roots.LENGTH_QUANTUM > roots.MAX_LINE_SAMPLES  # undecided
+    length[too_long] = 0
     groups = level * (1 << 32) + length
     quarters = np.zeros(npts, dtype=np.int64)
     theta0, end, w_end = np.zeros(npts), np.zeros(npts), np.zeros(npts)
     ambiguous = np.zeros(npts, dtype=bool)
     seeds = np.full((npts, n_seeds), np.nan + 0j)
-    for g in np.unique(groups):
+    ambiguous[too_long] = True
+    for g in np.unique(groups[~too_long]):
         members = np.nonzero(groups == g)[0]
         h = 0.1 / 2.0 ** (g >> 32)
         ns = int(g & 0xFFFFFFFF) * roots.LENGTH_QUANTUM

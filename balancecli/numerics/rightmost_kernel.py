@@ -37,7 +37,8 @@ LINE_CLEARANCE = R.LINE_CLEARANCE
 NO_ROOT_LINE = R.NO_ROOT_LINE
 LENGTH_QUANTUM = R.LENGTH_QUANTUM
 LINE_SAMPLES = 4096  # samples of a line held in the work array (longer ones allocate)
-CAPACITY = 48  # roots kept per point: 10 first seeds + 12 per reseeding round
+FIRST_SEEDS, RESEEDS = 10, 12  # roots kept per point: first seeds, per reseeding round
+MAX_LINE_SAMPLES = R.MAX_LINE_SAMPLES
 OFFSETS = LINE_CLEARANCE * np.array([0.0, -1, 1, -2, 2, -3, 3, 4, 5, 6, 8, 10])
 FIXED = np.array([3.0, 0.5, -2.0, -0.3 + 1.5j, -0.3 + 4.5j])
 RESEED = np.array([0.5, 1.5, 3.0, 6.0])
@@ -228,6 +229,10 @@ def count(sigma, alpha, beta, p, d, ka, cos_tab, sin_tab, seeds, work):
     ns = int(math.ceil(W / h / LENGTH_QUANTUM)) * LENGTH_QUANTUM
     re_D, mag, re_F, im_F = work[0], work[1], work[2], work[3]
     k = seeds.size
+    if ns > MAX_LINE_SAMPLES:  # too close to the neutral chain to count: undecided
+        for i in range(k):
+            seeds[i] = NAN_C
+        return 0, True
     best = np.full(k, np.inf)
     at = np.zeros(k, dtype=np.int64)
     quarters = 0
@@ -374,7 +379,7 @@ def certifying_line(found, nfound, bound):
 def rightmost_point(alpha, beta, p, d, ka, rounds, cos_tab, sin_tab, found, live, none,
                     work):
     """:func:`roots.rightmost` at one point: (root, abscissa, n_unstable, status).
-    ``found`` (:data:`CAPACITY`), ``live`` (as long), ``none`` (empty) and ``work`` (of
+    ``found`` (room for every round's roots), ``live`` (as long), ``none`` (empty) and ``work`` (of
     :func:`count`) are work arrays."""
     if abs(abs(ka) - 1) <= NEUTRAL_TOL:
         return NAN_C, np.nan, -1, R.NEUTRAL_DEGENERATE
@@ -435,8 +440,9 @@ def rightmost_point(alpha, beta, p, d, ka, rounds, cos_tab, sin_tab, found, live
 def rightmost(alpha, beta, p, d, ka, rounds, cos_tab, sin_tab, root, abscissa, n_unstable,
               status):
     """:func:`rightmost_point` over flat arrays of points, into the output arrays."""
-    found = np.empty(CAPACITY, dtype=np.complex128)
-    live = np.empty(CAPACITY, dtype=np.bool_)
+    capacity = FIRST_SEEDS + RESEEDS * max(rounds, 0)
+    found = np.empty(capacity, dtype=np.complex128)
+    live = np.empty(capacity, dtype=np.bool_)
     none = np.empty(0, dtype=np.complex128)
     work = np.empty((4, LINE_SAMPLES))
     for i in range(alpha.size):

@@ -60,6 +60,12 @@ BOUNDARY_TOL = 1e-10
 LENGTH_QUANTUM = 32
 """Sample counts are rounded up to a multiple of this, so that points can share grids."""
 
+MAX_LINE_SAMPLES = 1 << 22
+"""A counting line needing more samples than this (a point within about 1e-6 of
+|A| = 1, where the line length grows as 1/(1 - |A|)) is not sampled: the count is
+ambiguous and the point flagged (boundary or methods disagree) rather than a memory
+error or an hour's sampling."""
+
 MAX_BLOCK = 1 << 15
 """Largest (points x samples) block evaluated at once, to bound memory."""
 
@@ -282,13 +288,16 @@ def count_right_of(sigma, alpha, beta, p, d, ka, n_seeds: int = 3) -> LineCount:
     level = np.ceil(np.log2(0.1 / sample_step(sigma, ka))).astype(np.int64)
     h = 0.1 / 2.0 ** level
     length = np.ceil(W / h / LENGTH_QUANTUM).astype(np.int64)
+    too_long = length * LENGTH_QUANTUM > MAX_LINE_SAMPLES
+    length[too_long] = 0
     groups = level * (1 << 32) + length
     quarters = np.zeros(npts, dtype=np.int64)
     theta0, end, w_end = np.zeros(npts), np.zeros(npts), np.zeros(npts)
     ambiguous = np.zeros(npts, dtype=bool)
     seeds = np.full((npts, n_seeds), np.nan + 0j)
     jumps_at, jumps_w, jumps_h, jumps_dq = [], [], [], []
-    for g in np.unique(groups):
+    ambiguous[too_long] = True
+    for g in np.unique(groups[~too_long]):
         members = np.nonzero(groups == g)[0]
         hg = 0.1 / 2.0 ** (g >> 32)
         ns = int(g & 0xFFFFFFFF) * LENGTH_QUANTUM
