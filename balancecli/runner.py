@@ -561,15 +561,20 @@ def check_space(out_path: str | os.PathLike, nbytes: int, kept: str) -> None:
 
 
 class _Call:
-    """Picklable ``task -> (key, solve(spec, task))`` with the task named on failure."""
+    """Picklable ``task -> (key, solve(spec, task))`` with the task named on failure, run
+    with one BLAS thread wherever it runs (a worker, this process, -j 1), so that a
+    task's numbers do not depend on where it ran (threaded BLAS sums in another order)."""
 
     def __init__(self, solve: Callable[[Any, Any], dict], spec: Any):
         self.solve = solve
         self.spec = spec
 
     def __call__(self, task):
+        from threadpoolctl import threadpool_limits
+
         try:
-            return task.key, self.solve(self.spec, task)
+            with threadpool_limits(limits=1):
+                return task.key, self.solve(self.spec, task)
         except Exception as exc:  # a bug: name the task, keep the cause
             raise TaskError(f"task {task} failed: {type(exc).__name__}: {exc}") from exc
 

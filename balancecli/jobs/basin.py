@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ..config import BasinSpec, basin_spec
 from ..config.analysis import PERTURBATIONS
@@ -225,8 +224,7 @@ def prepare(spec: BasinSpec) -> None:
 
 def solve(spec: BasinSpec, task: RangeTask | OrbitTask) -> dict[str, np.ndarray]:
     if isinstance(task, OrbitTask):
-        with threadpool_limits(limits=1):  # the same numbers in a worker and here
-            row = orbit_row(spec)
+        row = orbit_row(spec)
         assert row is not None
         return {"tau": row[0], "amplitude": row[1]}
     return grid_points(spec, task)
