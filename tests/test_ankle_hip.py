@@ -261,3 +261,51 @@ def test_a_push_that_is_too_strong_falls():
     assert list(s.status) == [0, 1]
     assert np.isnan(s.theta[-1, 1]).all() and np.isfinite(s.fall_time[1])
     assert np.abs(s.theta[-1, 0]).max() < 0.05
+
+
+# -- stability switches in the delay ----------------------------------------------------
+
+def physical(v):
+    """M0, B, S = K - G0, Kp, Kd, Ka of a parameter set."""
+    return (ah.mass_matrix(0.0, v), ah.matrix(v.get("B", 0.0)),
+            ah.matrix(v.get("K", 0.0)) - ah.gravity_stiffness(v),
+            *(ah.matrix(v[k]) for k in ("Kp", "Kd", "Ka")))
+
+
+def test_modal_switches_are_those_of_the_two_single_link_equations():
+    """Kp = c G0, Kd = d M0, Ka = k M0: the crossing delays of det Delta are those of
+    the two modes' single-link equations (closed forms, corrected 2018 eqs. 3.8-3.16)."""
+    from balancecli.numerics import crossings
+
+    M0, G0 = ah.mass_matrix(0.0, BODY), ah.gravity_stiffness(BODY)
+    mu = np.linalg.eigvals(np.linalg.solve(M0, G0)).real
+    for (c, dg, k, _), _, v in modal_gains(np.random.default_rng(40), 8):
+        sw = matrix_roots.stability_switches(*physical(v), tau_max=1.0)
+        single = [crossings.stability_switches(m, 0.0, c * m, dg, k, 1.0) for m in mu]
+        expected = np.sort(np.concatenate([s.tau for s in single]))
+        np.testing.assert_allclose(sw.tau, expected, rtol=1e-10)
+        n0 = sum(crossings.unstable_at_zero_delay(m, 0.0, c * m, dg, k) for m in mu)
+        assert sw.n_unstable[-1] == n0 + 2 * sw.direction.sum()
+
+
+def test_switch_counts_agree_with_the_certified_engine():
+    """General gain matrices with passive terms: between consecutive switches the
+    certified engine counts the unstable roots the switches predict."""
+    rng = np.random.default_rng(41)
+    checked = 0
+    for _, _, v in modal_gains(rng, 6, stable_only=True):
+        w = {**v, "K": np.diag([30.0, 5.0]), "B": np.diag([3.0, 0.5])}
+        for name in ("Kp", "Kd", "Ka"):
+            w[name] = v[name] * (1 + 0.05 * rng.normal(size=(2, 2)))
+        sw = matrix_roots.stability_switches(*physical(w), tau_max=0.6)
+        edges = np.concatenate([[0.0], sw.tau, [0.6]])
+        mids = 0.5 * (edges[:-1] + edges[1:])
+        expect = np.concatenate([[sw.n_unstable[0] - 2 * sw.direction[0]] if sw.tau.size
+                                 else [matrix_roots.unstable_at_zero_delay(*physical(w))],
+                                 sw.n_unstable])
+        sc = ah.scaled_matrices({**w, "tau": mids})
+        sp = matrix_roots.rightmost(*sc[:5])
+        ok = sp.status == roots.OK
+        np.testing.assert_array_equal(sp.n_unstable[ok], expect[ok])
+        checked += ok.sum()
+    assert checked >= 12

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import crossings as roots_crossings
 from . import roots
 from .generator import system_generator_matrix
 from .roots import NEWTON_MAXITER, NEWTON_TOL, RESIDUAL_TOL
@@ -357,3 +358,90 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
     absabscissa[live] = np.where(right_of_chain, lead.real, bound)
     n_unstable[live], status[live] = n_ax, st
     return roots.Spectrum(root, absabscissa, n_unstable, status)
+
+
+# -- stability switches in the delay ----------------------------------------------------
+
+def _det2(X):
+    return X[..., 0, 0] * X[..., 1, 1] - X[..., 0, 1] * X[..., 1, 0]
+
+
+def _adj2(X):
+    return np.stack([np.stack([X[..., 1, 1], -X[..., 0, 1]], -1),
+                     np.stack([-X[..., 1, 0], X[..., 0, 0]], -1)], -2)
+
+
+def _z_on_axis(omega, M, B, S, Kp, Kd, Ka):
+    """The two roots z of det(A + C z) = 0, A = -omega^2 M + i omega B + S, C = Kp +
+    i omega Kd - omega^2 Ka, sorted by modulus (..., 2): lambda = i omega is a root at
+    the delays with exp(-i omega tau) = z."""
+    w = np.asarray(omega, dtype=float)[..., None, None]
+    A = -w**2 * M + 1j * w * B + S
+    C = Kp + 1j * w * Kd - w**2 * Ka
+    a2, a1, a0 = _det2(C), np.trace(_adj2(A) @ C, axis1=-2, axis2=-1), _det2(A)
+    disc = np.sqrt(a1 * a1 - 4 * a2 * a0 + 0j)
+    z = np.stack([(-a1 + disc) / (2 * a2), (-a1 - disc) / (2 * a2)], -1)
+    return np.take_along_axis(z, np.argsort(np.abs(z), axis=-1), -1)
+
+
+def _tendency(omega, tau, M, B, S, Kp, Kd, Ka):
+    """d lambda / d tau at the root lambda = i omega (implicit function theorem on
+    det Delta(lambda, tau) = 0)."""
+    lam = 1j * omega
+    e = np.exp(-lam * tau)
+    C = Kp + Kd * lam + Ka * lam**2
+    delta = M * lam**2 + B * lam + S + C * e
+    adj = _adj2(delta)
+    d_tau = np.trace(adj @ (-lam * C * e))
+    d_lam = np.trace(adj @ (2 * lam * M + B + (Kd + 2 * lam * Ka) * e - tau * C * e))
+    return -d_tau / d_lam
+
+
+def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, omega_max: float = 400.0,
+                       n_grid: int = 40000):
+    """Every delay in (0, tau_max] at which a root pair of
+    det(M lambda^2 + B lambda + S + (Kp + Kd lambda + Ka lambda^2) e^{-lambda tau})
+    crosses the imaginary axis (physical time; S = K - G0 for the ankle-hip model), as
+    :func:`balancecli.numerics.crossings.stability_switches` gives them for one joint.
+
+    lambda = i omega is a root iff a root z of the quadratic det(A + C z) (module doc of
+    :func:`_z_on_axis`) has |z| = 1; the crossing frequencies are found where the
+    smaller or the larger |z| passes 1 on a grid of (0, omega_max] and refined by
+    bisection, the delays are tau = (-arg z + 2 pi k) / omega, and the direction is the
+    sign of Re d lambda / d tau. The count starts from tau -> 0+, the roots of
+    (M + Ka) lambda^2 + (B + Kd) lambda + S + Kp (the neutral chains stable when
+    max|kappa(M^-1 Ka)| < 1), and changes by 2 at each crossing.
+    """
+    from scipy.optimize import brentq
+
+    mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
+    omega = np.linspace(omega_max / n_grid, omega_max, n_grid)
+    g = np.abs(_z_on_axis(omega, *mats)) - 1
+    taus, omegas, dirs = [], [], []
+    for branch in range(2):
+        gb = g[:, branch]
+        for i in np.nonzero(np.sign(gb[:-1]) * np.sign(gb[1:]) < 0)[0]:
+            w = brentq(lambda x: abs(_z_on_axis(x, *mats)[branch]) - 1, omega[i],
+                       omega[i + 1], xtol=1e-14, rtol=1e-15)
+            z = _z_on_axis(w, *mats)[branch]
+            theta = np.mod(-np.angle(z), 2 * np.pi)
+            k = np.arange(int(np.floor((tau_max * w - theta) / (2 * np.pi))) + 1)
+            t = (theta + 2 * np.pi * k) / w
+            for tk in t[(t > 0) & (t <= tau_max)]:
+                taus.append(tk)
+                omegas.append(w)
+                dirs.append(int(np.sign(_tendency(w, tk, *mats).real)))
+    order = np.argsort(taus)
+    tau, om = np.array(taus)[order], np.array(omegas)[order]
+    direction = np.array(dirs, dtype=int)[order]
+    n0 = unstable_at_zero_delay(*mats)
+    return roots_crossings.Switches(tau, om, direction, n0 + 2 * np.cumsum(direction))
+
+
+def unstable_at_zero_delay(M, B, S, Kp, Kd, Ka) -> int:
+    """Unstable roots as tau -> 0+: those of (M + Ka) l^2 + (B + Kd) l + S + Kp = 0 (a
+    quadratic eigenvalue problem, solved as its companion pencil)."""
+    M2, M1, M0 = M + Ka, B + Kd, S + Kp
+    inv = np.linalg.inv(M2)
+    comp = np.block([[np.zeros((2, 2)), np.eye(2)], [-inv @ M0, -inv @ M1]])
+    return int(np.sum(np.linalg.eigvals(comp).real > 0))
