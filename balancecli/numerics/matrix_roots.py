@@ -421,7 +421,7 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, omega_max: float = 4
     for branch in range(2):
         gb = g[:, branch]
         for i in np.nonzero(np.sign(gb[:-1]) * np.sign(gb[1:]) < 0)[0]:
-            w = brentq(lambda x: abs(_z_on_axis(x, *mats)[branch]) - 1, omega[i],
+            w = brentq(lambda x, b=branch: abs(_z_on_axis(x, *mats)[b]) - 1, omega[i],
                        omega[i + 1], xtol=1e-14, rtol=1e-15)
             z = _z_on_axis(w, *mats)[branch]
             theta = np.mod(-np.angle(z), 2 * np.pi)
