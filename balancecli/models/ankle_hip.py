@@ -40,11 +40,9 @@ registry (issue 15: the matrix characteristic equation is analysed here and in
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
-from .base import G_STANDARD
+from .base import G_STANDARD, Scaled
 
 SCALARS = ("m1", "c1", "I1", "l1", "m2", "c2", "I2", "g", "tau", "alpha1", "alpha2")
 MATRICES = ("Kp", "Kd", "Ka", "K", "B")
@@ -132,28 +130,18 @@ def accelerations(theta, dtheta, torque, v) -> np.ndarray:
     return np.linalg.solve(mass_matrix(t2, v), (gv + torque - h)[..., None])[..., 0]
 
 
-class ScaledMatrices(NamedTuple):
-    """The scaled, M0-normalised linearisation (module doc), arrays (..., 2, 2), and tau."""
-
-    alpha: np.ndarray
-    beta: np.ndarray
-    p: np.ndarray
-    d: np.ndarray
-    ka: np.ndarray
-    tau: np.ndarray
-
-
-def scaled_matrices(v) -> ScaledMatrices:
-    """The matrices of Delta(s) (module doc) at the parameters ``v``: scalars m1, ...,
-    tau, and gains Kp, Kd, Ka, K, B as accepted by :func:`matrix` (K and B default 0)."""
+def scaled_matrices(v) -> Scaled:
+    """The matrices of Delta(s) (module doc) at the parameters ``v``, as the fields of
+    :class:`balancecli.models.base.Scaled` (arrays (..., 2, 2), and tau): scalars m1,
+    ..., tau, and gains Kp, Kd, Ka, K, B as accepted by :func:`matrix` (K, B default 0)."""
     tau = np.asarray(v["tau"], dtype=float)
     T = tau[..., None, None]
     M0 = mass_matrix(0.0, v)
     inv = np.linalg.inv(M0)
     K, B = (matrix(v.get(name, 0.0)) for name in ("K", "B"))
     Kp, Kd, Ka = (matrix(v[name]) for name in ("Kp", "Kd", "Ka"))
-    return ScaledMatrices(T**2 * inv @ (gravity_stiffness(v) - K), T * inv @ B,
-                          T**2 * inv @ Kp, T * inv @ Kd, inv @ Ka, tau)
+    return Scaled(T**2 * inv @ (gravity_stiffness(v) - K), T * inv @ B, T**2 * inv @ Kp,
+                  T * inv @ Kd, inv @ Ka, tau)
 
 
 def simulate(v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf, steps_per_delay=50,

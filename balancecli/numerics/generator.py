@@ -90,8 +90,13 @@ def generator_roots(alpha, beta, p, d, ka, n: int = 48) -> np.ndarray:
     lam = np.linalg.eigvals(generator_matrix(alpha, beta, p, d, ka, n))
     lam = lam[np.isfinite(lam) & (lam.imag >= -1e-9) & (np.abs(lam) < n)]
     s, ok = newton(lam, alpha, beta, p, d, ka)
-    s = s[ok]
-    s = np.where(s.imag < 0, np.conj(s), s)  # Newton may land on the conjugate
+    return distinct(s[ok])
+
+
+def distinct(s) -> np.ndarray:
+    """The distinct roots among polished ones, as upper-half-plane representatives
+    (Newton may land on a conjugate), sorted by decreasing real part."""
+    s = np.where(s.imag < 0, np.conj(s), s)
     s = np.where(np.abs(s.imag) < 1e-9 * (1 + np.abs(s)), s.real + 0j, s)
     s = s[np.argsort(-s.real)]
     out: list[complex] = []
@@ -101,16 +106,20 @@ def generator_roots(alpha, beta, p, d, ka, n: int = 48) -> np.ndarray:
     return np.array(out, dtype=complex)
 
 
+def spectrum(roots, bound: float) -> tuple[complex, float, int]:
+    """Rightmost root right of the neutral ``bound``, spectral abscissa and unstable
+    count (conjugates included) from the distinct roots of :func:`distinct`."""
+    right = roots[roots.real > bound]
+    lead = right[0] if right.size else complex(np.nan, np.nan)
+    abscissa = max(lead.real, bound) if right.size else bound
+    n_unstable = int(sum(1 if z.imag == 0 else 2 for z in roots if z.real > 0))
+    return lead, abscissa, n_unstable
+
+
 def generator_spectrum(alpha, beta, p, d, ka, n: int = 48) -> tuple[complex, float, int]:
     """Rightmost root right of the neutral chain, spectral abscissa and unstable count.
 
     The per-point dense baseline of the benchmark and the reference of the tests, in
     scaled units. The unstable count includes conjugates.
     """
-    roots = generator_roots(alpha, beta, p, d, ka, n)
-    bound = float(neutral_bound(ka))
-    right = roots[roots.real > bound]
-    lead = right[0] if right.size else complex(np.nan, np.nan)
-    abscissa = max(lead.real, bound) if right.size else bound
-    n_unstable = int(sum(1 if z.imag == 0 else 2 for z in roots if z.real > 0))
-    return lead, abscissa, n_unstable
+    return spectrum(generator_roots(alpha, beta, p, d, ka, n), float(neutral_bound(ka)))

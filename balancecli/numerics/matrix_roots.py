@@ -26,7 +26,7 @@ import numpy as np
 
 from . import crossings as roots_crossings
 from . import roots
-from .generator import system_generator_matrix
+from .generator import distinct, spectrum, system_generator_matrix
 from .roots import NEWTON_MAXITER, NEWTON_TOL, RESIDUAL_TOL
 
 
@@ -111,27 +111,13 @@ def generator_roots(alpha, beta, p, d, ka, n: int = 40) -> np.ndarray:
     lam = np.linalg.eigvals(system_generator_matrix(alpha, beta, p, d, ka, n))
     lam = lam[np.isfinite(lam) & (lam.imag >= -1e-9) & (np.abs(lam) < n)]
     s, ok = newton(lam, det_coefficients(alpha, beta, p, d, ka))
-    s = s[ok]
-    s = np.where(s.imag < 0, np.conj(s), s)
-    s = np.where(np.abs(s.imag) < 1e-9 * (1 + np.abs(s)), s.real + 0j, s)
-    s = s[np.argsort(-s.real)]
-    out: list[complex] = []
-    for z in s:
-        if all(abs(z - y) > 1e-7 * (1 + abs(z)) for y in out):
-            out.append(complex(z))
-    return np.array(out, dtype=complex)
+    return distinct(s[ok])
 
 
 def generator_spectrum(alpha, beta, p, d, ka, n: int = 40) -> tuple[complex, float, int]:
     """Rightmost root right of the neutral chains, spectral abscissa and unstable count
     (conjugates included) at one point, in scaled units, from :func:`generator_roots`."""
-    roots = generator_roots(alpha, beta, p, d, ka, n)
-    bound = float(neutral_bound(ka))
-    right = roots[roots.real > bound]
-    lead = right[0] if right.size else complex(np.nan, np.nan)
-    abscissa = max(lead.real, bound) if right.size else bound
-    n_unstable = int(sum(1 if z.imag == 0 else 2 for z in roots if z.real > 0))
-    return lead, abscissa, n_unstable
+    return spectrum(generator_roots(alpha, beta, p, d, ka, n), float(neutral_bound(ka)))
 
 
 # -- the certified engine: the argument principle and Newton, as for one joint ---------
@@ -182,33 +168,17 @@ def count_right_of(sigma, coeffs, kappa_abs, n_seeds: int = 3) -> roots.LineCoun
     ambiguous. Points are flat; ``coeffs`` (npts, 5) each, ``kappa_abs`` (npts, 2)."""
     sigma = np.asarray(sigma, dtype=float)
     npts = sigma.size
-    W = line_length(sigma, coeffs, kappa_abs)
-    level = np.ceil(np.log2(0.1 / roots.sample_step(sigma, kappa_abs.max(axis=1)))).astype(
-        np.int64)
-    length = np.ceil(W / (0.1 / 2.0**level) / roots.LENGTH_QUANTUM).astype(np.int64)
-    too_long = length * roots.LENGTH_QUANTUM > roots.MAX_LINE_SAMPLES  # undecided
-    length[too_long] = 0
-    groups = level * (1 << 32) + length
+    too_long, blocks = roots.line_blocks(sigma, line_length(sigma, coeffs, kappa_abs),
+                                         kappa_abs.max(axis=1))
     quarters = np.zeros(npts, dtype=np.int64)
     theta0, end, w_end = np.zeros(npts), np.zeros(npts), np.zeros(npts)
-    ambiguous = np.zeros(npts, dtype=bool)
+    ambiguous = too_long.copy()
     seeds = np.full((npts, n_seeds), np.nan + 0j)
-    ambiguous[too_long] = True
-    for g in np.unique(groups[~too_long]):
-        members = np.nonzero(groups == g)[0]
-        h = 0.1 / 2.0 ** (g >> 32)
-        ns = int(g & 0xFFFFFFFF) * roots.LENGTH_QUANTUM
-        for start in range(0, members.size, max(1, roots.MAX_BLOCK // (ns + 1))):
-            m = members[start:start + max(1, roots.MAX_BLOCK // (ns + 1))]
-            (quarters[m], theta0[m], end[m], w_end[m], ambiguous[m],
-             seeds[m]) = _count_block(sigma[m], _flat(coeffs, m), h, ns, n_seeds)
-    estimate = theta0 + quarters * (np.pi / 2)
-    theta_end = end + 2 * np.pi * np.round((estimate - end) / (2 * np.pi))
-    Theta = theta_end - 4 * np.arctan(w_end)  # argument of F(s)/(s - sigma + 1)^4
-    k = np.round(Theta / (2 * np.pi))
-    off_arc = np.abs(Theta - 2 * np.pi * k) > np.pi / 2
-    n = np.round(theta0 / np.pi - 2 * k).astype(np.int64)
-    return roots.LineCount(n, ambiguous | off_arc | (n < 0), seeds)
+    for m, h, ns in blocks:
+        (quarters[m], theta0[m], end[m], w_end[m], ambiguous[m],
+         seeds[m]) = _count_block(sigma[m], _flat(coeffs, m), h, ns, n_seeds)
+    n, undecided = roots.winding_count(theta0, quarters, end, w_end, degree=4)
+    return roots.LineCount(n, ambiguous | undecided, seeds)
 
 
 def _count_block(sigma, coeffs, h, ns, n_seeds):
@@ -221,13 +191,7 @@ def _count_block(sigma, coeffs, h, ns, n_seeds):
     Q = 1 + (c1[..., 4] + c2[..., 4] * z) * z  # det(I + ka z): tr ka, det ka
     F = D * np.conj(Q)  # the argument of D / Q
     re, im = F.real, F.imag
-    q = ((im < 0).view(np.int8) << 1) + ((re < 0) ^ (im < 0)).view(np.int8)
-    dq = np.diff(q, axis=1) & 3
-    sharp = re[:, 1:] * re[:, :-1] + im[:, 1:] * im[:, :-1] < 0
-    rows, cols = np.nonzero(sharp)
-    step_dq = dq[rows, cols].astype(np.int64)
-    quarters = ((dq + 1) & 3).sum(axis=1, dtype=np.int64) - ns
-    np.subtract.at(quarters, rows, ((step_dq + 1) & 3) - 1)
+    quarters, rows, cols, step_dq = roots.quarter_turns(re, im)
     ambiguous = np.abs(D[:, 0]) <= 1e-12 * characteristic(sigma + 0j, coeffs)[2]
     if rows.size:  # a root within about h of the line: place it with Newton
         mid = sigma[rows] + 1j * (w[cols] + h / 2)
@@ -242,15 +206,7 @@ def _count_block(sigma, coeffs, h, ns, n_seeds):
     end = np.arctan2(im[:, -1], re[:, -1])
     seeds = np.full((sigma.size, n_seeds), np.nan + 0j)
     if n_seeds:  # the deepest local minima of |D| / |s - sigma + 1|^4 along the line
-        mag = np.abs(D) ** 2 / (1 + w * w) ** 4
-        padded = np.concatenate([mag[:, 1:2], mag], axis=1)
-        inner = padded[:, 1:-1]
-        score = np.where((inner <= padded[:, :-2]) & (inner <= padded[:, 2:]), inner, np.inf)
-        take = min(n_seeds, score.shape[1])
-        part = np.argpartition(score, take - 1, axis=1)[:, :take]
-        picked = np.take_along_axis(score, part, axis=1)
-        seeds[:, :take] = np.where(np.isfinite(picked), sigma[:, None] + 1j * w[:-1][part],
-                                   np.nan)
+        seeds = roots.deepest_minima(np.abs(D) ** 2 / (1 + w * w) ** 4, sigma, w, n_seeds)
     return quarters, theta0, end, np.full(sigma.size, w[-1]), ambiguous, seeds
 
 
@@ -311,52 +267,30 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
     right = count_right_of(np.full(live.size, SEED_LINE), c, ka_abs).seeds
     found = roots._merge(polish(np.concatenate([fixed, _chain_seeds(kappa[live]),
                                                 axis.seeds, right], axis=1), live))
-    certified = np.zeros(live.size, dtype=bool)
-    line = np.zeros(live.size)
-    for attempt in range(rounds + 1):
-        todo = np.nonzero(~certified)[0]
-        if todo.size == 0:
-            break
-        line[todo] = roots._certifying_line(found[todo], bound[todo])
-        cnt = count_right_of(line[todo], _flat(c, todo), ka_abs[todo], n_seeds=0)
-        ok = (cnt.n == roots._multiplicity_right_of(found[todo], line[todo])) & ~cnt.ambiguous
-        certified[todo[ok]] = True
-        retry = todo[~ok]
-        if retry.size == 0 or attempt == rounds:
-            break
-        if attempt < rounds - 1:
-            more = np.concatenate([
-                count_right_of(line[retry] + shift, _flat(c, retry), ka_abs[retry],
-                               n_seeds=8).seeds for shift in (0.0, 0.4, 1.0)]
-                + [line[retry, None] + np.array([0.5, 1.5, 3.0, 6.0])], axis=1)
-        else:  # the last round: the generator's eigenvalues (a dense method) as seeds
-            lam = []
-            for i in retry:
-                a, b, pp, dd, kk = (m[live[i]] for m in mats)
-                lam.append(np.linalg.eigvals(system_generator_matrix(a, b, pp, dd, kk,
-                                                                     FALLBACK_NODES)))
-            more = np.full((retry.size, max(x.size for x in lam)), np.nan + 0j)
-            for row, x in enumerate(lam):
-                more[row, :x.size] = x
-        merged = roots._merge(np.concatenate([found[retry], polish(more, live[retry])], axis=1))
-        width = max(found.shape[1], merged.shape[1])
-        found = np.pad(found, ((0, 0), (0, width - found.shape[1])), constant_values=np.nan)
-        found[retry] = np.pad(merged, ((0, 0), (0, width - merged.shape[1])),
-                              constant_values=np.nan)
-    lead = found[:, 0]
-    right_of_chain = lead.real > bound
-    known = certified & (line < 0)
-    from_roots = roots._multiplicity_right_of(found, np.zeros(live.size))
-    n_ax = np.where(known, from_roots, axis.n)
-    st = np.where(certified, roots.OK, roots.DISAGREE).astype(np.int8)
-    st[known & ~axis.ambiguous & (axis.n != from_roots)] = roots.DISAGREE
-    on_axis = (np.abs(found.real) <= roots.BOUNDARY_TOL * (1 + np.abs(found))).any(axis=1)
-    boundary = axis.ambiguous | on_axis
-    st[boundary] = roots.BOUNDARY
-    n_ax[boundary] = -1
-    root[live] = np.where(right_of_chain, lead, np.nan + 0j)
-    absabscissa[live] = np.where(right_of_chain, lead.real, bound)
-    n_unstable[live], status[live] = n_ax, st
+
+    def count(line, idx):
+        return count_right_of(line, _flat(c, idx), ka_abs[idx], n_seeds=0)
+
+    def reseed(line, idx, last):
+        if not last:  # the minima of |det Delta| on three lines, real points right
+            return np.concatenate([
+                count_right_of(line + shift, _flat(c, idx), ka_abs[idx], n_seeds=8).seeds
+                for shift in (0.0, 0.4, 1.0)] + [line[:, None] + np.array([0.5, 1.5, 3.0, 6.0])],
+                axis=1)
+        lam = []  # the last round: the generator's eigenvalues (a dense method)
+        for i in idx:
+            a, b, pp, dd, kk = (m[live[i]] for m in mats)
+            lam.append(np.linalg.eigvals(system_generator_matrix(a, b, pp, dd, kk,
+                                                                 FALLBACK_NODES)))
+        out = np.full((idx.size, max(x.size for x in lam)), np.nan + 0j)
+        for row, x in enumerate(lam):
+            out[row, :x.size] = x
+        return out
+
+    found, certified, line = roots.certify(found, bound, count, reseed,
+                                           lambda seeds, idx: polish(seeds, live[idx]), rounds)
+    root[live], absabscissa[live], n_unstable[live], status[live] = roots.verdicts(
+        found, bound, certified, line, axis)
     return roots.Spectrum(root, absabscissa, n_unstable, status)
 
 

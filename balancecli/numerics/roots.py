@@ -204,7 +204,7 @@ def _count_block(sigma, alpha, beta, p, d, ka, h, n_samples, n_seeds):
     w = h * np.arange(n_samples + 1)
     c, sn = np.cos(w), np.sin(w)
     col = lambda x: x[:, None]  # noqa: E731
-    sg, E = col(sigma), col(np.exp(-sigma))
+    E = col(np.exp(-sigma))
     w2 = w * w
     re_q = col(p + d * sigma + ka * sigma**2) - col(ka) * w2
     im_q = col(d + 2 * ka * sigma) * w
@@ -215,18 +215,7 @@ def _count_block(sigma, alpha, beta, p, d, ka, h, n_samples, n_seeds):
     re_Q, im_Q = 1 + kE * c, -kE * sn
     re = re_D * re_Q + im_D * im_Q
     im = im_D * re_Q - re_D * im_Q
-    neg_re, neg_im = re < 0, im < 0
-    # Quadrant 0..3 (a Gray code of the two signs). Between samples F turns by less than
-    # a right angle except where a root passes close to the line; there (negative dot
-    # product of neighbours) the quadrant step (1, 2 or 3) is ambiguous in direction and
-    # is settled later. Elsewhere a step of 1 (3) is a quarter turn forward (back).
-    q = (neg_im.view(np.int8) << 1) + (neg_re ^ neg_im).view(np.int8)
-    dq = np.diff(q, axis=1) & 3
-    sharp = re[:, 1:] * re[:, :-1] + im[:, 1:] * im[:, :-1] < 0
-    jump_rows, jump_cols = np.nonzero(sharp)
-    step_dq = dq[jump_rows, jump_cols].astype(np.int64)
-    quarters = ((dq + 1) & 3).sum(axis=1, dtype=np.int64) - n_samples
-    np.subtract.at(quarters, jump_rows, ((step_dq + 1) & 3) - 1)
+    quarters, jump_rows, jump_cols, step_dq = quarter_turns(re, im)
     D0 = re_D[:, 0]
     theta0 = np.where(D0 < 0, np.pi, 0.0)
     end = np.arctan2(im[:, -1], re[:, -1])
@@ -237,19 +226,43 @@ def _count_block(sigma, alpha, beta, p, d, ka, h, n_samples, n_seeds):
         return (quarters, theta0, end, w[-1], at_root, jump_rows, w[jump_cols] + h / 2,
                 step_dq, seeds)
     # Seeds for Newton: the deepest local minima of |D| / |s - sigma + 1|^2 along the line.
-    # (w = 0 counts as a minimum when |D| rises from it: a real root right of the line.)
-    mag = (re_D * re_D + im_D * im_D) / (1 + w2) ** 2
+    seeds = deepest_minima((re_D * re_D + im_D * im_D) / (1 + w2) ** 2, sigma, w, n_seeds)
+    return (quarters, theta0, end, w[-1], at_root, jump_rows, w[jump_cols] + h / 2, step_dq,
+            seeds)
+
+
+def quarter_turns(re, im):
+    """Quarter turns of re + i im along each row of samples, and the sharp steps.
+
+    The quadrant 0..3 is a Gray code of the two signs. Between samples the function
+    turns by less than a right angle except where a root passes close to the line;
+    there (a negative dot product of neighbours) the quadrant step (1, 2 or 3) is
+    ambiguous in direction and left out, for the caller to settle. Elsewhere a step of
+    1 (3) is a quarter turn forward (back). Returns the turns per row and the rows,
+    columns and quadrant steps of the sharp steps."""
+    neg_re, neg_im = re < 0, im < 0
+    q = (neg_im.view(np.int8) << 1) + (neg_re ^ neg_im).view(np.int8)
+    dq = np.diff(q, axis=1) & 3
+    sharp = re[:, 1:] * re[:, :-1] + im[:, 1:] * im[:, :-1] < 0
+    rows, cols = np.nonzero(sharp)
+    step_dq = dq[rows, cols].astype(np.int64)
+    quarters = ((dq + 1) & 3).sum(axis=1, dtype=np.int64) - dq.shape[1]
+    np.subtract.at(quarters, rows, ((step_dq + 1) & 3) - 1)
+    return quarters, rows, cols, step_dq
+
+
+def deepest_minima(mag, sigma, w, n_seeds: int):
+    """sigma + i w at the ``n_seeds`` deepest local minima of ``mag`` along each row
+    (w = 0 counts as a minimum when mag rises from it: a real root right of the line),
+    NaN where there are fewer."""
     padded = np.concatenate([mag[:, 1:2], mag], axis=1)
     inner = padded[:, 1:-1]
     score = np.where((inner <= padded[:, :-2]) & (inner <= padded[:, 2:]), inner, np.inf)
-    k_take = min(n_seeds, score.shape[1])
-    part = np.argpartition(score, k_take - 1, axis=1)[:, :k_take]
+    take = min(n_seeds, score.shape[1])
+    part = np.argpartition(score, take - 1, axis=1)[:, :take]
     picked = np.take_along_axis(score, part, axis=1)
-    seeds = np.where(np.isfinite(picked), sg + 1j * w[:-1][part], np.nan)
-    if k_take < n_seeds:
-        seeds = np.pad(seeds, ((0, 0), (0, n_seeds - k_take)), constant_values=np.nan)
-    return (quarters, theta0, end, w[-1], at_root, jump_rows, w[jump_cols] + h / 2, step_dq,
-            seeds)
+    seeds = np.where(np.isfinite(picked), sigma[:, None] + 1j * w[:-1][part], np.nan)
+    return np.pad(seeds, ((0, 0), (0, n_seeds - take)), constant_values=np.nan)
 
 
 def _resolve_jumps(sigma, w_mid, h, step_dq, alpha, beta, p, d, ka):
@@ -268,6 +281,27 @@ def _resolve_jumps(sigma, w_mid, h, step_dq, alpha, beta, p, d, ka):
     return np.where(decided, np.where(side > 0, step_dq - 4, step_dq), 0), decided
 
 
+def line_blocks(sigma, W, ka):
+    """The sample grids of the counting lines sigma + i[0, W]: the step quantised to
+    0.1 / 2^k (:func:`sample_step`, ka: the largest |neutral coefficient|), the length
+    to a multiple of LENGTH_QUANTUM steps, and the points that share both grouped in
+    blocks of at most MAX_BLOCK samples, so that a block evaluates one grid. Returns
+    the mask of lines too long to sample (MAX_LINE_SAMPLES) and the blocks
+    (points, step, samples)."""
+    level = np.ceil(np.log2(0.1 / sample_step(sigma, ka))).astype(np.int64)
+    length = np.ceil(W / (0.1 / 2.0**level) / LENGTH_QUANTUM).astype(np.int64)
+    too_long = length * LENGTH_QUANTUM > MAX_LINE_SAMPLES
+    groups = level * (1 << 32) + length
+    blocks = []
+    for g in np.unique(groups[~too_long]):
+        members = np.nonzero((groups == g) & ~too_long)[0]
+        ns = int(g & 0xFFFFFFFF) * LENGTH_QUANTUM
+        per_block = max(1, MAX_BLOCK // (ns + 1))
+        blocks += [(members[i:i + per_block], 0.1 / 2.0 ** (g >> 32), ns)
+                   for i in range(0, members.size, per_block)]
+    return too_long, blocks
+
+
 def count_right_of(sigma, alpha, beta, p, d, ka, n_seeds: int = 3) -> LineCount:
     """Number of roots of D with Re s > sigma, by the argument principle.
 
@@ -282,35 +316,20 @@ def count_right_of(sigma, alpha, beta, p, d, ka, n_seeds: int = 3) -> LineCount:
     sigma, alpha, beta, p, d, ka = (np.ravel(np.asarray(x, dtype=float)) for x in
                                     np.broadcast_arrays(sigma, alpha, beta, p, d, ka))
     npts = sigma.size
-    W = line_length(sigma, alpha, beta, p, d, ka)
-    # Quantise the step to 0.1 / 2^k and the length to a multiple of LENGTH_QUANTUM
-    # steps, and group points that share both so that a block evaluates one grid.
-    level = np.ceil(np.log2(0.1 / sample_step(sigma, ka))).astype(np.int64)
-    h = 0.1 / 2.0 ** level
-    length = np.ceil(W / h / LENGTH_QUANTUM).astype(np.int64)
-    too_long = length * LENGTH_QUANTUM > MAX_LINE_SAMPLES
-    length[too_long] = 0
-    groups = level * (1 << 32) + length
+    too_long, blocks = line_blocks(sigma, line_length(sigma, alpha, beta, p, d, ka), ka)
     quarters = np.zeros(npts, dtype=np.int64)
     theta0, end, w_end = np.zeros(npts), np.zeros(npts), np.zeros(npts)
-    ambiguous = np.zeros(npts, dtype=bool)
+    ambiguous = too_long.copy()
     seeds = np.full((npts, n_seeds), np.nan + 0j)
     jumps_at, jumps_w, jumps_h, jumps_dq = [], [], [], []
-    ambiguous[too_long] = True
-    for g in np.unique(groups[~too_long]):
-        members = np.nonzero(groups == g)[0]
-        hg = 0.1 / 2.0 ** (g >> 32)
-        ns = int(g & 0xFFFFFFFF) * LENGTH_QUANTUM
-        per_block = max(1, MAX_BLOCK // (ns + 1))
-        for start in range(0, members.size, per_block):
-            m = members[start:start + per_block]
-            (quarters[m], theta0[m], end[m], w_end[m], ambiguous[m], jr, jw, jdq,
-             seeds[m]) = _count_block(sigma[m], alpha[m], beta[m], p[m], d[m], ka[m], hg,
-                                      ns, n_seeds)
-            jumps_at.append(m[jr])
-            jumps_w.append(jw)
-            jumps_h.append(np.full(jr.size, hg))
-            jumps_dq.append(jdq)
+    for m, hg, ns in blocks:
+        (quarters[m], theta0[m], end[m], w_end[m], ambiguous[m], jr, jw, jdq,
+         seeds[m]) = _count_block(sigma[m], alpha[m], beta[m], p[m], d[m], ka[m], hg, ns,
+                                  n_seeds)
+        jumps_at.append(m[jr])
+        jumps_w.append(jw)
+        jumps_h.append(np.full(jr.size, hg))
+        jumps_dq.append(jdq)
     if jumps_at:
         at = np.concatenate(jumps_at)
         if at.size:
@@ -319,14 +338,23 @@ def count_right_of(sigma, alpha, beta, p, d, ka, n_seeds: int = 3) -> LineCount:
                                            alpha[at], beta[at], p[at], d[at], ka[at])
             np.add.at(quarters, at, turn)
             ambiguous[at[~decided]] = True
+    n, undecided = winding_count(theta0, quarters, end, w_end, degree=2)
+    return LineCount(n, ambiguous | undecided, seeds)
+
+
+def winding_count(theta0, quarters, end, w_end, degree: int):
+    """Roots right of the line from the argument of F along sigma + i[0, W]: it starts at
+    ``theta0`` (0 or pi), turns by about ``quarters`` right angles, and ends at ``end``
+    (mod 2 pi), which fixes the turn exactly. On the closing arc F/(s - sigma + 1)^degree
+    stays within distance 1 of 1 (the line length), so the argument of that ratio at
+    the end must be a multiple of 2 pi, to within a right angle; with conjugate symmetry
+    the count is theta0/pi - 2k. Returns (n, undecided)."""
     estimate = theta0 + quarters * (np.pi / 2)
     theta_end = end + 2 * np.pi * np.round((estimate - end) / (2 * np.pi))
-    Theta = theta_end - 2 * np.arctan(w_end)  # argument of F(s)/(s - sigma + 1)^2 at the end
+    Theta = theta_end - degree * np.arctan(w_end)
     k = np.round(Theta / (2 * np.pi))
-    off_arc = np.abs(Theta - 2 * np.pi * k) > np.pi / 2
     n = np.round(theta0 / np.pi - 2 * k).astype(np.int64)
-    ambiguous |= off_arc | (n < 0)
-    return LineCount(n, ambiguous, seeds)
+    return n, (np.abs(Theta - 2 * np.pi * k) > np.pi / 2) | (n < 0)
 
 
 def _fixed_seeds(ka, n_chain: int = 2):
@@ -411,6 +439,59 @@ class Spectrum(NamedTuple):
     status: np.ndarray  # int8 flag, see FLAG_MEANINGS
 
 
+def certify(found, bound, count, reseed, polish, rounds: int):
+    """The certification of :func:`rightmost`, for any characteristic function: on the
+    certifying line (:func:`_certifying_line`) ``count(line, idx)`` (a
+    :class:`LineCount`) must equal the multiplicity of the ``found`` roots right of it;
+    where it does not, ``polish(reseed(line, idx, last), idx)`` adds roots, up to
+    ``rounds`` times (``last`` in the final one). Returns the found roots (merged, sorted),
+    which points are certified, and each point's last certifying line."""
+    certified = np.zeros(found.shape[0], dtype=bool)
+    line = np.zeros(found.shape[0])
+    for attempt in range(rounds + 1):
+        todo = np.nonzero(~certified)[0]
+        if todo.size == 0:
+            break
+        line[todo] = _certifying_line(found[todo], bound[todo])
+        cnt = count(line[todo], todo)
+        ok = (cnt.n == _multiplicity_right_of(found[todo], line[todo])) & ~cnt.ambiguous
+        certified[todo[ok]] = True
+        retry = todo[~ok]
+        if retry.size == 0 or attempt == rounds:
+            break
+        new = polish(reseed(line[retry], retry, attempt == rounds - 1), retry)
+        merged = _merge(np.concatenate([found[retry], new], axis=1))
+        width = max(found.shape[1], merged.shape[1])
+        found = np.pad(found, ((0, 0), (0, width - found.shape[1])), constant_values=np.nan)
+        found[retry] = np.pad(merged, ((0, 0), (0, width - merged.shape[1])),
+                              constant_values=np.nan)
+    return found, certified, line
+
+
+def verdicts(found, bound, certified, line, axis: LineCount):
+    """Rightmost root, spectral abscissa, unstable count and status from the certified
+    roots and the count on the imaginary axis (the rules of :func:`rightmost`)."""
+    lead = found[:, 0]
+    right_of_chain = lead.real > bound
+    root = np.where(right_of_chain, lead, np.nan + 0j)
+    abscissa = np.where(right_of_chain, lead.real, bound)
+    # Where the certifying line lies left of the axis, every root right of it is known
+    # to Newton accuracy, so the unstable count follows from them; the axis count is the
+    # cross-check (ambiguous only when a root lies within ~1e-3 of the axis).
+    known = certified & (line < 0)
+    from_roots = _multiplicity_right_of(found, np.zeros(found.shape[0]))
+    n_unstable = np.where(known, from_roots, axis.n)
+    status = np.where(certified, OK, DISAGREE).astype(np.int8)
+    status[known & ~axis.ambiguous & (axis.n != from_roots)] = DISAGREE
+    # The axis count is ambiguous only when a root sits on the axis (to rounding, or a
+    # multiple root Newton cannot place): then there is no count to certify.
+    on_axis = (np.abs(found.real) <= BOUNDARY_TOL * (1 + np.abs(found))).any(axis=1)
+    boundary = axis.ambiguous | on_axis
+    status[boundary] = BOUNDARY
+    n_unstable[boundary] = -1
+    return root, abscissa, n_unstable, status
+
+
 def rightmost_of(scaled) -> tuple[Spectrum, np.ndarray, tuple]:
     """:func:`rightmost` at scaled coefficients (``alpha, beta, p, d, ka, tau`` fields, e.g.
     :class:`balancecli.models.Scaled`): the spectrum (flat), the delays (flat) to turn
@@ -461,57 +542,29 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3, fallback=None) -> Spectrum
     seeds = np.concatenate([_fixed_seeds(kk), axis.seeds], axis=1)
     found, _ = newton(seeds, a[:, None], b[:, None], pp[:, None], dd[:, None], kk[:, None])
     found = _merge(found)
-    certified = np.zeros(live.size, dtype=bool)
-    line = np.zeros(live.size)
-    for attempt in range(rounds + 1):
-        todo = np.nonzero(~certified)[0]
-        if todo.size == 0:
-            break
-        line[todo] = _certifying_line(found[todo], bl[todo])
-        cnt = count_right_of(line[todo], a[todo], b[todo], pp[todo], dd[todo], kk[todo],
-                             n_seeds=0)
-        expect = _multiplicity_right_of(found[todo], line[todo])
-        ok = (cnt.n == expect) & ~cnt.ambiguous
-        certified[todo[ok]] = True
-        retry = todo[~ok]
-        if retry.size == 0 or attempt == rounds:
-            break
-        # Reseed from the minima of |D| on the line and from real points right of it.
-        more_seeds = np.concatenate([
-            count_right_of(line[retry], a[retry], b[retry], pp[retry], dd[retry], kk[retry],
-                           n_seeds=8).seeds,
-            line[retry, None] + np.array([0.5, 1.5, 3.0, 6.0])], axis=1)
-        if attempt == rounds - 1 and fallback is not None:
-            extra = [np.asarray(fallback(a[i], b[i], pp[i], dd[i], kk[i]), dtype=complex)
-                     for i in retry]
-            more_seeds = np.full((retry.size, max(e.size for e in extra)), np.nan + 0j)
-            for row, e in enumerate(extra):
-                more_seeds[row, :e.size] = e
-        new, _ = newton(more_seeds, a[retry, None], b[retry, None], pp[retry, None],
-                        dd[retry, None], kk[retry, None])
-        found_r = _merge(np.concatenate([found[retry], new], axis=1))
-        width = max(found.shape[1], found_r.shape[1])
-        found = np.pad(found, ((0, 0), (0, width - found.shape[1])), constant_values=np.nan)
-        found[retry] = np.pad(found_r, ((0, 0), (0, width - found_r.shape[1])),
-                              constant_values=np.nan)
 
-    lead = found[:, 0]
-    right_of_chain = lead.real > bl
-    r = np.where(right_of_chain, lead, np.nan + 0j)
-    abscissa = np.where(right_of_chain, lead.real, bl)
-    # Where the certifying line lies left of the axis, every root right of it is known
-    # to Newton accuracy, so the unstable count follows from them; the axis count is the
-    # cross-check (ambiguous only when a root lies within ~1e-3 of the axis).
-    known = certified & (line < 0)
-    from_roots = _multiplicity_right_of(found, np.zeros(live.size))
-    n_ax = np.where(known, from_roots, axis.n)
-    st = np.where(certified, OK, DISAGREE).astype(np.int8)
-    st[known & ~axis.ambiguous & (axis.n != from_roots)] = DISAGREE
-    # The axis count is ambiguous only when a root sits on the axis (to rounding, or a
-    # multiple root Newton cannot place): then there is no count to certify.
-    on_axis = (np.abs(found.real) <= BOUNDARY_TOL * (1 + np.abs(found))).any(axis=1)
-    boundary = axis.ambiguous | on_axis
-    st[boundary] = BOUNDARY
-    n_ax[boundary] = -1
-    root[live], absabscissa[live], n_unstable[live], status[live] = r, abscissa, n_ax, st
+    def count(line, idx):
+        return count_right_of(line, a[idx], b[idx], pp[idx], dd[idx], kk[idx], n_seeds=0)
+
+    def reseed(line, idx, last):
+        # the minima of |D| on the line and real points right of it; in the last round
+        # the fallback's candidate roots instead, if given
+        if last and fallback is not None:
+            extra = [np.asarray(fallback(a[i], b[i], pp[i], dd[i], kk[i]), dtype=complex)
+                     for i in idx]
+            out = np.full((idx.size, max(e.size for e in extra)), np.nan + 0j)
+            for row, e in enumerate(extra):
+                out[row, :e.size] = e
+            return out
+        return np.concatenate([
+            count_right_of(line, a[idx], b[idx], pp[idx], dd[idx], kk[idx], n_seeds=8).seeds,
+            line[:, None] + np.array([0.5, 1.5, 3.0, 6.0])], axis=1)
+
+    def polish(seeds, idx):
+        return newton(seeds, a[idx, None], b[idx, None], pp[idx, None], dd[idx, None],
+                      kk[idx, None])[0]
+
+    found, certified, line = certify(found, bl, count, reseed, polish, rounds)
+    root[live], absabscissa[live], n_unstable[live], status[live] = verdicts(
+        found, bl, certified, line, axis)
     return Spectrum(root, absabscissa, n_unstable, status)
