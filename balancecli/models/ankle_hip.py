@@ -44,10 +44,6 @@ import numpy as np
 
 from .base import G_STANDARD, Scaled
 
-SCALARS = ("m1", "c1", "I1", "l1", "m2", "c2", "I2", "g", "tau", "alpha1", "alpha2")
-MATRICES = ("Kp", "Kd", "Ka", "K", "B")
-"""Parameter names; the gains and the passive terms are 2 x 2 matrices."""
-
 # Winter, Biomechanics and Motor Control of Human Movement (4th ed., 2009), table 4.1:
 # segment masses as fractions of the body mass, centres of mass and radii of gyration
 # about them as fractions of the segment's length, joint heights as fractions of the
