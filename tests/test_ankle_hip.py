@@ -309,3 +309,25 @@ def test_switch_counts_agree_with_the_certified_engine():
         np.testing.assert_array_equal(sp.n_unstable[ok], expect[ok])
         checked += ok.sum()
     assert checked >= 12
+
+
+def test_short_delays():
+    """tau = 0.02 s with diagonal ankle and hip gains (scaled roots small against 1,
+    where the delay-free roots seed Newton): spectral abscissae and counts as the
+    generator's, stable and unstable points both present."""
+    rng = np.random.default_rng(42)
+    n = 30
+    Kp = np.zeros((n, 2, 2))
+    Kd = np.zeros((n, 2, 2))
+    Kp[:, 0, 0], Kp[:, 1, 1] = rng.uniform(0, 3000, n), 400.0
+    Kd[:, 0, 0], Kd[:, 1, 1] = rng.uniform(0, 600, n), 60.0
+    M0 = ah.mass_matrix(0.0, BODY)
+    sc = ah.scaled_matrices({**BODY, "tau": np.full(n, 0.02), "Kp": Kp, "Kd": Kd,
+                             "Ka": 0.2 * M0})
+    mats = [np.broadcast_to(m, (n, 2, 2)) for m in sc[:5]]
+    sp = matrix_roots.rightmost(*mats)
+    reference = [matrix_roots.generator_spectrum(*(m[i] for m in mats), n=64) for i in range(n)]
+    assert (sp.status == roots.OK).all()
+    np.testing.assert_allclose(sp.spectral_abscissa, [r[1] for r in reference], atol=1e-8)
+    np.testing.assert_array_equal(sp.n_unstable, [r[2] for r in reference])
+    assert 0 < np.sum(sp.n_unstable == 0) < n

@@ -79,23 +79,31 @@ def newton(s0, coeffs, maxiter: int = NEWTON_MAXITER):
     """Roots of det Delta by Newton's method from the seeds ``s0`` (broadcast with the
     points of ``coeffs``), with the tolerances of :func:`balancecli.numerics.roots.newton`:
     ``(s, converged)``, NaN where a seed diverges, stalls or does not pass the residual
-    test."""
-    s = np.array(s0, dtype=complex)
-    c = tuple(np.broadcast_to(x, s.shape + (5,)) for x in coeffs)
-    done = np.zeros(s.shape, dtype=bool)
+    test. Only the seeds still iterating are stepped."""
+    s0 = np.asarray(s0, dtype=complex)
+    shape = np.broadcast_shapes(s0.shape, coeffs[0].shape[:-1])
+    s = np.array(np.broadcast_to(s0, shape)).ravel()
+    c = tuple(np.broadcast_to(x, shape + (5,)).reshape(-1, 5) for x in coeffs)
+    done = np.zeros(s.size, dtype=bool)
+    idx = np.nonzero(np.isfinite(s))[0]
+    s[~np.isfinite(s)] = np.nan
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for _ in range(maxiter):
-            value, slope, _ = characteristic(s, c)
-            step = np.where(done, 0, value / slope)
-            s = s - step
-            bad = ~np.isfinite(s) | (np.abs(s) > 1e4) | (s.real < -50)
-            done |= np.abs(step) <= NEWTON_TOL * (1 + np.abs(s))
-            s = np.where(bad, np.nan, s)
-            if (done | bad).all():
+            if idx.size == 0:
                 break
+            cc = tuple(x[idx] for x in c)
+            value, slope, _ = characteristic(s[idx], cc)
+            step = value / slope
+            new = s[idx] - step
+            bad = ~np.isfinite(new) | (np.abs(new) > 1e4) | (new.real < -50)
+            small = np.abs(step) <= NEWTON_TOL * (1 + np.abs(new))
+            s[idx] = np.where(bad, np.nan, new)
+            done[idx[small & ~bad]] = True
+            idx = idx[~(small | bad)]
+        s[idx] = np.nan
         value, _, scale = characteristic(s, c)
     ok = done & np.isfinite(s) & (np.abs(value) <= RESIDUAL_TOL * scale)
-    return np.where(ok, s, np.nan), ok
+    return np.where(ok, s, np.nan).reshape(shape), ok.reshape(shape)
 
 
 def neutral_bound(ka):
@@ -210,6 +218,17 @@ def _count_block(sigma, coeffs, h, ns, n_seeds):
     return quarters, theta0, end, np.full(sigma.size, w[-1]), ambiguous, seeds
 
 
+def _delay_free_seeds(alpha, beta, p, d, ka):
+    """The roots of (I + ka) s^2 + (beta + d) s + p - alpha = 0, Delta with e^-s = 1:
+    where the roots are small against 1 (a short delay) they lie close by."""
+    eye = np.broadcast_to(np.eye(2), alpha.shape)
+    inv = np.linalg.inv(eye + ka)
+    top = np.concatenate([np.zeros_like(alpha), eye], axis=-1)
+    bottom = np.concatenate([-inv @ (p - alpha), -inv @ (beta + d)], axis=-1)
+    with np.errstate(all="ignore"):
+        return np.linalg.eigvals(np.concatenate([top, bottom], axis=-2))
+
+
 def _chain_seeds(kappa):
     """Two seeds per eigenvalue kappa of ka on its neutral chain, e^-s = -1/kappa."""
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -266,6 +285,7 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
     fixed = np.broadcast_to(roots._fixed_seeds(np.zeros(1))[:, :5], (live.size, 5))
     right = count_right_of(np.full(live.size, SEED_LINE), c, ka_abs).seeds
     found = roots._merge(polish(np.concatenate([fixed, _chain_seeds(kappa[live]),
+                                                _delay_free_seeds(*(m[live] for m in mats)),
                                                 axis.seeds, right], axis=1), live))
 
     def count(line, idx):
