@@ -331,3 +331,24 @@ def test_short_delays():
     np.testing.assert_allclose(sp.spectral_abscissa, [r[1] for r in reference], atol=1e-8)
     np.testing.assert_array_equal(sp.n_unstable, [r[2] for r in reference])
     assert 0 < np.sum(sp.n_unstable == 0) < n
+
+
+def test_critical_delay_is_the_first_mode_to_lose_stability():
+    """Modal gains: tau_c of the two-joint body is the smaller of the two modes'
+    closed-form critical delays (corrected 2018 eqs. 3.11-3.16); beyond it the certified
+    engine finds a pair in the right half-plane, before it none."""
+    from balancecli.numerics import crossings
+
+    M0, G0 = ah.mass_matrix(0.0, BODY), ah.gravity_stiffness(BODY)
+    mu = np.linalg.eigvals(np.linalg.solve(M0, G0)).real
+    for (c, dg, k, tau), _, v in modal_gains(np.random.default_rng(43), 6, stable_only=True):
+        tau_c, omega_c, status = matrix_roots.critical_delay(*physical(v), tau_max=2.0)
+        single = crossings.first_crossing(mu, 0.0, c * mu, dg, k)
+        assert status == crossings.OK and (single[2] == crossings.OK).all()
+        assert tau_c == pytest.approx(np.min(single[0]), rel=1e-10)
+        assert omega_c == pytest.approx(single[1][np.argmin(single[0])], rel=1e-10)
+        sc = ah.scaled_matrices({**v, "tau": np.array([0.999 * tau_c, 1.001 * tau_c])})
+        assert list(matrix_roots.rightmost(*sc[:5]).n_unstable) == [0, 2]
+    unstable = {**BODY, "tau": 0.1, "Kp": 0.5 * G0, "Kd": 10 * M0, "Ka": 0 * M0}
+    assert matrix_roots.critical_delay(*physical(unstable), 1.0)[2] == \
+        crossings.UNSTABLE_AT_ZERO_DELAY

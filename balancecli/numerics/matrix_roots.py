@@ -399,3 +399,17 @@ def unstable_at_zero_delay(M, B, S, Kp, Kd, Ka) -> int:
     inv = np.linalg.inv(M2)
     comp = np.block([[np.zeros((2, 2)), np.eye(2)], [-inv @ M0, -inv @ M1]])
     return int(np.sum(np.linalg.eigvals(comp).real > 0))
+
+
+def critical_delay(M, B, S, Kp, Kd, Ka, tau_max: float):
+    """(tau_c, omega_c, status): the first delay in (0, tau_max] at which the upright
+    loses stability, with the flags of :mod:`balancecli.numerics.crossings` (OK,
+    NO_CROSSING up to tau_max, UNSTABLE_AT_ZERO_DELAY, which includes neutral chains
+    that are not stable), from :func:`stability_switches`."""
+    kappa = np.abs(np.linalg.eigvals(np.linalg.solve(M, Ka)))
+    if unstable_at_zero_delay(M, B, S, Kp, Kd, Ka) or kappa.max() >= 1:
+        return np.nan, np.nan, roots_crossings.UNSTABLE_AT_ZERO_DELAY
+    sw = stability_switches(M, B, S, Kp, Kd, Ka, tau_max)
+    if sw.tau.size == 0:
+        return np.nan, np.nan, roots_crossings.NO_CROSSING
+    return float(sw.tau[0]), float(sw.omega[0]), roots_crossings.OK
