@@ -341,7 +341,7 @@ def test_critical_delay_is_the_first_mode_to_lose_stability():
 
     M0, G0 = ah.mass_matrix(0.0, BODY), ah.gravity_stiffness(BODY)
     mu = np.linalg.eigvals(np.linalg.solve(M0, G0)).real
-    for (c, dg, k, tau), _, v in modal_gains(np.random.default_rng(43), 6, stable_only=True):
+    for (c, dg, k, _), _, v in modal_gains(np.random.default_rng(43), 6, stable_only=True):
         tau_c, omega_c, status = matrix_roots.critical_delay(*physical(v), tau_max=2.0)
         single = crossings.first_crossing(mu, 0.0, c * mu, dg, k)
         assert status == crossings.OK and (single[2] == crossings.OK).all()
