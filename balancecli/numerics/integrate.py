@@ -141,6 +141,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     out_t = np.empty((n_out,) + shape)
     phi, dphi = phi0.copy(), dphi0.copy()
     alive = np.ones(shape, dtype=bool)
+    settling = bool(settle.any())
     quiet = np.zeros(shape, dtype=np.int64)  # steps in a row below ``settle``
     status = np.zeros(shape, dtype=np.int8)
     fall_time = np.full(shape, np.nan)
@@ -176,9 +177,10 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
             alive &= ~(bad | fell)
             phi = np.where(alive | fell, new_phi, phi)
             dphi = np.where(alive | fell, new_dphi, dphi)
-            small = (np.abs(new_phi) < settle) & (np.abs(new_dphi) * tau < settle)
-            quiet = np.where(small, quiet + 1, 0)
-            alive &= quiet <= N
+            if settling:
+                small = (np.abs(new_phi) < settle) & (np.abs(new_dphi) * tau < settle)
+                quiet = np.where(small, quiet + 1, 0)
+                alive &= quiet <= N
             if not alive.any():
                 out = out[:, : n // every + 1]
                 out_t = out_t[: n // every + 1]

@@ -64,13 +64,15 @@ def _poly(c, s):
     return value, slope
 
 
-def characteristic(s, coeffs):
+def characteristic(s, coeffs, with_scale: bool = True):
     """det Delta(s), its derivative, and the sum of the moduli of its terms (the scale of
-    a relative residual), from :func:`det_coefficients`."""
+    a relative residual; None without ``with_scale``), from :func:`det_coefficients`."""
     (v0, s0), (v1, s1), (v2, s2) = (_poly(c, s) for c in coeffs)
     e = np.exp(-s)
     value = v0 + (v1 + v2 * e) * e
     slope = s0 + (s1 - v1 + (s2 - 2 * v2) * e) * e
+    if not with_scale:
+        return value, slope, None
     m0, m1, m2 = (_poly(np.abs(c), np.abs(s))[0] for c in coeffs)
     return value, slope, m0 + (m1 + m2 * np.abs(e)) * np.abs(e)
 
@@ -92,7 +94,7 @@ def newton(s0, coeffs, maxiter: int = NEWTON_MAXITER):
             if idx.size == 0:
                 break
             cc = tuple(x[idx] for x in c)
-            value, slope, _ = characteristic(s[idx], cc)
+            value, slope, _ = characteristic(s[idx], cc, with_scale=False)
             step = value / slope
             new = s[idx] - step
             bad = ~np.isfinite(new) | (np.abs(new) > 1e4) | (new.real < -50)

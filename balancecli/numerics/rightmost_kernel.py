@@ -136,22 +136,8 @@ def polish(z, start, stop, alpha, beta, p, d, ka, live):
         for i in range(start, stop):
             if not live[i]:
                 continue
-            if z[i].imag == 0:  # newton_step and settle on the real axis, inlined
-                x = z[i].real
-                e = math.exp(-x)
-                q = p + d * x + ka * x * x
-                fp = 2 * x + beta + (d + 2 * ka * x) * e - q * e
-                step = (x * x + beta * x - alpha + q * e) / fp if fp != 0 else np.nan
-                x = x - step
-                if not math.isfinite(x) or abs(x) > 1e4 or x < -50:
-                    finished, z[i] = True, NAN_C
-                elif abs(step) <= NEWTON_TOL * (1 + abs(x)):
-                    finished, z[i] = True, accept(complex(x, 0.0), alpha, beta, p, d, ka)
-                else:
-                    finished, z[i] = False, complex(x, 0.0)
-            else:
-                finished, z[i] = settle(*newton_step(z[i], alpha, beta, p, d, ka),
-                                        alpha, beta, p, d, ka)
+            finished, z[i] = settle(*newton_step(z[i], alpha, beta, p, d, ka),
+                                    alpha, beta, p, d, ka)
             if finished:
                 live[i] = False
                 remaining -= 1
