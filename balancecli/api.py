@@ -46,7 +46,7 @@ class BoundModel:
         if form not in forms.FORM_NAMES:
             raise ValueError(f"form must be one of {', '.join(forms.FORM_NAMES)} (got "
                              f"{form!r})")
-        names = forms.parameters(model, form)
+        names = model.inputs() if form == "physical" else forms.parameters(model, form)
         for key in params:
             if key not in names:
                 raise ValueError(f"{model.name}: unknown parameter {key!r} (valid: "
@@ -58,7 +58,10 @@ class BoundModel:
     def __repr__(self) -> str:
         return f"<{self.model.name} model at {self.params}>"
 
-    def _physical(self) -> dict[str, Any]:
+    def _physical(self, job: str | None = None) -> dict[str, Any]:
+        if job is not None and job not in self.model.analyses:
+            raise ValueError(f"{self.model.name}: {job} does not analyse this model yet (it "
+                             f"has: {', '.join(self.model.analyses)})")
         if self.form != "physical":
             raise ValueError("nonlinear analyses need the model's physical parameters "
                              "(form='physical')")
@@ -92,32 +95,35 @@ class BoundModel:
     def neutral_bound(self):
         """ln|A| / tau: where the chain of neutral roots accumulates (-inf for A = 0)."""
         sc = forms.to_scaled(self.model, self.form, self.params)
+        if self.model.joints > 1:  # the chains of the eigenvalues kappa of ka
+            rho = np.abs(np.linalg.eigvals(sc.ka)).max(axis=-1)
+            return roots.neutral_bound(rho) / sc.tau
         return roots.neutral_bound(sc.ka) / sc.tau
 
     def critical_delays(self, tau_max: float):
         """Every stability switch in the delay up to ``tau_max`` [s] (scalars)."""
         from .numerics import analyses
 
-        return analyses.critical_delays(self.model, self._physical(), tau_max)
+        return analyses.critical_delays(self.model, self._physical("tau-crit"), tau_max)
 
     def hopf(self):
         """The first Hopf point and its normal form (:class:`HopfPoint`)."""
         from .numerics import analyses
 
-        return analyses.hopf(self.model, self._physical())
+        return analyses.hopf(self.model, self._physical("hopf"))
 
     def hopf_generic(self):
         """The same by the generic route (numerical normal form), closed forms aside."""
         from .numerics import analyses
 
-        return analyses.hopf_generic(self.model, self._physical())
+        return analyses.hopf_generic(self.model, self._physical("hopf"))
 
     def continue_orbits(self, *, parameter: str = "tau", p_range=(0.1, 0.3), tau=None,
                         amplitude_max: float = 0.12, points: int = 50):
         """The branch of periodic orbits from the first Hopf point (:class:`Branch`)."""
         from .numerics import analyses
 
-        return analyses.continue_orbits(self.model, self._physical(), parameter=parameter,
+        return analyses.continue_orbits(self.model, self._physical("hopf"), parameter=parameter,
                                         p_range=p_range, tau=tau, amplitude_max=amplitude_max,
                                         points=points)
 
@@ -125,7 +131,7 @@ class BoundModel:
                  geometric=True, method="rk4") -> SimulationResult:
         """Time history from phi = phi0 on [-tau, 0]; ``dt`` [s] is rounded to divide tau
         (default tau/50); ``deadzone`` = (phi_s, dphi_s, ddphi_s)."""
-        v = self._physical()
+        v = self._physical("simulate")
         tau = float(v["tau"])
         if tau <= 0 or t_end <= 0:
             raise ValueError("tau and t_end must be positive")

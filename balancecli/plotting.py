@@ -520,8 +520,11 @@ def plot_tau_crit(h5_path, png_path) -> Path:
             ax.set_ylabel("unstable roots [1]")
         else:
             name = [k for k in data if k not in ("tau_c", "f_c", "tau_c_numeric")][0]
-            ax.plot(data[name], data["tau_c"], "k-", label="closed form")
-            ax.plot(data[name], data["tau_c_numeric"], "r:", label="root tracking")
+            scalar = model_of(attrs).joints == 1
+            ax.plot(data[name], data["tau_c"], "k-", label="closed form" if scalar else
+                    r"crossings of det $\Delta(i\omega)$")
+            ax.plot(data[name], data["tau_c_numeric"], "r:", label="root tracking" if scalar
+                    else "certified count")
             ax.set_xlabel(axis_label(model_of(attrs), "physical", name))
             ax.set_ylabel(r"critical delay $\tau_c$ [s]")
             ax.legend(frameon=False)

@@ -31,9 +31,8 @@ from .fields import (
     _known,
     _mapping,
     _number,
-    _param_value,
     _show,
-    _suggest,
+    given_parameters,
     model_of,
     read_yaml,
     section,
@@ -73,12 +72,7 @@ def _system(model, raw: Mapping, path: str, need: tuple[str, ...], allow_missing
         values.update(models.physical_from_preset(preset, model))
         name = preset
     params = _mapping(raw.get("parameters", {}) or {}, f"{path}parameters")
-    names = tuple(model.parameters)
-    given = {}
-    for key, v in params.items():
-        if key not in names:
-            raise ConfigError(f"{path}parameters.{key}", _suggest(key, names))
-        given[str(key)] = _param_value(key, v, f"{path}parameters.{key}")
+    given = given_parameters(model, params, tuple(model.parameters), f"{path}parameters")
     values = model.resolve(model.merge(values, given))
     missing = model.missing(set(values) | set(allow_missing), need)
     if missing:
@@ -132,7 +126,16 @@ def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str
         key = (sweep_key if sweep and sweep.name in moved else
                f"{params}parameters" + (f".{name}" if name else ""))
         raise ConfigError(key, message)
-    if Kp_name in p:
+    if model.joints > 1:
+        lin = model.linear(p)
+        det = np.atleast_1d(np.linalg.det(lin.P - lin.a))
+        if (det <= 0).any():
+            key = (sweep_key if sweep and sweep.name.split("[")[0] in ("Kp", "K") else
+                   f"{params}parameters.{Kp_name}")
+            raise ConfigError(key, f"needs det(Kp + K - G0) > 0: otherwise a real root >= 0 "
+                                   f"stays for every delay (got det M0^-1 (Kp + K - G0) = "
+                                   f"{float(det[np.argmax(det <= 0)]):.4g} s^-4)")
+    elif Kp_name in p:
         lin = model.linear(p)
         a, P = np.broadcast_arrays(np.atleast_1d(lin.a), np.atleast_1d(lin.P))
         if (P <= a).any():
@@ -201,7 +204,7 @@ def hopf_spec(raw: Any) -> HopfSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
     _check_keys(raw, ("title", "model", "preset", "parameters", "hopf", "published", "runner"),
                 "")
-    model = model_of(raw)
+    model = model_of(raw, "hopf")
     sat = model.saturation_name
     hop = _mapping(raw.get("hopf", {}) or {}, "hopf")
     _check_keys(hop, ("sweep", "branches"), "hopf")
@@ -271,7 +274,7 @@ class TauCritSpec(_OfModel):
 def tau_crit_spec(raw: Any) -> TauCritSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
     _check_keys(raw, ("title", "model", "stabilisability", "switches"), "")
-    model = model_of(raw)
+    model = model_of(raw, "tau-crit")
     if "stabilisability" not in raw and "switches" not in raw:
         raise ConfigError("config", "give stabilisability (limits for presets), switches "
                                     "(for fixed gains), or both")
@@ -280,6 +283,9 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
     numeric = True
     critical = None
     if "stabilisability" in raw:
+        if model.joints > 1:
+            raise ConfigError("stabilisability", f"has closed forms for the scalar equation "
+                                                 f"only; the {model.name} model has switches")
         st = _mapping(raw["stabilisability"], "stabilisability")
         _check_keys(st, ("systems", "ka", "numeric", "critical"), "stabilisability")
         names = st.get("systems", list(model.presets))
@@ -316,7 +322,7 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
                            allow_missing=(sweep.name,) if sweep else ())
         Ka = model.gains[2]
         if Ka not in switches.values and not (sweep and sweep.name == Ka):
-            switches = System(switches.name, {**switches.values, Ka: 0.0})
+            switches = System(switches.name, model.resolve({Ka: 0.0, **switches.values}))
         _check_gain_ranges(model, switches, sweep, "switches.sweep", "switches.")
         if "tau_max" not in sw:
             raise ConfigError("switches.tau_max", "missing (the largest delay to scan, in s)")
@@ -391,7 +397,7 @@ def simulate_spec(raw: Any) -> SimulateSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
     _check_keys(raw, ("title", "model", "preset", "parameters", "simulate", "plot", "runner"),
                 "")
-    model = model_of(raw)
+    model = model_of(raw, "simulate")
     Ka, sat = model.gains[2], model.saturation_name
     system = _system(model, raw, "", need=model.body + model.gains[:2] + ("tau",))
     v = dict(system.values)
@@ -564,7 +570,7 @@ def _check_corners(model, values: Mapping, axes) -> None:
 def basin_spec(raw: Any) -> BasinSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
     _check_keys(raw, ("title", "model", "preset", "parameters", "basin", "runner"), "")
-    model = model_of(raw)
+    model = model_of(raw, "basin")
     bas = _mapping(raw.get("basin", {}) or {}, "basin")
     keys = ("x", "y", "perturbation", "horizon", "fall_angle", "steps_per_delay", "ladder",
             "marker", "compare_orbits")

@@ -153,13 +153,53 @@ POSITIVE = {name for m in models.models() for name, p in models.get(m).parameter
 """Parameters that must be > 0 wherever they are set (declared by the models)."""
 
 
-def model_of(raw: Mapping) -> models.Model:
-    """The config's ``model:`` (default: the single-link model of every older config)."""
+def model_of(raw: Mapping, job: str) -> models.Model:
+    """The config's ``model:`` (default: the single-link model of every older config),
+    which ``balance <job>`` must analyse."""
     name = raw.get("model", models.DEFAULT)
     names = models.models()
     if not _known(name, names):
         raise ConfigError("model", _choice_message(name, names))
-    return models.get(name)
+    model = models.get(name)
+    if job not in model.analyses:
+        raise ConfigError("model", f"balance {job} does not analyse the {name} model yet "
+                                   f"(it has: {', '.join(model.analyses)})")
+    return model
+
+
+def matrix_value(value, path: str) -> list | float:
+    """A matrix parameter as a config gives it: a 2 x 2 nested list of numbers, a pair
+    (the diagonal) or one number (times the identity)."""
+    what = "a 2 x 2 matrix [[.., ..], [.., ..]], a diagonal pair [.., ..] or a number"
+    if isinstance(value, list):
+        if len(value) != 2:
+            raise ConfigError(path, f"must be {what} (got a list of {len(value)})")
+        if all(isinstance(row, list) for row in value):
+            if any(len(row) != 2 for row in value):
+                raise ConfigError(path, f"must be {what} (a row has not 2 entries)")
+            return [[_number(x, f"{path}[{i}][{j}]") for j, x in enumerate(row)]
+                    for i, row in enumerate(value)]
+        return [_number(x, f"{path}[{i}]") for i, x in enumerate(value)]
+    if isinstance(value, Mapping):
+        raise ConfigError(path, f"must be {what} (got a mapping)")
+    return _number(value, path)
+
+
+def given_parameters(model: models.Model, params: Mapping, names, path: str) -> dict:
+    """The ``parameters:`` of a config (``path`` their key): each name among ``names``
+    or the model's matrices, each value checked; matrices given whole become their
+    entries (:meth:`Model.expand`)."""
+    valid = (*names, *model.matrices)
+    given: dict[str, float] = {}
+    for key, value in params.items():
+        where = f"{path}.{key}"
+        if key not in valid:
+            raise ConfigError(where, _suggest(key, valid))
+        if key in model.matrices:
+            given.update(model.expand(key, matrix_value(value, where)))
+        else:
+            given[str(key)] = _param_value(key, value, where)
+    return {k: float(v) for k, v in given.items()}
 
 
 TOP_KEYS = ("title", "model", "form", "preset", "parameters", "chart", "plot", "runner")
@@ -395,10 +435,8 @@ def _choice_message(value, choices) -> str:
 def _acceleration_gain(model, form: str, values: Mapping[str, float]) -> float | None:
     """The dimensionless acceleration gain A of fully fixed values, if known."""
     if form == "physical":
-        try:
-            return float(model.linear(values).A)
-        except KeyError:
-            return None
+        A = model.acceleration_gain(values)
+        return None if A is None else float(A)
     name = forms.gains(model, form)[2]
     return values.get(name)
 
@@ -464,14 +502,17 @@ def chart_spec(raw: Any) -> ChartSpec:
     """Validate a parsed YAML document and resolve it into a :class:`ChartSpec`."""
     raw = _mapping(raw if raw is not None else {}, "config")
     _check_keys(raw, TOP_KEYS, "")
-    model = model_of(raw)
-    form = raw.get("form")
+    model = model_of(raw, "chart")
+    valid_forms = model.parameter_forms
+    form = raw.get("form", valid_forms[0] if len(valid_forms) == 1 else None)
     if form is None:
-        raise ConfigError("form", f"missing (one of {', '.join(forms.FORM_NAMES)})")
-    if not _known(form, forms.FORM_NAMES):
-        raise ConfigError("form", _choice_message(form, forms.FORM_NAMES))
+        raise ConfigError("form", f"missing (one of {', '.join(valid_forms)})")
+    if not _known(form, valid_forms):
+        raise ConfigError("form", _choice_message(form, valid_forms) + (
+            f" (the {model.name} model has no reduced forms)" if _known(form, forms.FORM_NAMES)
+            else ""))
     names = tuple(n for n in forms.parameters(model, form)
-                  if n not in ("alpha", model.saturation_name))
+                  if n not in ("alpha", *model.limits))
     title = title_of(raw)
 
     fixed: dict[str, float] = dict(model.chart_defaults if form == "physical"
@@ -483,11 +524,7 @@ def chart_spec(raw: Any) -> ChartSpec:
         fixed.update(forms.form_values_from_physical(
             model, form, models.physical_from_preset(preset, model)))
     params = _mapping(raw.get("parameters", {}) or {}, "parameters")
-    given: dict[str, float] = {}
-    for key, value in params.items():
-        if key not in names:
-            raise ConfigError(f"parameters.{key}", _suggest(key, names))
-        given[str(key)] = _param_value(key, value, f"parameters.{key}")
+    given = given_parameters(model, params, names, "parameters")
     fixed = model.merge(fixed, given) if form == "physical" else {**fixed, **given}
 
     chart = _mapping(raw.get("chart"), "chart") if "chart" in raw else None
@@ -520,6 +557,10 @@ def chart_spec(raw: Any) -> ChartSpec:
     dcurves = _boolean(chart.get("dcurves", False), "chart.dcurves")
     taylor = _boolean(chart.get("taylor", False), "chart.taylor")
     gains = set(forms.gains(model, form)[:2])
+    if (dcurves or taylor) and model.joints > 1:
+        raise ConfigError("chart.dcurves" if dcurves else "chart.taylor",
+                          f"are drawn for the scalar equation only; the {model.name} model's "
+                          f"chart shows its unstable-root counts instead (plot.counts: true)")
     if (dcurves or taylor) and {x.name, y.name} != gains:
         key = "chart.dcurves" if dcurves else "chart.taylor"
         raise ConfigError(key, f"needs the axes to be the gains {' and '.join(sorted(gains))} "

@@ -67,16 +67,14 @@ def scaled_grid(spec: ChartSpec, panel: int, rows: slice | None = None,
 def prepare(spec: ChartSpec) -> None:
     """One grid row solved here, before the workers are forked: they inherit the loaded
     kernel (see :mod:`balancecli.jobs`)."""
-    sc = scaled_grid(spec, spec.view_panels(0)[0], slice(0, 1))
-    roots.rightmost(sc.alpha, sc.beta, sc.p, sc.d, sc.ka)
+    roots.rightmost_of(scaled_grid(spec, spec.view_panels(0)[0], slice(0, 1)))
 
 
 def solve(spec: ChartSpec, task: Task) -> dict[str, np.ndarray]:
     """Spectrum at the points of one task: arrays of shape (rows, nx), chart units."""
-    sc = scaled_grid(spec, task.panel, slice(task.row_start, task.row_stop), task.view)
-    sp = roots.rightmost(sc.alpha, sc.beta, sc.p, sc.d, sc.ka)
-    shape = sc.alpha.shape
-    tau = sc.tau.ravel()
+    sp, tau, shape = roots.rightmost_of(scaled_grid(spec, task.panel,
+                                                    slice(task.row_start, task.row_stop),
+                                                    task.view))
     root = sp.root / tau
     return {
         "spectral_abscissa": (sp.spectral_abscissa / tau).reshape(shape),

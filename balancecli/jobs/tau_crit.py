@@ -11,6 +11,10 @@
   intervals.
 - Optionally tau_c and omega_c along a sweep of one parameter (closed form and root
   tracking).
+- A model of several joints (the ankle-hip model) has switches and sweeps: the crossings
+  of det Delta (:func:`balancecli.numerics.matrix_roots.stability_switches`) and,
+  independently, the scan of the certified count (:func:`crossings.switches_numeric`,
+  :func:`crossings.critical_delay_scan`).
 
 One task per preset, one for the switches and one for the sweep, through the runner.
 """
@@ -24,7 +28,7 @@ import numpy as np
 
 from ..config import TauCritSpec, tau_crit_spec
 from ..h5io import Group, Variable, index_dimension
-from ..numerics import crossings, stabilisability
+from ..numerics import analyses, crossings, matrix_roots, stabilisability
 
 NAME = "tau-crit"
 TITLE = "critical delays"
@@ -152,10 +156,10 @@ def solve(spec: TauCritSpec, task: Task) -> dict[str, np.ndarray]:
         return stabilisability_rows(spec, task.index)
     assert spec.switches is not None
     if task.part == "switches":
-        a, b, P, D, A = (float(x) for x in model.linear(spec.switches.values)[:5])
-        sw = crossings.stability_switches(a, b, P, D, A, spec.tau_max)
-        tn, dn = crossings.switches_numeric(a, b, P, D, A, spec.tau_max)
-        n0 = crossings.unstable_at_zero_delay(a, b, P, D, A)
+        v = spec.switches.values
+        sw = analyses.critical_delays(model, v, spec.tau_max)
+        n0 = analyses.unstable_at_zero_delay(model, v)
+        tn, dn = crossings.switches_numeric(*model.linear(v)[:5], spec.tau_max, model.joints)
         return {"tau": sw.tau, "omega": sw.omega, "direction": sw.direction,
                 "n_unstable": sw.n_unstable, "tau_numeric": tn, "direction_numeric": dn // 2,
                 "n0": np.array(n0)}
@@ -168,6 +172,15 @@ def _sweep(spec: TauCritSpec, model) -> dict[str, np.ndarray]:
     pts: dict[str, Any] = {k: np.full(len(spec.sweep.values), x)
                            for k, x in spec.switches.values.items()}
     model.set_parameter(pts, spec.sweep.name, np.array(spec.sweep.values))
+    if model.joints > 1:  # the crossings of det Delta, and the certified count
+        a, b, P, D, A = model.linear(pts)[:5]
+        M, B, S = analyses.matrices(model, pts)[:3]
+        tc, wc, st = (np.array(x) for x in zip(*(
+            matrix_roots.critical_delay(M, B[i], S[i], P[i], D[i], A[i], spec.tau_max)
+            for i in range(len(spec.sweep.values)))))
+        tn, wn = crossings.critical_delay_scan(a, b, P, D, A, spec.tau_max, model.joints)
+        return {"tau_c": tc, "omega_c": wc, "tau_c_numeric": tn, "omega_c_numeric": wn,
+                "status": st.astype(np.int8)}
     a, b, P, D, A = np.broadcast_arrays(*model.linear(pts))[:5]
     tc, wc, st = crossings.first_crossing(a, b, P, D, A)
     tn, wn = crossings.critical_delay_numeric(a, b, P, D, A, spec.tau_max)
@@ -233,5 +246,6 @@ def assemble(spec: TauCritSpec, load) -> tuple[dict[str, Group], dict[str, Any],
             "f_c": _v([name], sw["omega_c"] / 2 / np.pi, "Hz", "frequency at the critical "
                                                                 "delay"),
             "tau_c_numeric": _v([name], sw["tau_c_numeric"], "s",
-                                "critical delay by root tracking")})
+                                "critical delay by root tracking" if model.joints == 1 else
+                                "critical delay by the certified count")})
     return groups, {}, res

@@ -87,6 +87,8 @@ def _register_builtin() -> None:
 
 
 _register_builtin()
+_REGISTRY.update({n: _REGISTRY.pop(n) for n in [n for n in _REGISTRY if n != DEFAULT]})
+"""(The default model is listed first, the others in the order of their modules.)"""
 
 # -- the single-link model's names, as before -------------------------------------------
 

@@ -33,16 +33,18 @@ ka = M0^-1 Ka (:func:`scaled_matrices`); its roots are those of det Delta(s)
 (:mod:`balancecli.numerics.matrix_roots`) and its neutral chains lie at
 Re s = ln |kappa| for the eigenvalues kappa of ka.
 
-This module is the only place these equations are written. The model is not yet in the
-registry (issue 15: the matrix characteristic equation is analysed here and in
-:mod:`balancecli.numerics.matrix_roots`; the jobs follow).
+This module is the only place these equations are written; :class:`AnkleHip` declares
+the model to the registry (``model: ankle-hip``). Its matrix parameters are given whole
+(a 2 x 2 list, a diagonal pair or a scalar times the identity) and stored by their
+entries, ``Kp[1,1]`` ... ``Kp[2,2]`` (row, column; joint 1 the ankle, 2 the hip), which
+are also the names of chart axes and sweeps.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .base import G_STANDARD, Scaled
+from .base import G_STANDARD, Linear, Model, Parameter, Scaled, Values
 
 # Winter, Biomechanics and Motor Control of Human Movement (4th ed., 2009), table 4.1:
 # segment masses as fractions of the body mass, centres of mass and radii of gyration
@@ -126,18 +128,44 @@ def accelerations(theta, dtheta, torque, v) -> np.ndarray:
     return np.linalg.solve(mass_matrix(t2, v), (gv + torque - h)[..., None])[..., 0]
 
 
+ENTRIES = ((1, 1), (1, 2), (2, 1), (2, 2))
+
+
+def entry(name: str, i: int, j: int) -> str:
+    """The parameter name of entry (i, j) of matrix ``name``: ``Kp[1,2]``."""
+    return f"{name}[{i},{j}]"
+
+
+def matrix_of(v, name: str) -> np.ndarray:
+    """Matrix parameter ``name`` of ``v`` (..., 2, 2): given whole (:func:`matrix`) or
+    by its entries (missing entries 0; arrays broadcast)."""
+    if name in v:
+        return matrix(v[name])
+    e = np.broadcast_arrays(*(np.asarray(v.get(entry(name, i, j), 0.0), dtype=float)
+                              for i, j in ENTRIES))
+    return np.stack(e, -1).reshape(e[0].shape + (2, 2))
+
+
+def linear_matrices(v) -> Linear:
+    """The linearisation per unit of M0 (module doc), the matrix form of
+    :class:`balancecli.models.base.Linear`: a = M0^-1 (G0 - K), b = M0^-1 B, P = M0^-1
+    Kp, D = M0^-1 Kd, A = M0^-1 Ka (arrays (..., 2, 2)) and tau (...)."""
+    inv = np.linalg.inv(mass_matrix(0.0, v))
+    gains = [inv @ matrix_of(v, name) for name in ("Kp", "Kd", "Ka")]
+    a = inv @ (gravity_stiffness(v) - matrix_of(v, "K"))
+    a, b, P, D, A = np.broadcast_arrays(a, inv @ matrix_of(v, "B"), *gains)
+    tau = np.asarray(v.get("tau", np.nan), dtype=float)
+    return Linear(a, b, P, D, A, np.broadcast_to(tau, np.broadcast_shapes(tau.shape,
+                                                                          a.shape[:-2])))
+
+
 def scaled_matrices(v) -> Scaled:
     """The matrices of Delta(s) (module doc) at the parameters ``v``, as the fields of
-    :class:`balancecli.models.base.Scaled` (arrays (..., 2, 2), and tau): scalars m1,
-    ..., tau, and gains Kp, Kd, Ka, K, B as accepted by :func:`matrix` (K, B default 0)."""
-    tau = np.asarray(v["tau"], dtype=float)
-    T = tau[..., None, None]
-    M0 = mass_matrix(0.0, v)
-    inv = np.linalg.inv(M0)
-    K, B = (matrix(v.get(name, 0.0)) for name in ("K", "B"))
-    Kp, Kd, Ka = (matrix(v[name]) for name in ("Kp", "Kd", "Ka"))
-    return Scaled(T**2 * inv @ (gravity_stiffness(v) - K), T * inv @ B, T**2 * inv @ Kp,
-                  T * inv @ Kd, inv @ Ka, tau)
+    :class:`balancecli.models.base.Scaled` (arrays (..., 2, 2), and tau (...)): scalars
+    m1, ..., tau, and the gains whole (:func:`matrix`) or by entries (K, B default 0)."""
+    lin = linear_matrices(v)
+    T = lin.tau[..., None, None]
+    return Scaled(T**2 * lin.a, T * lin.b, T**2 * lin.P, T * lin.D, lin.A + 0 * T, lin.tau)
 
 
 def simulate(v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf, steps_per_delay=50,
@@ -160,3 +188,122 @@ def simulate(v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf, steps_per_del
         Kd=matrix(v["Kd"]), Ka=matrix(v["Ka"]), alpha=alpha, K=matrix(v.get("K", 0.0)),
         B=matrix(v.get("B", 0.0)), t_end=t_end, theta0=theta0, dtheta0=dtheta0,
         steps_per_delay=steps_per_delay, every=every, fall=fall)
+
+
+MATRICES = {
+    "Kp": Parameter("N m rad-1", "proportional gain matrix", "K_{p,"),
+    "Kd": Parameter("N m s rad-1", "derivative gain matrix", "K_{d,"),
+    "Ka": Parameter("N m s2 rad-1", "acceleration gain matrix", "K_{a,"),
+    "K": Parameter("N m rad-1", "passive stiffness matrix", "K_{"),
+    "B": Parameter("N m s rad-1", "passive damping matrix", "B_{"),
+}
+"""The matrix parameters; the latex field is the symbol's stem (an entry adds 'ij}')."""
+
+
+def _entries() -> dict[str, Parameter]:
+    return {entry(name, i, j): Parameter(par.units, f"{par.long_name}, entry ({i},{j})",
+                                         f"${par.latex}{i}{j}}}$")
+            for name, par in MATRICES.items() for i, j in ENTRIES}
+
+
+class AnkleHip(Model):
+    """Ankle-hip double inverted pendulum with delayed PDA feedback (module doc)."""
+
+    name = "ankle-hip"
+    title = ("ankle-hip double inverted pendulum (sagittal), delayed PDA feedback through "
+             "2 x 2 gain matrices")
+    references = ("issue 15 and docs/models.md section 4a (equations of motion by "
+                  "Lagrange); Winter 2009, Biomechanics and Motor Control of Human Movement, "
+                  "4th ed., table 4.1 (the preset); the ankle and hip strategies of Insperger, "
+                  "Milton & Stepan 2013, J R Soc Interface 10:20120763")
+    joints = 2
+    parameter_forms = ("physical",)
+    analyses = ("chart", "tau-crit")
+    """(hopf, simulate and basin follow: issue 15.)"""
+    matrices = MATRICES
+    parameters = {
+        "m1": Parameter("kg", "mass of the legs (link 1)", r"$m_1$", True),
+        "c1": Parameter("m", "centre of mass of the legs above the ankle", r"$c_1$", True),
+        "I1": Parameter("kg m2", "moment of inertia of the legs about their centre of mass",
+                        r"$I_1$", True),
+        "l1": Parameter("m", "length of the legs, ankle to hip", r"$l_1$", True),
+        "m2": Parameter("kg", "mass of head, arms and trunk (link 2)", r"$m_2$", True),
+        "c2": Parameter("m", "centre of mass of the trunk above the hip", r"$c_2$", True),
+        "I2": Parameter("kg m2", "moment of inertia of the trunk about its centre of mass",
+                        r"$I_2$", True),
+        "g": Parameter("m s-2", "gravitational acceleration", r"$g$", True),
+        "tau": Parameter("s", "feedback delay", r"$\tau$", True),
+        "alpha1": Parameter("N m", "saturation torque of the ankle", r"$\alpha_1$", True),
+        "alpha2": Parameter("N m", "saturation torque of the hip", r"$\alpha_2$", True),
+        **_entries(),
+    }
+    body = ("m1", "c1", "I1", "l1", "m2", "c2", "I2")
+    defaults = {"g": G_STANDARD, **{entry(n, i, j): 0.0 for n in ("K", "B") for i, j in ENTRIES}}
+    chart_required = body + ("tau",) + tuple(entry(n, i, j) for n in ("Kp", "Kd")
+                                             for i, j in ENTRIES)
+    chart_defaults = {entry("Ka", i, j): 0.0 for i, j in ENTRIES}
+    gains = ("Kp", "Kd", "Ka")
+    saturation_name = "alpha1"
+    sweepable = tuple(entry(n, i, j) for n in MATRICES for i, j in ENTRIES) + body
+    presets = {"winter70": winter(70.0, 1.75)}
+    preset_sources = {"winter70": "Winter 2009, Biomechanics and Motor Control of Human "
+                                  "Movement, 4th ed., table 4.1, for 70 kg and 1.75 m "
+                                  "(docs/models.md section 4a)"}
+    control = ("torque", Parameter("N m", "joint torques T", r"$T$"))
+
+    @property
+    def limits(self) -> tuple[str, ...]:
+        return ("alpha1", "alpha2")
+
+    def expand(self, name: str, value) -> dict:
+        """A matrix given whole -> its four entries."""
+        if name not in self.matrices:
+            return {name: value}
+        X = matrix(value)
+        return {entry(name, i, j): X[..., i - 1, j - 1] if X.ndim > 2 else
+                float(X[i - 1, j - 1]) for i, j in ENTRIES}
+
+    def resolve(self, v: Values) -> dict:
+        out = dict(self.defaults)
+        for name, value in v.items():
+            out.update(self.expand(name, value))
+        return out
+
+    def missing(self, have, required) -> list[str]:
+        """A missing entry is named with its matrix (which is what a config gives)."""
+        out = []
+        for n in required:
+            if n in self.matrices and all(entry(n, i, j) in have for i, j in ENTRIES):
+                continue
+            if n not in have:
+                stem = n.split("[")[0]
+                out.append(f"'{stem}' (a 2 x 2 matrix; its entry {n} is not set)"
+                           if stem in self.matrices else f"'{n}'")
+        return out
+
+    def set_parameter(self, v: dict, name: str, value) -> None:
+        v.update(self.expand(name, value))
+
+    def acceleration_gain_text(self) -> str:
+        return "rho(M0^-1 Ka)"
+
+    def acceleration_gain(self, v: Values):
+        """The spectral radius of M0^-1 Ka: the neutral chains lie at ln|kappa| / tau."""
+        if not all(n in v for n in self.body):
+            return None
+        return np.abs(np.linalg.eigvals(linear_matrices(v).A)).max(axis=-1)
+
+    def linear(self, v: Values) -> Linear:
+        return linear_matrices(v)
+
+    def scaled(self, v: Values) -> Scaled:
+        return scaled_matrices(v)
+
+    def saturation(self, v: Values):
+        raise NotImplementedError("the ankle-hip model saturates per joint (alpha1, alpha2)")
+
+    def check(self, v: Values):
+        if all(n in v for n in self.body) and not np.all(
+                np.linalg.eigvalsh(mass_matrix(0.0, v)) > 0):
+            return None, "the body's mass matrix M0 must be positive definite"
+        return None

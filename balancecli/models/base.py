@@ -170,6 +170,18 @@ class Model:
     pulse = Parameter("N m", "external torque pulse", r"$Q_e$")
     """Units of an external pulse (:meth:`pulse_acceleration`)."""
     angle_long_name = "body angle from upright"
+    joints: int = 1
+    """Degrees of freedom: 1, or m > 1 for a model whose linearisation is a matrix
+    equation (its :class:`Linear` holds m x m matrices normalised by the mass matrix;
+    :mod:`balancecli.numerics.matrix_roots`)."""
+    parameter_forms: tuple[str, ...] = ("physical", "zhang2018", "insperger2013")
+    """The parameter forms a chart of the model may be given in (:mod:`.forms`): the
+    reduced forms are those of the scalar class only."""
+    matrices: dict[str, Parameter] = {}
+    """Matrix parameters, given whole in configs and the API (:meth:`expand`) and stored
+    by their entries, which are among ``parameters``."""
+    analyses: tuple[str, ...] = ("chart", "tau-crit", "hopf", "simulate", "basin")
+    """The jobs that analyse the model."""
 
     # -- to be defined by a model ---------------------------------------------------------
 
@@ -214,6 +226,29 @@ class Model:
         """Parameters with defaults and derived values filled in."""
         return {**self.defaults, **v}
 
+    def inputs(self) -> tuple[str, ...]:
+        """The names a config or the API may set: the parameters and the whole matrices."""
+        return (*self.parameters, *self.matrices)
+
+    def expand(self, name: str, value) -> dict[str, Any]:
+        """``{name: value}`` as parameters: a matrix parameter becomes its entries
+        (ValueError saying what is valid if ``value`` is not one)."""
+        return {name: value}
+
+    @property
+    def limits(self) -> tuple[str, ...]:
+        """The actuator limits (each may be inf: a linear actuator)."""
+        return (self.saturation_name,)
+
+    def acceleration_gain(self, v: Values):
+        """The quantity whose modulus must stay below 1 for the neutral chain to be
+        stable -- the dimensionless A (2013 section 4.3), or for a matrix model the
+        spectral radius of its normalised acceleration gain -- or None if ``v`` lacks
+        what it depends on."""
+        if self.gains[2] in v and all(n in v for n in self.acceleration_gain_depends):
+            return np.asarray(self.linear(v).A, dtype=float)
+        return None
+
     def merge(self, base: Values, given: Values) -> dict[str, Any]:
         """``base`` values (defaults, a preset) overridden by ``given`` ones."""
         return {**base, **given}
@@ -235,34 +270,33 @@ class Model:
         which need a stable upright position to lose -- the actuator limit positive and
         |A| < 1 (2013 section 4.3: |A| > 1 has infinitely many unstable roots), then the
         model's own :meth:`check`."""
-        sat = self.saturation_name
         for name, value in v.items():
+            if name in self.matrices:
+                continue
             x = np.asarray(value)
             if x.dtype.kind not in "biuf":
                 return name, f"must be a number (got {value!r})"
             x = x.astype(float)
-            if np.isnan(x).any() or (np.isinf(x).any() and name != sat):
+            if np.isnan(x).any() or (np.isinf(x).any() and name not in self.limits):
                 return name, f"must be a finite number (got {_first(x, ~np.isfinite(x))})"
             spec = self.parameters.get(name)
             if (name == "tau" or (spec is not None and spec.positive)) and (x <= 0).any():
                 return name, f"must be positive (got {_first(x, x <= 0)})"
         if not nonlinear:
             return None
-        limit = np.asarray(v.get(sat, 1.0), dtype=float)
-        if (limit <= 0).any():
-            return sat, self.saturation_message()
-        Ka = self.gains[2]
-        if Ka in v and all(n in v for n in self.acceleration_gain_depends):
-            A = np.asarray(self.linear(v).A, dtype=float)
-            if (np.abs(A) >= 1).any():
-                text = self.acceleration_gain_text()
-                return Ka, (f"needs |{text}| < 1: |A| >= 1 never has a stable upright "
-                            f"position (got {text} = {_first(A, np.abs(A) >= 1)})")
+        for sat in self.limits:
+            if (np.asarray(v.get(sat, 1.0), dtype=float) <= 0).any():
+                return sat, self.saturation_message(sat)
+        A = self.acceleration_gain(v)
+        if A is not None and (np.abs(A) >= 1).any():
+            text = self.acceleration_gain_text()
+            return self.gains[2], (f"needs |{text}| < 1: |A| >= 1 never has a stable upright "
+                                   f"position (got {text} = {_first(A, np.abs(A) >= 1)})")
         problem = self.check(v)
         return None if problem is None else (problem[0] or "", problem[1])
 
-    def saturation_message(self) -> str:
-        name = self.saturation_name
+    def saturation_message(self, name: str | None = None) -> str:
+        name = name or self.saturation_name
         return ("alpha (the saturation torque) must be positive" if name == "alpha" else
                 f"{name} (the actuator's limit) must be positive")
 

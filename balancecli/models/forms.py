@@ -74,6 +74,8 @@ def to_scaled(model: Model, form: str, values: Mapping[str, Any]) -> Scaled:
     v = {k: np.asarray(x, dtype=float) for k, x in values.items()}
     if form == "physical":
         out = model.scaled(v)
+        if model.joints > 1:  # matrices (..., m, m) and tau (...), broadcast by the model
+            return out
     elif form == "zhang2018":
         tau = v["tau"]
         out = Scaled(v["a"] * tau**2, v.get("b", 0.0) * tau, v.get("P", 0.0) * tau**2,

@@ -56,10 +56,32 @@ def hopf(model, v: Values) -> HopfPoint:
     return closed if closed is not None else hopf_generic(model, v)
 
 
+def matrices(model, v: Values) -> tuple[Any, Any, Any, Any, Any, Any]:
+    """(M, B, S, Kp, Kd, Ka) of M lambda^2 + B lambda + S + (Kp + Kd lambda + Ka
+    lambda^2) e^{-lambda tau} for a model of several joints, per unit of its mass
+    matrix (M = I, S = -a)."""
+    a, b, P, D, A, _ = model.linear(v)
+    return np.eye(model.joints), b, -a, P, D, A
+
+
 def critical_delays(model, v: Values, tau_max: float) -> crossings.Switches:
     """Every stability switch in the delay up to ``tau_max`` (scalar parameters)."""
+    if model.joints > 1:
+        from . import matrix_roots
+
+        return matrix_roots.stability_switches(*matrices(model, v), float(tau_max))
     a, b, P, D, A, _ = (float(x) for x in model.linear(v))
     return crossings.stability_switches(a, b, P, D, A, float(tau_max))
+
+
+def unstable_at_zero_delay(model, v: Values) -> int:
+    """Unstable roots as tau -> 0+ (scalar parameters)."""
+    if model.joints > 1:
+        from . import matrix_roots
+
+        return matrix_roots.unstable_at_zero_delay(*matrices(model, v))
+    a, b, P, D, A, _ = (float(x) for x in model.linear(v))
+    return crossings.unstable_at_zero_delay(a, b, P, D, A)
 
 
 def continue_orbits(model, values: Values, *, parameter: str = "tau", p_range,

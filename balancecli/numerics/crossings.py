@@ -186,10 +186,27 @@ def critical_delay_numeric(a, b, P, D, A, tau_max, n_grid: int = 64):
     return np.where(ok, t, np.nan), np.where(ok, w, np.nan)
 
 
-def switches_numeric(a, b, P, D, A, tau_max: float):
+def unstable_counts(a, b, P, D, A, tau, joints: int = 1):
+    """The certified number of unstable roots (and the rightmost root, physical time) at
+    the delays ``tau`` of the linearisation (a, b, P, D, A), the chart engine's verdict:
+    scalars broadcasting with ``tau``, or for a model of m > 1 joints m x m matrices
+    broadcasting with tau[..., None, None] (:mod:`balancecli.numerics.matrix_roots`)."""
+    tau = np.asarray(tau, dtype=float)
+    T = tau[..., None, None] if joints > 1 else tau
+    alpha, beta, p, d, ka = np.broadcast_arrays(a * T**2, b * T, P * T**2, D * T, A + 0 * T)
+    if joints > 1:
+        from .matrix_roots import rightmost as matrix_rightmost
+
+        sp = matrix_rightmost(alpha, beta, p, d, ka)
+    else:
+        sp = roots.rightmost(alpha, beta, p, d, ka)
+    return sp.n_unstable.reshape(tau.shape), (sp.root / tau.ravel()).reshape(tau.shape)
+
+
+def switches_numeric(a, b, P, D, A, tau_max: float, joints: int = 1):
     """Stability switches by scanning the certified unstable count in tau (bisection)."""
     tau = np.linspace(tau_max / SCAN_POINTS, tau_max, SCAN_POINTS)
-    n = roots.rightmost(a * tau**2, b * tau, P * tau**2, D * tau, A + 0 * tau).n_unstable
+    n = unstable_counts(a, b, P, D, A, tau, joints)[0]
     idx = np.nonzero((n[1:] != n[:-1]) & (n[1:] >= 0) & (n[:-1] >= 0))[0]
     out = []
     for i in idx:
@@ -197,12 +214,39 @@ def switches_numeric(a, b, P, D, A, tau_max: float):
         n_lo = n[i]
         for _ in range(50):
             mid = 0.5 * (lo + hi)
-            nm = roots.rightmost(np.array([a * mid**2]), np.array([b * mid]),
-                                 np.array([P * mid**2]), np.array([D * mid]),
-                                 np.array([A])).n_unstable[0]
-            if nm == n_lo:
+            if unstable_counts(a, b, P, D, A, np.array([mid]), joints)[0][0] == n_lo:
                 lo = mid
             else:
                 hi = mid
         out.append((0.5 * (lo + hi), int(n[i + 1]) - int(n_lo)))
     return np.array([t for t, _ in out]), np.array([d for _, d in out], dtype=int)
+
+
+def critical_delay_scan(a, b, P, D, A, tau_max: float, joints: int = 1, n_grid: int = 200,
+                        bisections: int = 48):
+    """The first destabilising delay by the certified count alone, vectorised over the
+    points (leading axis of the coefficients): stable just above tau -> 0 (the first of
+    ``n_grid`` delays in (0, tau_max]), the first unstable delay of the grid brackets
+    tau_c, and bisection on the count narrows it; omega_c is |Im| of the rightmost root
+    at the upper end. Independent of the crossing closed forms. (tau_c, omega_c), NaN
+    where no loss of stability is found."""
+    lead = (slice(None), None) + (() if joints == 1 else (slice(None), slice(None)))
+    a, b, P, D, A = (np.asarray(x, dtype=float)[lead] for x in (a, b, P, D, A))
+
+    def counts(tau):
+        return unstable_counts(a, b, P, D, A, tau, joints)
+    npts = a.shape[0]
+    tau = tau_max * np.arange(1, n_grid + 1) / n_grid * np.ones((npts, 1))
+    n = counts(tau)[0]
+    unstable = n != 0
+    j = np.argmax(unstable, axis=1)
+    found = unstable.any(axis=1) & (j > 0) & (n[:, 0] == 0)
+    rows = np.arange(npts)
+    lo = np.where(found, tau[rows, np.maximum(j - 1, 0)], np.nan)
+    hi = np.where(found, tau[rows, j], np.nan)
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        bad = counts(np.where(found, mid, tau_max)[:, None])[0][:, 0] != 0
+        lo, hi = np.where(bad, lo, mid), np.where(bad, mid, hi)
+    root = counts(np.where(found, hi, tau_max)[:, None])[1][:, 0]
+    return np.where(found, 0.5 * (lo + hi), np.nan), np.where(found, np.abs(root.imag), np.nan)

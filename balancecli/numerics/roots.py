@@ -495,9 +495,15 @@ def verdicts(found, bound, certified, line, axis: LineCount):
 def rightmost_of(scaled) -> tuple[Spectrum, np.ndarray, tuple]:
     """:func:`rightmost` at scaled coefficients (``alpha, beta, p, d, ka, tau`` fields, e.g.
     :class:`balancecli.models.Scaled`): the spectrum (flat), the delays (flat) to turn
-    scaled exponents into physical ones, and the shape of the points."""
-    sp = rightmost(scaled.alpha, scaled.beta, scaled.p, scaled.d, scaled.ka)
-    return sp, np.ravel(scaled.tau), np.shape(scaled.alpha)
+    scaled exponents into physical ones, and the shape of the points. Matrices
+    (..., m, m) with delays (...) (a model of m > 1 joints) go to the engine of the
+    matrix equation, :func:`balancecli.numerics.matrix_roots.rightmost`."""
+    args = (scaled.alpha, scaled.beta, scaled.p, scaled.d, scaled.ka)
+    if np.ndim(scaled.alpha) > np.ndim(scaled.tau):
+        from .matrix_roots import rightmost as matrix_rightmost
+
+        return matrix_rightmost(*args), np.ravel(scaled.tau), np.shape(scaled.tau)
+    return rightmost(*args), np.ravel(scaled.tau), np.shape(scaled.alpha)
 
 
 def rightmost(alpha, beta, p, d, ka, rounds: int = 3, fallback=None) -> Spectrum:
