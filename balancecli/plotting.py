@@ -539,6 +539,54 @@ ARROWS = 3
 """The largest jumps of phi'' in the zoom window are pointed at (2013 fig. 6's arrows)."""
 
 
+def plot_joint_simulate(h5_path, png_path) -> Path:
+    """Time histories of a model of several joints: per joint its angle, then its
+    torque, with the actuator limits; black, then red, ...; falls marked."""
+    data, attrs, _ = read(h5_path)
+    spec = json.loads(attrs["spec"])
+    model = model_of(attrs)
+    t, m = data["time"], data["theta"].shape[-1]
+    values = spec["system"]["values"]
+    names = model.joint_names.split(": ")[1].split(", ")
+    fig, axes = plt.subplots(2, m, figsize=(4.0 * m, 4.6), sharex=True, squeeze=False,
+                             constrained_layout=True)
+    n = min(data["theta"].shape[1], len(COLOURS))
+    for k in range(m):
+        name = names[k].split(" ")[-1]
+        limit = float(values.get(model.limits[k], np.inf))
+        for j in range(n):
+            label = (rf"$\theta_0$ = ({', '.join(f'{x:g}' for x in data['theta0'][j])}) rad, "
+                     rf"$\dot\theta_0$ = ({', '.join(f'{x:g}' for x in data['dtheta0'][j])})"
+                     r" rad s$^{-1}$")
+            axes[0, k].plot(t, data["theta"][:, j, k], lw=0.9, color=COLOURS[j], label=label)
+            axes[1, k].plot(t, data["torque"][:, j, k], lw=0.9, color=COLOURS[j])
+            if np.isfinite(data["fall_time"][j]):
+                for ax in axes[:, k]:
+                    ax.axvline(data["fall_time"][j], color=COLOURS[j], ls=":", lw=0.8)
+        if np.isfinite(limit):
+            for sign in (-1, 1):
+                axes[1, k].axhline(sign * limit, color="0.45", lw=0.8, ls="--")
+        axes[0, k].set_title(f"{name} (joint {k + 1})", fontsize=9)
+        axes[0, k].set_ylabel(rf"$\theta_{k + 1}$ [rad]")
+        axes[1, k].set_ylabel(rf"$T_{k + 1}$ [N m]")
+        axes[1, k].set_xlabel("time $t$ [s]")
+        axes[1, k].set_xlim(t[0], t[-1])
+        for ax in axes[:, k]:
+            ax.axhline(0, color="0.7", lw=0.4)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    if any(np.isfinite(float(values.get(s, np.inf))) for s in model.limits):
+        handles.append(plt.Line2D([], [], color="0.45", lw=0.8, ls="--"))
+        labels.append("actuator limits")
+    if np.isfinite(data["fall_time"][:n]).any():
+        handles.append(plt.Line2D([], [], color="0.3", lw=0.8, ls=":"))
+        labels.append(f"fall: {model.fall_text}, {attrs['fall_angle']:g} rad")
+    fig.legend(handles, labels, loc="outside lower center", ncol=1, frameon=False,
+               fontsize=7)
+    if attrs.get("title"):
+        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
+    return _save(fig, png_path)
+
+
 def plot_simulate(h5_path, png_path) -> Path:
     """Time histories (phi, phi', phi'', control) of a simulate result: black, then red,
     ...; the dead zones shaded and edged; the actuator's limits +-alpha on the control;
@@ -547,6 +595,8 @@ def plot_simulate(h5_path, png_path) -> Path:
     arrows at the largest jumps of phi'' and the control (neutral equations keep their
     discontinuities, 2013 section 5)."""
     data, attrs, _ = read(h5_path)
+    if "theta" in data:
+        return plot_joint_simulate(h5_path, png_path)
     spec = json.loads(attrs["spec"])
     model = model_of(attrs)
     t = data["time"]

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import BasinSpec, ChartSpec, HopfSpec, SimulateSpec, TauCritSpec
+from .config import BasinSpec, ChartSpec, HopfSpec, JointSimulateSpec, SimulateSpec, TauCritSpec
 from .config.analysis import PERTURBATIONS
 from .jobs.basin import BELOW_RANGE, NO_FALL, NON_MONOTONE, OK, SWAY, UNDEFINED, UNSTABLE
 from .jobs.hopf import AGREEMENT_TOL
@@ -156,19 +156,37 @@ def _tail_amplitude(res: dict[str, Any], i: int) -> float:
     return float(np.nanmax(np.abs(res["phi"][t >= t[-1] - TAIL * (t[-1] - t[0]), i])))
 
 
-def simulate(spec: SimulateSpec, res: dict[str, Any]) -> str:
+def _outcome(st, ft, stays: str) -> str:
+    return (f"falls at t = {ft:.3f} s" if st == integrate.FELL else
+            f"stops (no longer finite) at t = {ft:.3f} s" if st == integrate.NONFINITE
+            else stays)
+
+
+def _joint_simulate(spec: JointSimulateSpec, res: dict[str, Any]) -> str:
+    t = res["time"]
+    tail = t >= t[-1] - TAIL * (t[-1] - t[0])
+    lines = []
+    for i, (th, dth) in enumerate(zip(spec.theta0, spec.dtheta0)):
+        amp = np.nanmax(np.abs(res["theta"][tail, i]), axis=0)
+        stays = (f"stays up; sway amplitude max|theta| {', '.join(f'{a:.3g}' for a in amp)} "
+                 f"rad over the last {TAIL:.0%} of the run")
+        lines.append(f"theta0 = {list(th)} rad, dtheta0 = {list(dth)} rad/s: "
+                     f"{_outcome(res['status'][i], res['fall_time'][i], stays)}")
+    return "\n".join(lines)
+
+
+def simulate(spec: SimulateSpec | JointSimulateSpec, res: dict[str, Any]) -> str:
+    if isinstance(spec, JointSimulateSpec):
+        return _joint_simulate(spec, res)
     lines = []
     traj = spec.trajectories()
     if spec.dt_requested is not None and abs(spec.dt_requested - spec.dt) > 1e-15:
         lines.append(f"note: dt adjusted from {spec.dt_requested:g} s to {spec.dt:.6g} s so "
                      f"that it divides tau = {spec.system.values['tau']:g} s")
     for i, p in enumerate(traj["phi0"]):
-        ft = res["fall_time"][i]
-        st = res["status"][i]
-        what = (f"falls at t = {ft:.3f} s" if st == integrate.FELL else
-                f"stops (no longer finite) at t = {ft:.3f} s" if st == integrate.NONFINITE
-                else f"stays up; sway amplitude max|phi| {_tail_amplitude(res, i):.3g} rad over "
-                     f"the last {TAIL:.0%} of the run")
+        what = _outcome(res["status"][i], res["fall_time"][i],
+                        f"stays up; sway amplitude max|phi| {_tail_amplitude(res, i):.3g} rad "
+                        f"over the last {TAIL:.0%} of the run")
         extra = f", {spec.vary.name} = {traj[spec.vary.name][i]:g}" if spec.vary else ""
         lines.append(f"phi0 = {p:g} rad{extra}: {what}")
     return "\n".join(lines)

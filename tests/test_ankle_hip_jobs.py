@@ -7,6 +7,8 @@ critical delays, each checked against an independent method.
   smaller of the two single-link closed forms (a = mu_i, P = c mu_i, D = d);
 - the crossings of det Delta and the scan of the certified count give the same
   switches;
+- a simulation through the job is the model's integrator's (itself checked against
+  DOP853 in tests/test_ankle_hip.py), and a fall is where the trunk passes the angle;
 - bad input gets one line naming the key.
 """
 
@@ -164,18 +166,60 @@ def test_bad_chart_input_names_the_key(change, key, text):
 
 
 def test_other_jobs_refuse_the_model_until_they_analyse_it(runner, tmp_path):
-    doc = {"model": "ankle-hip", "preset": "winter70", "parameters": {"tau": 0.1, **GAINS},
-           "simulate": {"t_end": 1.0}}
+    doc = {"model": "ankle-hip", "hopf": {"preset": "winter70"}}
     cfg = tmp_path / "s.yaml"
     cfg.write_text(yaml.safe_dump(doc))
-    result = runner.invoke(main, ["simulate", str(cfg)], prog_name="balance")
+    result = runner.invoke(main, ["hopf", str(cfg)], prog_name="balance")
     assert result.exit_code != 0
     assert result.output.strip().splitlines()[-1] == (
-        "Error: model: balance simulate does not analyse the ankle-hip model yet (it has: "
-        "chart, tau-crit)")
+        "Error: model: balance hopf does not analyse the ankle-hip model yet (it has: "
+        "chart, tau-crit, simulate)")
     with pytest.raises(ConfigError, match="needs det\\(Kp \\+ K - G0\\) > 0"):
         tau_crit_spec({"model": "ankle-hip", "switches": {
             "preset": "winter70", "parameters": {**GAINS, "Kp": [[700, 213], [213, 213]]},
             "tau_max": 0.3}})
     with pytest.raises(ConfigError, match="closed forms for the scalar equation only"):
         tau_crit_spec({"model": "ankle-hip", "stabilisability": {}})
+
+
+def test_a_push_through_the_job(runner, tmp_path):
+    """The job stores the model's own integration (joints last) and stops a trajectory
+    at its fall: the trunk angle |theta1 + theta2| is within the fall angle up to the
+    last stored sample and past it one step later."""
+    doc = yaml.safe_load((CONFIGS / "anklehip" / "push.yaml").read_text())
+    doc["simulate"]["t_end"] = 2.0
+    out = _run(runner, "simulate", doc, tmp_path)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert ds["theta"].dims == ("time", "trajectory", "joint")
+        theta, fall = ds["theta"].values, ds["fall_time"].values
+        assert list(ds["status"].values) == [0, 0, 1]
+        assert ds["torque"].attrs["units"] == "N m"
+    model = balancecli.models.get("ankle-hip")
+    v = model.resolve({**ah.winter(), "tau": 0.1, **GAINS, "Ka": [[8.0, 0], [0, 0]],
+                       "alpha1": 150.0, "alpha2": 100.0})
+    s = model.simulate(v, t_end=2.0, theta0=np.zeros((3, 2)),
+                       dtheta0=np.array([[0.1, -0.1], [0.4, -0.4], [0.45, -0.45]]),
+                       fall_angle=0.5)
+    np.testing.assert_array_equal(theta[: s.theta.shape[0]], s.theta)
+    trunk = np.abs(theta[:, 2].sum(axis=-1))
+    last = np.nonzero(np.isfinite(trunk))[0][-1]
+    assert trunk[last] <= 0.5 and np.isnan(trunk[last + 1])
+    assert fall[2] == pytest.approx((last + 1) * 0.1 / 50)
+    assert np.isnan(fall[:2]).all() and np.nanmax(np.abs(theta[:, :2])) < 0.7
+
+
+@pytest.mark.parametrize("sim, key, text", [
+    ({"t_end": 1.0, "theta0": [0.1]}, "simulate.theta0", "a list of 2 values"),
+    ({"t_end": 1.0, "dtheta0": [[0.1, 0], [0.2, 0]], "theta0": [[0, 0]] * 3},
+     "simulate.dtheta0", "one vector or one per theta0"),
+    ({"t_end": 1.0, "dtheta0": [200.0, 0]}, "simulate.dtheta0[0]", "within +-100"),
+    ({"t_end": 1.0, "phi0": 0.1}, "simulate.phi0", "unknown key"),
+])
+def test_bad_joint_simulation_input_names_the_key(sim, key, text):
+    from balancecli.config import simulate_spec
+
+    doc = {"model": "ankle-hip", "preset": "winter70", "parameters": {"tau": 0.1, **GAINS},
+           "simulate": sim}
+    with pytest.raises(ConfigError) as err:
+        simulate_spec(doc)
+    assert err.value.path == key and text in err.value.message

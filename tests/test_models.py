@@ -67,7 +67,8 @@ def test_config_model_key(tmp_path):
     cfg.write_text("model: stik\nform: physical\nchart: {}\n")
     r = CliRunner().invoke(main, ["chart", str(cfg)], prog_name="balance")
     assert (r.exit_code, r.output.strip()) == (
-        2, "Error: model: must be one of single-link, ankle-hip, stick (got 'stik'); did you mean 'stick'?")
+        2, "Error: model: must be one of single-link, ankle-hip, stick (got 'stik'); did you "
+           "mean 'stick'?")
     cfg.write_text("model: stick\nform: physical\npreset: milton2016\nparameters: {Kp: 3}\n"
                    "chart: {x: {name: kp, start: 9, stop: 11, num: 5}, "
                    "y: {name: kd, start: 2, stop: 3, num: 5}}\n")

@@ -7,6 +7,7 @@ and the chart spec; :mod:`.analysis` the specs of tau-crit, hopf, simulate and b
 from .analysis import (
     BasinSpec,
     HopfSpec,
+    JointSimulateSpec,
     SimulateSpec,
     TauCritSpec,
     basin_spec,
@@ -27,7 +28,8 @@ from .fields import (
     runner_section,
 )
 
-__all__ = ["Axis", "BasinSpec", "ChartSpec", "ConfigError", "HopfSpec", "SimulateSpec",
+__all__ = ["Axis", "BasinSpec", "ChartSpec", "ConfigError", "HopfSpec", "JointSimulateSpec",
+           "SimulateSpec",
            "TauCritSpec", "apply_overrides", "basin_spec", "chart_spec", "default_output",
            "hopf_spec", "load", "load_chart", "read_yaml", "runner_section",
            "simulate_spec", "tau_crit_spec"]

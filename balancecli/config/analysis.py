@@ -384,6 +384,40 @@ class SimulateSpec(_OfModel):
     def dt(self) -> float:
         return self.system.values["tau"] / self.steps_per_delay
 
+    @property
+    def size(self) -> int:
+        """The number of trajectories."""
+        return len(self.phi0) * (len(self.vary.values) if self.vary else 1)
+
+
+@dataclass(frozen=True)
+class JointSimulateSpec(_OfModel):
+    """Time histories of a model of several joints (the ankle-hip model) for a batch of
+    starts: the history theta = theta0 on [-tau, 0), theta'(0) = dtheta0 (a push)."""
+
+    title: str
+    system: System
+    t_end: float
+    steps_per_delay: int
+    dt_requested: float | None
+    theta0: tuple[tuple[float, ...], ...]
+    dtheta0: tuple[tuple[float, ...], ...]
+    fall_angle: float
+    every: int
+    model: str = models.DEFAULT
+
+    def trajectories(self) -> dict[str, np.ndarray]:
+        """Per trajectory (first axis): theta0 and dtheta0 (joints last)."""
+        return {"theta0": np.array(self.theta0), "dtheta0": np.array(self.dtheta0)}
+
+    @property
+    def dt(self) -> float:
+        return self.system.values["tau"] / self.steps_per_delay
+
+    @property
+    def size(self) -> int:
+        return len(self.theta0)
+
 
 SIMULATE_FIELDS = {
     "t_end": Number(positive=True, missing="the end time, in s"),
@@ -393,11 +427,13 @@ SIMULATE_FIELDS = {
     "method": Choice(METHODS, "rk4"), "every": Integer(1), "vary": Field(None)}
 
 
-def simulate_spec(raw: Any) -> SimulateSpec:
+def simulate_spec(raw: Any) -> SimulateSpec | JointSimulateSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
     _check_keys(raw, ("title", "model", "preset", "parameters", "simulate", "plot", "runner"),
                 "")
     model = model_of(raw, "simulate")
+    if model.joints > 1:
+        return _joint_simulate_spec(raw, model)
     Ka, sat = model.gains[2], model.saturation_name
     system = _system(model, raw, "", need=model.body + model.gains[:2] + ("tau",))
     v = dict(system.values)
@@ -416,20 +452,7 @@ def simulate_spec(raw: Any) -> SimulateSpec:
     sim = section(raw_sim, "simulate", SIMULATE_FIELDS)
     t_end = sim["t_end"]
     tau = v["tau"]
-    dt = None
-    if "dt" in raw_sim and "steps_per_delay" in raw_sim:
-        raise ConfigError("simulate.dt", "give dt or steps_per_delay, not both")
-    if sim["dt"] is not None:
-        dt = sim["dt"]
-        if tau / dt > MAX_STEPS:
-            raise ConfigError("simulate.dt", f"must be at least tau / {MAX_STEPS:.0e} = "
-                                             f"{tau / MAX_STEPS:.3g} s (got {dt:g})")
-        if dt > tau:
-            raise ConfigError("simulate.dt", f"must not exceed the delay tau = {tau:g} s "
-                                             f"(got {dt:g})")
-        steps = max(1, round(tau / dt))
-    else:
-        steps = sim["steps_per_delay"]
+    dt, steps = _step(raw_sim, sim, tau)
     phi0 = sim["phi0"]
     phi0 = phi0 if isinstance(phi0, list) else [phi0]
     if not phi0:
@@ -461,15 +484,7 @@ def simulate_spec(raw: Any) -> SimulateSpec:
     if vary is not None:
         _check_gain_ranges(model, system, vary, "simulate.vary", "")
     n_traj = len(phi0) * (len(vary.values) if vary else 1)
-    samples = (t_end / (tau / steps) / every + 1) * n_traj * 4
-    if samples > MAX_SAMPLES:
-        raise ConfigError("simulate", f"would store {samples:.3g} samples (about "
-                                      f"{samples * 8 / 2**30:.1f} GiB); raise simulate.every "
-                                      f"or shorten simulate.t_end")
-    if t_end / (tau / steps) > MAX_STEPS:
-        raise ConfigError("simulate.t_end", f"would take {t_end / (tau / steps):.3g} steps per "
-                                            f"trajectory (at most {MAX_STEPS:.0e}); shorten it "
-                                            f"or take fewer steps per delay")
+    _check_size(t_end, tau / steps, every, n_traj * 4)
     title = title_of(raw)
     zoom = None
     plot = _mapping(raw.get("plot", {}) or {}, "plot")
@@ -486,6 +501,93 @@ def simulate_spec(raw: Any) -> SimulateSpec:
     return SimulateSpec(str(title), system, t_end, int(steps), dt, tuple(phi0), dphi0,
                         geometric, deadzone, fall, str(method), int(every), vary, zoom,
                         model.name)
+
+
+def _step(raw_sim: Mapping, sim: Mapping, tau: float) -> tuple[float | None, int]:
+    """(dt requested, steps per delay) from ``simulate.dt`` or ``steps_per_delay``."""
+    if "dt" in raw_sim and "steps_per_delay" in raw_sim:
+        raise ConfigError("simulate.dt", "give dt or steps_per_delay, not both")
+    if sim["dt"] is None:
+        return None, sim["steps_per_delay"]
+    dt = sim["dt"]
+    if tau / dt > MAX_STEPS:
+        raise ConfigError("simulate.dt", f"must be at least tau / {MAX_STEPS:.0e} = "
+                                         f"{tau / MAX_STEPS:.3g} s (got {dt:g})")
+    if dt > tau:
+        raise ConfigError("simulate.dt", f"must not exceed the delay tau = {tau:g} s "
+                                         f"(got {dt:g})")
+    return dt, max(1, round(tau / dt))
+
+
+def _check_size(t_end: float, h: float, every: int, series: int) -> None:
+    """Refuse a run that would store too much or take too many steps."""
+    samples = (t_end / h / every + 1) * series
+    if samples > MAX_SAMPLES:
+        raise ConfigError("simulate", f"would store {samples:.3g} samples (about "
+                                      f"{samples * 8 / 2**30:.1f} GiB); raise simulate.every "
+                                      f"or shorten simulate.t_end")
+    if t_end / h > MAX_STEPS:
+        raise ConfigError("simulate.t_end", f"would take {t_end / h:.3g} steps per "
+                                            f"trajectory (at most {MAX_STEPS:.0e}); shorten it "
+                                            f"or take fewer steps per delay")
+
+
+JOINT_SIMULATE_FIELDS = {
+    "t_end": SIMULATE_FIELDS["t_end"], "dt": SIMULATE_FIELDS["dt"],
+    "steps_per_delay": SIMULATE_FIELDS["steps_per_delay"], "theta0": Field(None),
+    "dtheta0": Field(None), "fall_angle": SIMULATE_FIELDS["fall_angle"],
+    "every": SIMULATE_FIELDS["every"]}
+
+
+def _joint_vectors(node, path: str, m: int, bound: float, units: str) -> list[tuple]:
+    """One vector of m joint values ``[.., ..]`` or a list of them, each within +-bound."""
+    if node is None:
+        return [(0.0,) * m]
+    listed = isinstance(node, list) and bool(node) and isinstance(node[0], list)
+    rows = node if listed else [node]
+    out = []
+    for i, row in enumerate(rows):
+        where = f"{path}[{i}]" if listed else path
+        if not isinstance(row, list) or len(row) != m:
+            raise ConfigError(where, f"must be a list of {m} values, one per joint, or a "
+                                     f"list of such lists (got {_show(row)})")
+        vals = tuple(_number(x, f"{where}[{j}]") for j, x in enumerate(row))
+        for j, x in enumerate(vals):
+            if abs(x) > bound:
+                raise ConfigError(f"{where}[{j}]", f"must be within +-{bound:g} {units} (got "
+                                                   f"{x:g})")
+        out.append(vals)
+    return out
+
+
+def _joint_simulate_spec(raw: Mapping, model) -> JointSimulateSpec:
+    """``balance simulate`` for a model of several joints: the body, the gain matrices and
+    the limits (default inf: linear actuators); per trajectory ``theta0`` (a constant
+    history) and ``dtheta0`` (initial joint velocities: a push). Lists of one entry
+    stand for every trajectory."""
+    _check_keys(raw, ("title", "model", "preset", "parameters", "simulate", "runner"), "")
+    system = _system(model, raw, "", need=model.body + model.gains[:2] + ("tau",))
+    v = model.resolve({model.gains[2]: 0.0, **{k: float("inf") for k in model.limits},
+                       **system.values})
+    problem = model.violation(v)
+    if problem is not None:
+        raise ConfigError(f"parameters.{problem[0]}", problem[1])
+    system = System(system.name, v)
+    raw_sim = _mapping(raw.get("simulate", {}) or {}, "simulate")
+    sim = section(raw_sim, "simulate", JOINT_SIMULATE_FIELDS)
+    m, tau = model.joints, v["tau"]
+    dt, steps = _step(raw_sim, sim, tau)
+    theta0 = _joint_vectors(sim["theta0"], "simulate.theta0", m, np.pi / 2, "rad")
+    dtheta0 = _joint_vectors(sim["dtheta0"], "simulate.dtheta0", m, MAX_RATE, "rad/s")
+    if len(theta0) != len(dtheta0) and 1 not in (len(theta0), len(dtheta0)):
+        raise ConfigError("simulate.dtheta0", f"must give one vector or one per theta0 "
+                                              f"({len(theta0)}; got {len(dtheta0)})")
+    n = max(len(theta0), len(dtheta0))
+    theta0, dtheta0 = theta0 * (n // len(theta0)), dtheta0 * (n // len(dtheta0))
+    _check_size(sim["t_end"], tau / steps, sim["every"], n * 4 * m)
+    return JointSimulateSpec(title_of(raw), system, sim["t_end"], int(steps), dt,
+                             tuple(theta0), tuple(dtheta0), sim["fall_angle"],
+                             int(sim["every"]), model.name)
 
 
 PERTURBATIONS = {"lean": "rad", "push": "rad s-1", "pulse": "N m"}

@@ -1,5 +1,8 @@
 """``balance simulate``: time histories for a batch of initial leans (spec -> tasks ->
-solve -> assemble), for any model. Numerics in :mod:`balancecli.numerics.integrate`."""
+solve -> assemble), for any model. Numerics in :mod:`balancecli.numerics.integrate`;
+for a model of several joints in :mod:`balancecli.numerics.integrate_joints` through
+the model's ``simulate`` (variables theta, dtheta, ddtheta and torque with a joint
+dimension)."""
 
 from __future__ import annotations
 
@@ -7,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import SimulateSpec, simulate_spec
+from ..config import JointSimulateSpec, SimulateSpec, simulate_spec
 from ..h5io import Group, Variable
 from ..numerics import integrate
 from ..runner import RangeTask, range_tasks
@@ -21,13 +24,30 @@ TRAJECTORIES_PER_TASK = 2048
 the same for one trajectory as for thousands."""
 
 
-def tasks(spec: SimulateSpec) -> list[RangeTask]:
+def tasks(spec: SimulateSpec | JointSimulateSpec) -> list[RangeTask]:
     """Consecutive blocks of TRAJECTORIES_PER_TASK items."""
-    return range_tasks(spec.trajectories()["phi0"].size, TRAJECTORIES_PER_TASK)
+    return range_tasks(spec.size, TRAJECTORIES_PER_TASK)
 
 
-def solve(spec: SimulateSpec, task: RangeTask) -> dict[str, np.ndarray]:
+def _padder(spec):
+    n = int(np.ceil(spec.t_end / spec.dt)) // spec.every + 1
+
+    def pad(x):
+        return np.pad(x, ((0, n - x.shape[0]),) + ((0, 0),) * (x.ndim - 1),
+                      constant_values=np.nan)
+    return pad
+
+
+def solve(spec: SimulateSpec | JointSimulateSpec, task: RangeTask) -> dict[str, np.ndarray]:
     model = spec.model_object()
+    if isinstance(spec, JointSimulateSpec):
+        traj = {k: x[task.start:task.stop] for k, x in spec.trajectories().items()}
+        s = model.simulate(spec.system.values, t_end=spec.t_end, theta0=traj["theta0"],
+                           dtheta0=traj["dtheta0"], fall_angle=spec.fall_angle,
+                           steps_per_delay=spec.steps_per_delay, every=spec.every)
+        pad = _padder(spec)
+        return {"theta": pad(s.theta), "dtheta": pad(s.dtheta), "ddtheta": pad(s.ddtheta),
+                "torque": pad(s.torque), "fall_time": s.fall_time, "status": s.status}
     traj = {k: v[task.start:task.stop] for k, v in spec.trajectories().items()}
     values: dict[str, Any] = {k: np.full(traj["phi0"].size, x)
                               for k, x in spec.system.values.items()}
@@ -38,18 +58,53 @@ def solve(spec: SimulateSpec, task: RangeTask) -> dict[str, np.ndarray]:
                            dphi0=spec.dphi0, geometric=spec.geometric, deadzone=spec.deadzone,
                            fall_angle=spec.fall_angle, steps_per_delay=spec.steps_per_delay,
                            every=spec.every, method=spec.method)
-    n = int(np.ceil(spec.t_end / spec.dt)) // spec.every + 1
-
-    def pad(x):
-        return np.pad(x, ((0, n - x.shape[0]), (0, 0)), constant_values=np.nan)
+    pad = _padder(spec)
     return {"phi": pad(s.phi), "dphi": pad(s.dphi), "ddphi": pad(s.ddphi),
             "torque": model.control_output(pad(s.torque), values), "fall_time": s.fall_time,
             "status": s.status}
 
 
-def assemble(spec: SimulateSpec, load) -> tuple[dict[str, Group], dict[str, Any], dict]:
+def _joint_variables(spec: JointSimulateSpec, res, time) -> dict[str, Variable]:
+    """The variables of a model of several joints: theta etc. (time, trajectory, joint)."""
+    model = spec.model_object()
+    m = model.joints
+    tdj, tj = ("time", "trajectory", "joint"), ("trajectory", "joint")
+    traj = spec.trajectories()
+    _, control = model.control
+    return {
+        "time": Variable(("time",), time, "s", "time"),
+        "trajectory": Variable(("trajectory",), np.arange(spec.size, dtype=np.int32), "1",
+                               "trajectory index"),
+        "joint": Variable(("joint",), np.arange(1, m + 1, dtype=np.int32), "1",
+                          model.joint_names),
+        "theta0": Variable(tj, traj["theta0"], "rad", "joint angles of the constant history "
+                                                      "on [-tau, 0)"),
+        "dtheta0": Variable(tj, traj["dtheta0"], "rad s-1", "joint velocities at t = 0 "
+                                                           "(a push)"),
+        "theta": Variable(tdj, res["theta"], "rad", "joint angle"),
+        "dtheta": Variable(tdj, res["dtheta"], "rad s-1", "joint angular velocity"),
+        "ddtheta": Variable(tdj, res["ddtheta"], "rad s-2", "joint angular acceleration "
+                                                            "(limit from the right)"),
+        "torque": Variable(tdj, res["torque"], control.units, control.long_name),
+        "fall_time": Variable(("trajectory",), res["fall_time"], "s",
+                              f"time the body fell ({model.fall_text}; NaN: never)"),
+        "status": Variable(("trajectory",), res["status"], "1", "status of the trajectory",
+                           {"flag_values": np.arange(3, dtype=np.int8),
+                            "flag_meanings": integrate.FLAG_MEANINGS}),
+    }
+
+
+def assemble(spec: SimulateSpec | JointSimulateSpec,
+             load) -> tuple[dict[str, Group], dict[str, Any], dict]:
     model = spec.model_object()
     parts = [load(t) for t in tasks(spec)]
+    if isinstance(spec, JointSimulateSpec):
+        res = {k: np.concatenate([p[k] for p in parts], axis=0 if x.ndim == 1 else 1)
+               for k, x in parts[0].items()}
+        time = np.arange(res["theta"].shape[0]) * spec.dt * spec.every
+        res["time"] = time
+        attrs = {"dt": spec.dt, "fall_angle": spec.fall_angle, "control_variable": "torque"}
+        return {"/": Group(_joint_variables(spec, res, time))}, attrs, res
     res = {k: np.concatenate([p[k] for p in parts], axis=-1) for k in parts[0]}
     n = res["phi"].shape[0]
     time = np.arange(n) * spec.dt * spec.every

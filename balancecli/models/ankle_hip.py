@@ -174,7 +174,8 @@ def simulate(v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf, steps_per_del
     history theta = theta0 on [-tau, 0) (joints last), theta'(0) = dtheta0, by the
     stage-aligned RK4 of :func:`balancecli.numerics.integrate_joints.simulate`. A
     trajectory falls when |theta1| or |theta1 + theta2| (the trunk from the vertical)
-    passes ``fall_angle``. Scalar parameters ``v`` as in :func:`scaled_matrices`."""
+    passes ``fall_angle``. Scalar parameters ``v`` as in :func:`scaled_matrices` (gains
+    whole or by entries)."""
     from ..numerics import integrate_joints
 
     alpha = np.array([v.get("alpha1", np.inf), v.get("alpha2", np.inf)], dtype=float)
@@ -184,9 +185,9 @@ def simulate(v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf, steps_per_del
             (np.abs(theta[..., 0] + theta[..., 1]) > fall_angle)
 
     return integrate_joints.simulate(
-        lambda th, dth, T: accelerations(th, dth, T, v), tau=v["tau"], Kp=matrix(v["Kp"]),
-        Kd=matrix(v["Kd"]), Ka=matrix(v["Ka"]), alpha=alpha, K=matrix(v.get("K", 0.0)),
-        B=matrix(v.get("B", 0.0)), t_end=t_end, theta0=theta0, dtheta0=dtheta0,
+        lambda th, dth, T: accelerations(th, dth, T, v), tau=v["tau"],
+        Kp=matrix_of(v, "Kp"), Kd=matrix_of(v, "Kd"), Ka=matrix_of(v, "Ka"), alpha=alpha,
+        K=matrix_of(v, "K"), B=matrix_of(v, "B"), t_end=t_end, theta0=theta0, dtheta0=dtheta0,
         steps_per_delay=steps_per_delay, every=every, fall=fall)
 
 
@@ -218,8 +219,8 @@ class AnkleHip(Model):
                   "Milton & Stepan 2013, J R Soc Interface 10:20120763")
     joints = 2
     parameter_forms = ("physical",)
-    analyses = ("chart", "tau-crit")
-    """(hopf, simulate and basin follow: issue 15.)"""
+    analyses = ("chart", "tau-crit", "simulate")
+    """(hopf and basin follow: issue 15.)"""
     matrices = MATRICES
     parameters = {
         "m1": Parameter("kg", "mass of the legs (link 1)", r"$m_1$", True),
@@ -249,7 +250,9 @@ class AnkleHip(Model):
     preset_sources = {"winter70": "Winter 2009, Biomechanics and Motor Control of Human "
                                   "Movement, 4th ed., table 4.1, for 70 kg and 1.75 m "
                                   "(docs/models.md section 4a)"}
-    control = ("torque", Parameter("N m", "joint torques T", r"$T$"))
+    control = ("torque", Parameter("N m", "joint torque T (active and passive)", r"$T$"))
+    joint_names = "joint: 1 ankle, 2 hip"
+    fall_text = "|theta1| or |theta1 + theta2| passed the fall angle"
 
     @property
     def limits(self) -> tuple[str, ...]:
@@ -301,6 +304,38 @@ class AnkleHip(Model):
 
     def saturation(self, v: Values):
         raise NotImplementedError("the ankle-hip model saturates per joint (alpha1, alpha2)")
+
+    def joint_rhs(self, v: Values, saturated: bool = True):
+        """(theta, theta', c) -> theta'' of the full equations, c = M0^-1 (Kp theta + Kd
+        theta' + Ka theta'')(t - tau) the control argument per unit of M0 (so that the
+        linear part is a theta - b theta' - c, :meth:`linear`); ``saturated=False``:
+        linear actuators. Joints last; complex arguments allowed."""
+        from ..numerics.integrate_joints import torques
+
+        M0, K, B = mass_matrix(0.0, v), matrix_of(v, "K"), matrix_of(v, "B")
+        alpha = np.array([v.get(n, np.inf) if saturated else np.inf for n in self.limits],
+                         dtype=float)
+
+        def F(theta, dtheta, c):
+            T = torques((M0 @ c[..., None])[..., 0], theta, dtheta, alpha, K, B)
+            return accelerations(theta, dtheta, T, v)
+        return F
+
+    def cubic(self, v: Values, saturated: bool = True):
+        """(theta, theta', c) -> the cubic Taylor part of :meth:`joint_rhs`, numerically
+        (:func:`balancecli.numerics.normal_form.cubic_part`)."""
+        from ..numerics.normal_form import cubic_part
+
+        F = self.joint_rhs(v, saturated)
+        return lambda theta, dtheta, c: cubic_part(F, theta, dtheta, c)
+
+    def control_output(self, u, v: Values):
+        """The joint torques are the control output already [N m]."""
+        return u
+
+    def simulate(self, v: Values, **options):
+        """Time histories of the full equations (:func:`simulate`, the same keywords)."""
+        return simulate(v, **options)
 
     def check(self, v: Values):
         if all(n in v for n in self.body) and not np.all(

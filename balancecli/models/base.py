@@ -182,6 +182,11 @@ class Model:
     by their entries, which are among ``parameters``."""
     analyses: tuple[str, ...] = ("chart", "tau-crit", "hopf", "simulate", "basin")
     """The jobs that analyse the model."""
+    joint_names: str = ""
+    """A model of several joints: the long name of its joint index ('joint: 1 ankle, 2
+    hip')."""
+    fall_text: str = "|phi| passed the fall angle"
+    """What a fall is, for the files' descriptions."""
 
     # -- to be defined by a model ---------------------------------------------------------
 
@@ -369,6 +374,12 @@ class Model:
                 prev = cur
             raise ArithmeticError(f"{self.name}: the cubic Taylor part did not converge")
         return n3
+
+    def simulate(self, v: Values, **options):
+        """A model of several joints: its time histories (keywords of
+        :func:`balancecli.numerics.integrate_joints.simulate`); one joint runs through
+        :func:`balancecli.numerics.integrate.simulate` instead."""
+        raise NotImplementedError
 
     def control_output(self, u, v: Values):
         """The physical control output from the per-unit actuator output u (torque [N m])."""

@@ -27,11 +27,51 @@ def linear(model, v: Values):
     return tuple(np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in model.linear(v))))
 
 
+TAU_SCAN = 10.0
+"""s: the delays in which the first Hopf point of a model of several joints is sought."""
+
+
+def _hopf_joints(model, v: Values, tau_c=None, omega_c=None) -> HopfPoint:
+    """The first Hopf point of a model of several joints, point by point (arrays of
+    parameters broadcast): the first crossing of det Delta (or the given critical point)
+    and the matrix normal form of the model's cubic part
+    (:func:`.normal_form.hopf_matrix`), split into its geometric part (linear
+    actuators) and the rest."""
+    from . import matrix_roots
+
+    shape = np.broadcast_shapes(*(np.shape(x) for x in v.values()),
+                                np.shape(tau_c if tau_c is not None else 0.0))
+    out = []
+    for idx in np.ndindex(shape):
+        vi = {k: float(np.broadcast_to(x, shape)[idx]) for k, x in v.items()}
+        a, b, P, D, A, _ = model.linear(vi)
+        if tau_c is None:
+            tc, wc, status = matrix_roots.critical_delay(*matrices(model, vi), TAU_SCAN)
+        else:
+            tc, wc = (float(np.broadcast_to(x, shape)[idx]) for x in (tau_c, omega_c))
+            status = crossings.OK if np.isfinite(tc) else crossings.NO_CROSSING
+        if status != crossings.OK:
+            nan = np.array(np.nan)
+            out.append(HopfPoint(nan, nan, nan + 0j, nan, nan + 0j, nan + 0j, nan,
+                                 np.array(status, dtype=np.int8),
+                                 np.full(model.joints, np.nan + 0j)))
+            continue
+        out.append(normal_form.hopf_matrix(
+            a=a, b=b, P=P, D=D, A=A, tau_c=np.array(tc), omega_c=np.array(wc),
+            cubic=model.cubic(vi), cubic_geometric=model.cubic(vi, saturated=False),
+            status=np.array(status, dtype=np.int8)))
+    return HopfPoint(*(np.reshape(np.stack([np.asarray(getattr(h, f)) for h in out]),
+                                  shape + np.shape(getattr(out[0], f)))
+                       for f in HopfPoint._fields))
+
+
 def hopf_generic(model, v: Values, tau_c=None, omega_c=None) -> HopfPoint:
     """The first Hopf point by the generic route: the crossing of the linear class (or the
     given critical point, e.g. from root tracking) and the numerical normal form of the
     model's own cubic part (:meth:`Model.cubic`), split into its geometric part (the
     model without saturation) and the rest."""
+    if model.joints > 1:
+        return _hopf_joints(model, v, tau_c, omega_c)
     a, b, P, D, A, _ = linear(model, v)
     if tau_c is None:
         tau_c, omega_c, status = crossings.first_crossing(a, b, P, D, A)
@@ -54,6 +94,7 @@ def hopf(model, v: Values) -> HopfPoint:
     else the generic route."""
     closed = model.hopf_closed_form(v)
     return closed if closed is not None else hopf_generic(model, v)
+    # (a model of several joints: the crossings of det Delta, then the matrix normal form)
 
 
 def matrices(model, v: Values) -> tuple[Any, Any, Any, Any, Any, Any]:

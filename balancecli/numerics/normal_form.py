@@ -25,7 +25,7 @@ cubic part given as a function (FFT of N on the orbit, Cauchy integrals for Lamb
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -49,6 +49,7 @@ class HopfPoint(NamedTuple):
     delta_s: np.ndarray  # saturation part
     amplitude_coefficient: np.ndarray  # kappa [rad^2/s]: max|phi| ~ sqrt(kappa (tau - tau_c))
     status: np.ndarray  # flag, see FLAG_MEANINGS
+    mode: Any = None  # several joints: the critical mode q (..., m), q_1 = 1 (hopf_matrix)
 
     @property
     def delta(self):
@@ -182,3 +183,94 @@ def hopf_numeric(*, a, b, P, D, A, tau_c, omega_c, cubic, cubic_geometric=None,
     if status is None:
         status = np.where(np.isfinite(tau_c), OK, NO_CROSSING)
     return _normal_form(tau_c, omega_c, gamma, Lam, Ng, N1 - Ng, status)
+
+
+# -- models of several joints ---------------------------------------------------------
+
+CUBIC_RADIUS, CUBIC_SAMPLES, CUBIC_TOL = 1.0, 16, 1e-9
+"""The circle of the numerical cubic part (as :meth:`balancecli.models.base.Model.cubic`)."""
+
+
+def cubic_part(F, *args):
+    """The cubic Taylor part of F at ``args`` (arrays, broadcasting): F(z args) is
+    analytic in the amplitude z, so its z^3 coefficient is the mean of F(z args) / z^3
+    over a circle |z| = r (exact up to the aliased z^(3 + n) term); r is halved from
+    CUBIC_RADIUS until two radii agree to CUBIC_TOL, which brings the circle inside the
+    radius of convergence. The circle's samples run along a new leading axis, so F may
+    keep any meaning for the last axes (the joints). Odd F only (no quadratic part)."""
+    z = np.exp(2j * np.pi * np.arange(CUBIC_SAMPLES) / CUBIC_SAMPLES)
+
+    def part(r):
+        zz = (r * z).reshape((-1,) + (1,) * max(np.ndim(x) for x in args))
+        return np.mean(F(*(zz * np.asarray(x, dtype=float) for x in args)) / zz**3,
+                       axis=0).real
+
+    r = CUBIC_RADIUS
+    prev = part(r)
+    for _ in range(40):
+        r /= 2
+        cur = part(r)
+        if np.all(np.abs(cur - prev) <= CUBIC_TOL * np.max(np.abs(cur), initial=0.0)):
+            return cur
+        prev = cur
+    raise ArithmeticError("the cubic Taylor part did not converge")
+
+
+def matrix_characteristic(lam, tau, a, b, P, D, A):
+    """Delta(lambda) = lambda^2 I + b lambda - a + (P + D lambda + A lambda^2)
+    exp(-lambda tau), per unit of the mass matrix (physical time; matrices (..., m, m),
+    lam and tau (...)) -- and its derivatives in lambda and in tau."""
+    lam = np.asarray(lam)[..., None, None]
+    tau = np.asarray(tau, dtype=float)[..., None, None]
+    eye = np.eye(np.shape(a)[-1])
+    e = np.exp(-lam * tau)
+    C = P + D * lam + A * lam**2
+    delta = lam**2 * eye + lam * b - a + C * e
+    d_lam = 2 * lam * eye + b + (D + 2 * lam * A) * e - tau * C * e
+    return delta, d_lam, -lam * C * e
+
+
+def null_vectors(delta):
+    """(q, p): Delta q = 0 and p^T Delta = 0 at a simple root (the singular vectors of
+    the smallest singular value), q scaled so that q_1 = 1 (the first joint's amplitude
+    is the orbit's)."""
+    U, _, Vh = np.linalg.svd(delta)
+    q, p = np.conj(Vh[..., -1, :]), np.conj(U[..., :, -1])
+    return q / q[..., :1], p
+
+
+def hopf_matrix(*, a, b, P, D, A, tau_c, omega_c, cubic, cubic_geometric=None,
+                status=None) -> HopfPoint:
+    """The normal form of a model of several joints at a given critical point: the
+    matrix form of :func:`hopf_numeric` (module doc). With theta = r Re(q e^{i theta})
+    (q the critical mode, q_1 = 1) and p the left null vector, the first harmonic
+    gives p^T Delta(i Omega; tau) q = 2 r^2 p^T N1, so N1 / Lambda becomes
+    p^T N1 / (p^T Delta_lambda q) and gamma = -(p^T Delta_tau q) / (p^T Delta_lambda q).
+    ``cubic(theta, dtheta, c) -> N`` (joints last; c = (P theta + D theta' + A
+    theta'')(t - tau)) is the model's cubic part. kappa is that of the first joint:
+    max|theta_1|^2 ~ kappa (tau - tau_c); joint k has |q_k| times its amplitude (q is
+    the HopfPoint's ``mode``)."""
+    tau_c, omega_c = (np.asarray(x, dtype=float) for x in (tau_c, omega_c))
+    delta, d_lam, d_tau = matrix_characteristic(1j * omega_c, tau_c, a, b, P, D, A)
+    q, p = null_vectors(delta)
+
+    def project(M, x):  # p^T M x, or p^T x
+        return np.einsum("...i,...i->...", p, x if M is None else (M @ x[..., None])[..., 0])
+    Lam = project(d_lam, q)
+    gamma = -project(d_tau, q) / Lam
+    phase = np.exp(2j * np.pi * np.arange(FOURIER_SAMPLES) / FOURIER_SAMPLES)[:, None]
+    mode = q[..., None, :] * phase  # (..., n, m): q e^{i theta}
+    w = omega_c[..., None, None]
+    lag = np.exp(-1j * omega_c * tau_c)[..., None, None]
+    gains = P + 1j * omega_c[..., None, None] * D - omega_c[..., None, None] ** 2 * A
+    ctrl = (gains[..., None, :, :] @ mode[..., None])[..., 0] * lag
+    args = (mode.real, (1j * w * mode).real, ctrl.real)
+
+    def harmonic(N):  # the e^{i theta} coefficient along the phases (axis -2)
+        return np.fft.fft(N, axis=-2)[..., 1, :] / FOURIER_SAMPLES
+    N1 = harmonic(cubic(*args))
+    Ng = harmonic(cubic_geometric(*args)) if cubic_geometric else 0 * N1
+    if status is None:
+        status = np.where(np.isfinite(tau_c), OK, NO_CROSSING)
+    return _normal_form(tau_c, omega_c, gamma, Lam, project(None, Ng),
+                        project(None, N1 - Ng), status)._replace(mode=q)
