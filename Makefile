@@ -12,11 +12,12 @@ JOBS   ?= 2
 CHARTS := zhang2018-fig3 insperger2013-fig3 insperger2013-fig4 insperger2013-fig5 \
           insperger2013-fig7 insperger2013-fig8 stick-chart-kp-kd stick-chart-l-tau \
           anklehip-chart-ankle
-HOPF   := zhang2018-table2 zhang2018-fig4 zhang2018-fig5 zhang2018-fig6 stick-hopf
+HOPF   := zhang2018-table2 zhang2018-fig4 zhang2018-fig5 zhang2018-fig6 stick-hopf \
+          anklehip-hopf
 TAUCRIT := insperger2013-critical zhang2018-switches stick-critical stick-switches \
            anklehip-critical-delay anklehip-switches
 SIMS   := zhang2018-fig7 insperger2013-fig6 stick-simulate anklehip-push
-BASINS := zhang2018-basin-tau-A zhang2018-basin-tau-alpha stick-basin-l-tau
+BASINS := zhang2018-basin-tau-A zhang2018-basin-tau-alpha stick-basin-l-tau anklehip-basin-push
 
 .PHONY: demo test test-slow lint figures report bench clean $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS) $(BASINS)
 

@@ -376,9 +376,14 @@ def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
         order = np.argsort(np.abs(t_nf - tc))
         ax.plot(np.r_[tc, t_nf[order]], np.r_[0.0, a_nf[order]], lw=1.2, **style)
         drawn.add("super" if data["sense"][i] == 1 else "sub")
-        if text and a_nf.size:  # the value alone where the markers' key names it
-            _label(ax, (t_nf[order][-1], a_nf[order][-1]), f"{xi:g}" if values else text,
+        if text and a_nf.size:  # the value alone where a key names the parameter
+            _label(ax, (t_nf[order][-1], a_nf[order][-1]),
+                   f"{xi:g}" if values or (orb is None and len(x) > 1) else text,
                    style["color"], xytext=(-2, 2), ha="right")
+    if orb is None and len(x) > 1 and short in pars:
+        par = pars[short]
+        ax.text(0.02, 0.97, f"curves labelled by {par.latex} [{unit_label(par.units)}]",
+                transform=ax.transAxes, va="top", fontsize=7)
     key: dict[str, tuple[dict[str, Any], str]] = {
            "super": ({**STABLE_STYLE}, "normal form: stable orbits (supercritical)"),
            "sub": ({**UNSTABLE_STYLE}, "normal form: unstable orbits (subcritical)"),
@@ -396,7 +401,8 @@ def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
         fig.legend(handles=values, loc="outside right center", frameon=False, fontsize=7,
                    title="continued orbits", title_fontsize=7)
     ax.set_xlabel(r"feedback delay $\tau$ [s]")
-    ax.set_ylabel(r"amplitude $\max|\varphi|$ [rad]")
+    ax.set_ylabel(r"amplitude $\max|\varphi|$ [rad]" if "mode_abs" not in data else
+                  r"ankle amplitude $\max|\theta_1|$ [rad]")
     ax.set_xlim(data["tau"][0], data["tau"][-1])
     ax.set_ylim(0, top)
 

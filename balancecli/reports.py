@@ -142,7 +142,9 @@ def hopf(spec: HopfSpec, res: dict[str, Any]) -> str:
         lines.append("no Hopf point at any sweep value: nothing to compare (see the status)")
         return "\n".join(lines)
     bad = np.nanmax(res["method_difference"])
-    lines.append(f"closed forms vs numerical methods: largest relative difference {bad:.1e} "
+    what = ("closed forms vs numerical methods" if spec.model_object().joints == 1 else
+            "crossings of det Delta vs the certified count")
+    lines.append(f"{what}: largest relative difference {bad:.1e} "
                  f"({'within' if bad <= AGREEMENT_TOL else 'BEYOND'} {AGREEMENT_TOL:g})")
     return "\n".join(lines)
 

@@ -135,8 +135,10 @@ def test_the_api_binds_matrices():
     sp = matrix_roots.rightmost(*sc[:5])
     np.testing.assert_allclose(b.rightmost_root(), sp.root / np.array([0.1, 0.11]))
     np.testing.assert_array_equal(b.count_unstable(), [0, 2])  # tau_c = 0.1046 s between
-    with pytest.raises(ValueError, match="hopf does not analyse this model yet"):
-        balancecli.model("ankle-hip", **BODY, **GAINS, tau=0.1, alpha1=50.0).hopf()
+    hp = balancecli.model("ankle-hip", **BODY, **GAINS, alpha1=150.0, alpha2=100.0).hopf()
+    assert hp.tau_c == pytest.approx(0.104643, abs=1e-6) and hp.sense == "supercritical"
+    with pytest.raises(ValueError, match="continuation of orbits is for one joint"):
+        balancecli.model("ankle-hip", **BODY, **GAINS, alpha1=50.0).continue_orbits()
     with pytest.raises(ValueError, match="unknown parameter 'Kq'"):
         balancecli.model("ankle-hip", Kq=1.0)
 
@@ -165,15 +167,28 @@ def test_bad_chart_input_names_the_key(change, key, text):
     assert err.value.path == key and text in err.value.message
 
 
-def test_other_jobs_refuse_the_model_until_they_analyse_it(runner, tmp_path):
-    doc = {"model": "ankle-hip", "hopf": {"preset": "winter70"}}
-    cfg = tmp_path / "s.yaml"
+def test_what_the_model_does_not_do_yet_is_refused_in_one_line(runner, tmp_path):
+    doc = {"model": "ankle-hip", "preset": "winter70",
+           "parameters": {**GAINS, "alpha1": 150.0, "alpha2": 100.0},
+           "basin": {"x": {"name": "tau", "start": 0.08, "stop": 0.12, "num": 3},
+                     "y": {"name": "Ka[1,1]", "start": 0.0, "stop": 8.0, "num": 2},
+                     "perturbation": {"shape": "pulse", "range": [0, 10], "duration": 0.1}}}
+    cfg = tmp_path / "b.yaml"
     cfg.write_text(yaml.safe_dump(doc))
-    result = runner.invoke(main, ["hopf", str(cfg)], prog_name="balance")
+    result = runner.invoke(main, ["basin", str(cfg)], prog_name="balance")
     assert result.exit_code != 0
     assert result.output.strip().splitlines()[-1] == (
-        "Error: model: balance hopf does not analyse the ankle-hip model yet (it has: "
-        "chart, tau-crit, simulate)")
+        "Error: basin.perturbation.shape: must be lean or push for the ankle-hip model (got "
+        "pulse)")
+    from balancecli.config import basin_spec
+
+    doc["basin"]["perturbation"] = {"shape": "lean", "range": [0, 0.2]}
+    with pytest.raises(ConfigError, match="continuation of orbits is for one joint"):
+        basin_spec({**doc, "basin": {**doc["basin"], "compare_orbits": {"y": 0.0}}})
+    with pytest.raises(ConfigError, match="largest entry"):
+        basin_spec({**doc, "basin": {**doc["basin"], "perturbation": {
+            "shape": "push", "range": [0, 1], "direction": [0.5, -0.5]}}})
+    assert basin_spec(doc).direction == (1.0, 0.0)  # a lean of the whole body at the ankle
     with pytest.raises(ConfigError, match="needs det\\(Kp \\+ K - G0\\) > 0"):
         tau_crit_spec({"model": "ankle-hip", "switches": {
             "preset": "winter70", "parameters": {**GAINS, "Kp": [[700, 213], [213, 213]]},
@@ -223,3 +238,146 @@ def test_bad_joint_simulation_input_names_the_key(sim, key, text):
     with pytest.raises(ConfigError) as err:
         simulate_spec(doc)
     assert err.value.path == key and text in err.value.message
+
+
+def _analytic_cubic(v, theta, dtheta, c):
+    """The cubic part of theta'' = M(theta)^-1 (g_vec + T - h) by hand: with M = M0 + dM
+    (dM quadratic in theta2: cos theta2 - 1 ~ -theta2^2/2), F3 = M0^-1 (N3 - dM F1),
+    N3 the cubic part of g_vec + T - h, F1 = a theta - b theta' - c the linear part;
+    T = -alpha tanh(M0 c / alpha) has the cubic part (M0 c)^3 / (3 alpha^2)."""
+    m1, c1, m2, l1, c2, g = (v[k] for k in ("m1", "c1", "m2", "l1", "c2", "g"))
+    M0 = ah.mass_matrix(0.0, v)
+    t1, t2 = theta[..., 0], theta[..., 1]
+    d1, d2 = dtheta[..., 0], dtheta[..., 1]
+    k = m2 * l1 * c2
+    up = -m2 * g * c2 * (t1 + t2) ** 3 / 6
+    g3 = np.stack([-g * (m1 * c1 + m2 * l1) * t1**3 / 6 + up, up], -1)
+    h3 = np.stack([-k * t2 * (2 * d1 * d2 + d2**2), k * t2 * d1**2], -1)
+    u = (M0 @ c[..., None])[..., 0]
+    alpha = np.array([v["alpha1"], v["alpha2"]])
+    lin = balancecli.models.get("ankle-hip").linear(v)
+    F1 = (lin.a @ theta[..., None])[..., 0] - (lin.b @ dtheta[..., None])[..., 0] - c
+    dM = np.zeros(theta.shape + (2,))
+    dM[..., 0, 0], dM[..., 0, 1], dM[..., 1, 0] = -k * t2**2, -k * t2**2 / 2, -k * t2**2 / 2
+    N3 = g3 - h3 + u**3 / (3 * alpha**2) - (dM @ F1[..., None])[..., 0]
+    return np.linalg.solve(M0, N3[..., None])[..., 0]
+
+
+def test_the_numerical_cubic_part_is_the_hand_expansion():
+    model = balancecli.models.get("ankle-hip")
+    v = model.resolve({**BODY, **GAINS, "B": [[3.0, 0], [0, 1.0]], "alpha1": 150.0,
+                       "alpha2": 60.0})
+    rng = np.random.default_rng(7)
+    theta, dtheta, c = (rng.normal(size=(20, 2)) * s for s in (0.1, 0.5, 5.0))
+    np.testing.assert_allclose(model.cubic(v)(theta, dtheta, c),
+                               _analytic_cubic(v, theta, dtheta, c), rtol=1e-8, atol=1e-12)
+
+
+def test_the_matrix_normal_form_of_one_joint_is_the_closed_form():
+    """hopf_matrix with 1 x 1 matrices and the single-link model's cubic part equals the
+    closed forms of 2018 eqs. 3.13-3.16, 4.7, 4.8 (gamma, Delta, kappa) at random points."""
+    from balancecli.numerics import normal_form as nf
+
+    sl = balancecli.models.get("single-link")
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(40):
+        v = {"J": rng.uniform(40, 80), "mgl": rng.uniform(400, 900), "k_t": rng.uniform(0, 300),
+             "b_t": rng.uniform(0, 10), "Kp": 0.0, "Kd": rng.uniform(50, 400),
+             "Ka": 0.0, "alpha": rng.uniform(5, 200)}
+        v["Kp"] = (v["mgl"] - v["k_t"]) * rng.uniform(1.1, 3.0)
+        v["Ka"] = rng.uniform(-0.4, 0.8) * v["J"]
+        closed = sl.hopf_closed_form(v)
+        if closed is None or closed.status != nf.OK:
+            continue
+        a, b, P, D, A, _ = (np.array([[float(x)]]) for x in sl.linear(v))
+        cubic, geometric = sl.cubic(v), sl.cubic({**v, "alpha": np.inf})
+
+        def one(f):
+            return lambda th, dth, c: f(th[..., 0], dth[..., 0], c[..., 0])[..., None]
+        h = nf.hopf_matrix(a=a, b=b, P=P, D=D, A=A, tau_c=closed.tau_c,
+                           omega_c=closed.omega_c, cubic=one(cubic),
+                           cubic_geometric=one(geometric))
+        assert abs(h.gamma - closed.gamma) <= 1e-9 * abs(closed.gamma)
+        assert abs(h.delta - closed.delta) <= 1e-8 * abs(closed.delta)
+        assert abs(h.delta_g - closed.delta_g) <= 1e-8 * abs(closed.delta)
+        assert h.amplitude_coefficient == pytest.approx(closed.amplitude_coefficient,
+                                                        rel=1e-8)
+        checked += 1
+    assert checked >= 20
+
+
+def _hopf_point(v):
+    from balancecli.numerics import analyses
+
+    return analyses.hopf(balancecli.models.get("ankle-hip"), v)
+
+
+def test_the_hopf_point_of_the_ankle_hip_model(runner, tmp_path):
+    """tau_c by both methods of the job, gamma against the adjugate formula of the
+    switches, the mode and the sense; numerical branches are refused for now."""
+    out = _run(runner, "hopf", yaml.safe_load((CONFIGS / "anklehip" / "hopf.yaml")
+                                               .read_text()), tmp_path)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert (ds["method_difference"].values < 1e-8).all()
+        assert (ds["sense"].values == 1).all()
+        np.testing.assert_allclose(ds["mode_abs"].values[:, 0], 1.0)
+        assert (np.abs(np.abs(ds["mode_phase"].values[:, 1]) - np.pi) < 0.2).all()  # antiphase
+        tau_c, gamma = ds["tau_c"].values[0], ds["gamma_real"].values[0] + \
+            1j * ds["gamma_imag"].values[0]
+    model = balancecli.models.get("ankle-hip")
+    v = model.resolve({**BODY, **GAINS})
+    mats = (np.eye(2), *(x for x in (model.linear(v).b, -model.linear(v).a,
+                                      *model.linear(v)[2:5])))
+    w = matrix_roots.critical_delay(*mats, 1.0)[1]
+    assert gamma == pytest.approx(matrix_roots._tendency(w, tau_c, *mats), rel=1e-10)
+    with pytest.raises(ConfigError, match="continuation of orbits is for one joint"):
+        from balancecli.config import hopf_spec
+
+        hopf_spec({"model": "ankle-hip", "preset": "winter70",
+                   "parameters": {**GAINS, "alpha1": 150.0, "alpha2": 100.0},
+                   "hopf": {"branches": {"tau": [0.1, 0.2], "amplitude_max": 0.1,
+                                         "numerical": {}}}})
+
+
+def test_the_amplitude_law_against_a_long_simulation():
+    """1 % above tau_c the orbit a simulation of the full equations settles on has the
+    normal form's amplitude within 2 %, at the ankle and at the hip (the mode's |q_2|);
+    started on the predicted orbit, run for 45 s (the orbit attracts at 2 Re(gamma)
+    (tau - tau_c), 0.18 1/s)."""
+    model = balancecli.models.get("ankle-hip")
+    v = model.resolve({**BODY, **GAINS, "alpha1": 150.0, "alpha2": 100.0})
+    hp = _hopf_point(v)
+    tau = float(hp.tau_c) * 1.01
+    r = np.sqrt(hp.amplitude_coefficient * (tau - hp.tau_c))
+    q = hp.mode
+    s = model.simulate({**v, "tau": tau}, t_end=45.0, theta0=r * q.real,
+                       dtheta0=r * (1j * hp.omega_c * q).real, steps_per_delay=25, every=5)
+    amp = np.abs(s.theta[s.t > 40]).max(axis=0)
+    np.testing.assert_allclose(amp, r * np.abs(q), rtol=0.02)
+
+
+def test_a_fall_risk_map_of_pushes(runner, tmp_path):
+    """A small map over tau and Ka[1,1]: the upright is unstable exactly beyond the
+    crossing tau_c of each row; and at every bisected point the bracket holds with a
+    four times finer step (no fall at ``lower``, a fall at ``upper``)."""
+    doc = yaml.safe_load((CONFIGS / "anklehip" / "basin-push.yaml").read_text())
+    doc["basin"].update({"x": {"name": "tau", "start": 0.09, "stop": 0.13, "num": 3},
+                         "y": {"name": "Ka[1,1]", "start": 0.0, "stop": 8.0, "num": 2},
+                         "horizon": 5.0})
+    doc["basin"]["perturbation"]["tol"] = 0.01
+    out = _run(runner, "basin", doc, tmp_path)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        tau, ka = ds["tau"].values, ds["Ka[1,1]"].values
+        n_unst, status = ds["n_unstable"].values, ds["status"].values
+        lower, upper, tau_c = ds["lower"].values, ds["upper"].values, ds["tau_c"].values
+    np.testing.assert_array_equal(n_unst > 0, tau[None, :] > tau_c[:, None])
+    assert (status == 0).any() and (n_unst > 0).any()
+    model = balancecli.models.get("ankle-hip")
+    for j, i in zip(*np.nonzero(status == 0)):
+        v = model.resolve({**BODY, **GAINS, "alpha1": 150.0, "alpha2": 100.0,
+                           "tau": tau[i], "Ka": [[ka[j], 0.0], [0.0, 0.0]]})
+        s = model.simulate(v, t_end=5.0, theta0=np.zeros((2, 2)),
+                           dtheta0=np.array([lower[j, i], upper[j, i]])[:, None] * [1, -1],
+                           fall_angle=0.5, steps_per_delay=80)
+        assert list(s.status) == [0, 1]

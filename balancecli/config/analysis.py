@@ -220,6 +220,10 @@ def hopf_spec(raw: Any) -> HopfSpec:
         br = _mapping(hop["branches"], "hopf.branches")
         _check_keys(br, ("tau", "num", "amplitude_max", "numerical"), "hopf.branches")
         orbits = _orbit_options(br.get("numerical"), "hopf.branches.numerical")
+        if orbits is not None and model.joints > 1:
+            raise ConfigError("hopf.branches.numerical", f"the continuation of orbits is for "
+                                                         f"one joint so far (the {model.name} "
+                                                         f"model has the normal-form branches)")
         t = br.get("tau")
         if not isinstance(t, list) or len(t) != 2:
             raise ConfigError("hopf.branches.tau", "must be [tau_min, tau_max] in s")
@@ -622,6 +626,7 @@ class BasinSpec(_OfModel):
     marker: tuple[float, float, str] | None
     orbit_row: float | None  # y value of the row compared with the unstable orbit
     model: str = models.DEFAULT
+    direction: tuple[float, ...] = ()  # several joints: the perturbation's joint vector
 
     def points(self, part: slice = slice(None)) -> dict[str, np.ndarray]:
         """Physical parameters at the grid points ``part`` of the flattened grid (the
@@ -660,7 +665,7 @@ def _check_corners(model, values: Mapping, axes) -> None:
             p = dict(values)
             model.set_parameter(p, axes[0][0].name, xv)
             model.set_parameter(p, axes[1][0].name, yv)
-            A = float(model.linear(p).A)
+            A = float(np.asarray(model.acceleration_gain(p)))
             if abs(A) >= 1:
                 moved = [k for (a, _), k in zip(axes, (xk, yk)) if a.name in moves]
                 text = model.acceleration_gain_text()
@@ -696,10 +701,24 @@ def basin_spec(raw: Any) -> BasinSpec:
         if axis.name == sat and axis.start <= 0:
             raise ConfigError(f"{key}.start", model.saturation_message())
     per = _mapping(bas["perturbation"], "basin.perturbation")
-    _check_keys(per, ("shape", "range", "tol", "duration"), "basin.perturbation")
+    _check_keys(per, ("shape", "range", "tol", "duration") + (("direction",) if model.joints > 1
+                                                              else ()), "basin.perturbation")
     shape = per.get("shape", "lean")
     if not _known(shape, PERTURBATIONS):
         raise ConfigError("basin.perturbation.shape", _choice_message(shape, PERTURBATIONS))
+    direction: tuple[float, ...] = ()
+    if model.joints > 1:
+        if shape == "pulse":
+            raise ConfigError("basin.perturbation.shape", f"must be lean or push for the "
+                                                          f"{model.name} model (got pulse)")
+        default = [1.0] + [0.0] * (model.joints - 1) if shape == "lean" else \
+            [1.0, -1.0] + [0.0] * (model.joints - 2)
+        direction = _joint_vectors(per.get("direction", default),
+                                   "basin.perturbation.direction", model.joints, 1e3, "")[0]
+        if max(abs(d) for d in direction) != 1:
+            raise ConfigError("basin.perturbation.direction", f"must have largest entry +-1 "
+                                                              f"(the size is that joint's; got "
+                                                              f"{list(direction)})")
     units = model.pulse.units if shape == "pulse" else PERTURBATIONS[shape]
     rng = per.get("range")
     if not isinstance(rng, list) or len(rng) != 2:
@@ -756,6 +775,10 @@ def basin_spec(raw: Any) -> BasinSpec:
         if x.name != "tau" or shape != "lean":
             raise ConfigError("basin.compare_orbits", "needs x = tau and a lean perturbation "
                                                       "(the orbits are continued in tau)")
+        if model.joints > 1:
+            raise ConfigError("basin.compare_orbits", f"the continuation of orbits is for one "
+                                                      f"joint so far (not the {model.name} "
+                                                      f"model)")
         orbit_row = _number(co.get("y"), "basin.compare_orbits.y")
         if not y.start <= orbit_row <= y.stop:
             raise ConfigError("basin.compare_orbits.y", f"must lie on the y axis "
@@ -763,4 +786,4 @@ def basin_spec(raw: Any) -> BasinSpec:
     title = title_of(raw)
     return BasinSpec(title, system, x, y, str(shape), (lo, hi), tol, duration, horizon,
                      fall, ints["steps_per_delay"], ints["ladder"], marker, orbit_row,
-                     model=model.name)
+                     model=model.name, direction=direction)

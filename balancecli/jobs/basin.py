@@ -74,7 +74,7 @@ out bit-identical with and without it (tests/test_basin.py, make bench)."""
 
 def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: float,
           fall_angle: float, steps_per_delay: int, duration: float = 0.0,
-          tail: bool = False, settle=0.0):
+          tail: bool = False, settle=0.0, direction=()):
     """Whether each trajectory falls (or blows up) before ``horizon`` [s]; with ``tail``
     also max|phi| [rad] over the last :data:`TAIL` of :data:`SETTLE` horizons (NaN if
     it fell by then).
@@ -82,9 +82,14 @@ def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: fl
     ``values``: physical parameters per trajectory; ``size``: phi0 [rad] (lean), v0
     [rad/s] (push) or the pulse (the model's ``pulse`` units, e.g. a torque [N m]) over
     ``duration`` s from t = 0; ``settle``: see :data:`SETTLED` (linearly stable points
-    only).
+    only). A model of several joints is perturbed along ``direction`` (a joint vector
+    times the size; see :func:`_falls_joints`).
     """
     size = np.asarray(size, dtype=float)
+    if model.joints > 1:
+        return _falls_joints(model, values, shape, size, horizon=horizon, tail=tail,
+                             fall_angle=fall_angle, steps_per_delay=steps_per_delay,
+                             direction=direction)
     zero = np.zeros_like(size)
     kw: dict[str, Any] = {"phi0": zero, "dphi0": zero}
     if shape == "lean":
@@ -110,6 +115,30 @@ def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: fl
     last = (t >= (1 - TAIL) * t_end) & (t <= t_end)
     with np.errstate(invalid="ignore"):
         amplitude = np.nanmax(np.where(last, np.abs(s.phi), -np.inf), axis=0)
+    return fell, np.where((s.status != integrate.OK) | ~np.isfinite(amplitude), np.nan,
+                          amplitude)
+
+
+def _falls_joints(model, values, shape, size, *, horizon, tail, fall_angle, steps_per_delay,
+                  direction):
+    """:func:`falls` for a model of several joints (its ``simulate``): a lean is the
+    constant history theta0 = size x direction, a push the velocities theta'(0) = size x
+    direction from upright; the sway amplitude is max_k |theta_k|."""
+    dv = size[:, None] * np.asarray(direction, dtype=float)
+    zero = np.zeros_like(dv)
+    t_end = SETTLE * horizon if tail else horizon
+    every = max(1, int(TAIL * t_end / np.min(values["tau"]) * steps_per_delay) // 100) \
+        if tail else 10**9
+    s = model.simulate(values, t_end=t_end, theta0=dv if shape == "lean" else zero,
+                       dtheta0=zero if shape == "lean" else dv, fall_angle=fall_angle,
+                       steps_per_delay=steps_per_delay, every=every)
+    with np.errstate(invalid="ignore"):
+        fell = (s.status != integrate.OK) & (s.fall_time <= horizon)
+    if not tail:
+        return fell
+    last = (s.t >= (1 - TAIL) * t_end) & (s.t <= t_end)
+    with np.errstate(invalid="ignore"):
+        amplitude = np.nanmax(np.where(last[..., None], np.abs(s.theta), -np.inf), axis=(0, 2))
     return fell, np.where((s.status != integrate.OK) | ~np.isfinite(amplitude), np.nan,
                           amplitude)
 
@@ -218,8 +247,9 @@ def tasks(spec: BasinSpec) -> list[RangeTask | OrbitTask]:
 
 def prepare(spec: BasinSpec) -> None:
     """One point solved here, before the workers are forked: they inherit the loaded
-    kernels (see :mod:`balancecli.jobs`)."""
-    grid_points(spec, RangeTask(0, 1))
+    kernels (see :mod:`balancecli.jobs`). A model of several joints has no kernels yet."""
+    if spec.model_object().joints == 1:
+        grid_points(spec, RangeTask(0, 1))
 
 
 def solve(spec: BasinSpec, task: RangeTask | OrbitTask) -> dict[str, np.ndarray]:
@@ -237,7 +267,8 @@ def grid_points(spec: BasinSpec, task: RangeTask) -> dict[str, np.ndarray]:
     return critical_sizes(spec.model_object(), values, spec.shape, spec.size_range, spec.tol,
                           ladder=spec.ladder,
                           horizon=spec.horizon, fall_angle=spec.fall_angle,
-                          steps_per_delay=spec.steps_per_delay, duration=spec.duration)
+                          steps_per_delay=spec.steps_per_delay, duration=spec.duration,
+                          direction=spec.direction)
 
 
 def stability_boundary(spec: BasinSpec) -> np.ndarray | None:
@@ -281,6 +312,10 @@ def assemble(spec: BasinSpec, load) -> tuple[dict[str, Group], dict[str, Any], d
     what = {"lean": "constant initial lean phi0 on [-tau, 0]",
             "push": "initial angular velocity v0 (upright history)",
             "pulse": f"{model.pulse.long_name} of {spec.duration:g} s"}[spec.shape]
+    if spec.direction:
+        d = ", ".join(f"{x:g}" for x in spec.direction)
+        what = (f"lean s (theta0 = s ({d}) on [-tau, 0))" if spec.shape == "lean" else
+                f"push s (theta'(0) = s ({d}), upright history)")
 
     def axis(a):
         par = model.axis_parameter(a.name)

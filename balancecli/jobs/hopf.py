@@ -1,7 +1,9 @@
 """``balance hopf``: the first Hopf point along a sweep, two ways, and its branches.
 
 At every sweep point: tau_c and omega_c from the closed forms of the linear class and,
-again, by root tracking with the chart engine; gamma; the Poincare-Lyapunov constant
+again, by root tracking with the chart engine (for several joints: the crossings of det
+Delta, and the certified count scanned in tau, with the matrix normal form and the
+shape of the critical mode); gamma; the Poincare-Lyapunov constant
 (2018 convention) from the model's closed forms where it has them (else the generic
 route) and from the numerical normal form of its own cubic part
 (:func:`balancecli.numerics.analyses.hopf_generic`); the sense and the amplitude
@@ -49,9 +51,13 @@ def solve(spec: HopfSpec, task) -> dict[str, np.ndarray]:
     model = spec.model_object()
     v = {k: x[task.start:task.stop] for k, x in spec.points().items()}
     closed = analyses.hopf(model, v)
-    a, b, P, D, A, _ = analyses.linear(model, v)
     tau_scan = SCAN_FACTOR * np.nanmax(np.append(closed.tau_c, 0.1))
-    tau_n, omega_n = crossings.critical_delay_numeric(a, b, P, D, A, tau_scan)
+    if model.joints > 1:  # the certified count scanned in tau, then bisected
+        a, b, P, D, A, _ = model.linear(v)
+        tau_n, omega_n = crossings.critical_delay_scan(a, b, P, D, A, tau_scan, model.joints)
+    else:
+        a, b, P, D, A, _ = analyses.linear(model, v)
+        tau_n, omega_n = crossings.critical_delay_numeric(a, b, P, D, A, tau_scan)
     numeric = analyses.hopf_generic(model, v, tau_n, omega_n)
     with np.errstate(invalid="ignore", divide="ignore"):
         diff = np.maximum.reduce([
@@ -60,7 +66,9 @@ def solve(spec: HopfSpec, task) -> dict[str, np.ndarray]:
             np.abs(numeric.gamma - closed.gamma) / np.abs(closed.gamma)])
     sense = np.where(closed.status == crossings.OK,
                      np.where(closed.amplitude_coefficient > 0, 1, -1), 0).astype(np.int8)
-    return {
+    mode = {} if closed.mode is None else {"mode_abs": np.abs(closed.mode),
+                                           "mode_phase": np.angle(closed.mode)}
+    return {**mode,
         "tau_c": closed.tau_c, "omega_c": closed.omega_c,
         "gamma_real": closed.gamma.real, "gamma_imag": closed.gamma.imag,
         "re_gamma_scaled": closed.re_gamma_scaled, "re_delta_g": closed.re_delta_g,
@@ -204,7 +212,8 @@ VARIABLES = {
                         "(2018 table 2 convention)"),
     "re_delta_s": ("1", "Re Delta_s, saturation part of the Poincare-Lyapunov constant"),
     "re_delta": ("1", "Re Delta = Re Delta_g + Re Delta_s"),
-    "amplitude_coefficient": ("rad2 s-1", "kappa: max|phi| ~ sqrt(kappa (tau - tau_c))"),
+    "amplitude_coefficient": ("rad2 s-1", "kappa: max|phi| ~ sqrt(kappa (tau - tau_c)) (of "
+                                          "the first joint for several)"),
     "sense": ("1", "sense of the Hopf bifurcation: 1 supercritical, -1 subcritical, "
                    "0 undefined"),
     "tau_c_numeric": ("s", "critical delay by root tracking (chart engine + Newton)"),
@@ -230,6 +239,14 @@ def assemble(spec: HopfSpec, load) -> tuple[dict[str, Group], dict[str, Any], di
     v["status"] = Variable((name,), res["status"], "1", "status of the point",
                            {"flag_values": np.arange(4, dtype=np.int8),
                             "flag_meanings": crossings.FLAG_MEANINGS})
+    if "mode_abs" in res:  # several joints: the shape of the critical mode
+        v["joint"] = Variable(("joint",), np.arange(1, model.joints + 1, dtype=np.int32), "1",
+                              model.joint_names)
+        v["mode_abs"] = Variable((name, "joint"), res["mode_abs"], "1",
+                                 "amplitude of each joint relative to the first's on the "
+                                 "critical mode (the orbits' shape near the Hopf point)")
+        v["mode_phase"] = Variable((name, "joint"), res["mode_phase"], "rad",
+                                   "phase of each joint relative to the first's")
     if name == model.gains[2]:
         res["A"] = np.broadcast_to(analyses.linear(model, spec.points())[4], values.shape)
         v["A"] = Variable((name,), res["A"], "1",

@@ -125,7 +125,16 @@ def accelerations(theta, dtheta, torque, v) -> np.ndarray:
     h = np.stack([-k * (2 * d1 * d2 + d2**2), k * d1**2], -1)
     up = np.sin(t1 + t2) * v["m2"] * g * v["c2"]
     gv = np.stack([g * (v["m1"] * v["c1"] + v["m2"] * v["l1"]) * np.sin(t1) + up, up], -1)
-    return np.linalg.solve(mass_matrix(t2, v), (gv + torque - h)[..., None])[..., 0]
+    r = gv + torque - h
+    # M(theta) (as mass_matrix), solved by Cramer's rule (2 x 2, det M > 0)
+    m2, l1, c2, I2 = v["m2"], v["l1"], v["c2"], v["I2"]
+    cos = np.cos(t2)
+    m22 = I2 + m2 * c2**2
+    m12 = m22 + m2 * l1 * c2 * cos
+    m11 = v["I1"] + v["m1"] * v["c1"] ** 2 + m22 + m2 * l1 * (l1 + 2 * c2 * cos)
+    det = m11 * m22 - m12 * m12
+    return np.stack([m22 * r[..., 0] - m12 * r[..., 1], m11 * r[..., 1] - m12 * r[..., 0]],
+                    -1) / det[..., None]
 
 
 ENTRIES = ((1, 1), (1, 2), (2, 1), (2, 2))
@@ -174,11 +183,12 @@ def simulate(v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf, steps_per_del
     history theta = theta0 on [-tau, 0) (joints last), theta'(0) = dtheta0, by the
     stage-aligned RK4 of :func:`balancecli.numerics.integrate_joints.simulate`. A
     trajectory falls when |theta1| or |theta1 + theta2| (the trunk from the vertical)
-    passes ``fall_angle``. Scalar parameters ``v`` as in :func:`scaled_matrices` (gains
-    whole or by entries)."""
+    passes ``fall_angle``. Parameters ``v`` as in :func:`scaled_matrices` (gains whole
+    or by entries): scalars, or arrays of the batch's shape (one point per trajectory)."""
     from ..numerics import integrate_joints
 
-    alpha = np.array([v.get("alpha1", np.inf), v.get("alpha2", np.inf)], dtype=float)
+    alpha = np.stack(np.broadcast_arrays(*(np.asarray(v.get(n, np.inf), dtype=float)
+                                           for n in ("alpha1", "alpha2"))), -1)
 
     def fall(theta):
         return (np.abs(theta[..., 0]) > fall_angle) | \
@@ -219,8 +229,7 @@ class AnkleHip(Model):
                   "Milton & Stepan 2013, J R Soc Interface 10:20120763")
     joints = 2
     parameter_forms = ("physical",)
-    analyses = ("chart", "tau-crit", "simulate")
-    """(hopf and basin follow: issue 15.)"""
+    analyses = ("chart", "tau-crit", "hopf", "simulate", "basin")
     matrices = MATRICES
     parameters = {
         "m1": Parameter("kg", "mass of the legs (link 1)", r"$m_1$", True),
@@ -239,10 +248,10 @@ class AnkleHip(Model):
         **_entries(),
     }
     body = ("m1", "c1", "I1", "l1", "m2", "c2", "I2")
-    defaults = {"g": G_STANDARD, **{entry(n, i, j): 0.0 for n in ("K", "B") for i, j in ENTRIES}}
+    defaults = {"g": G_STANDARD, **{entry(n, i, j): 0.0 for n in ("K", "B", "Ka")
+                                    for i, j in ENTRIES}}
     chart_required = body + ("tau",) + tuple(entry(n, i, j) for n in ("Kp", "Kd")
                                              for i, j in ENTRIES)
-    chart_defaults = {entry("Ka", i, j): 0.0 for i, j in ENTRIES}
     gains = ("Kp", "Kd", "Ka")
     saturation_name = "alpha1"
     sweepable = tuple(entry(n, i, j) for n in MATRICES for i, j in ENTRIES) + body

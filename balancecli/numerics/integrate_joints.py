@@ -38,13 +38,25 @@ class JointSimulation(NamedTuple):
     status: np.ndarray
 
 
+def apply(M, x):
+    """M x over the joints (last axis): one matrix for all (a matrix product) or one
+    per trajectory (..., m, m)."""
+    if M.ndim == 2:
+        return x @ M.T
+    if M.shape[-1] == 2:  # two joints: written out (einsum's overhead dominates)
+        x0, x1 = x[..., 0], x[..., 1]
+        return np.stack([M[..., 0, 0] * x0 + M[..., 0, 1] * x1,
+                         M[..., 1, 0] * x0 + M[..., 1, 1] * x1], -1)
+    return np.einsum("...ij,...j->...i", M, x)
+
+
 def torques(c, theta, dtheta, alpha, K, B):
     """T = -alpha tanh(c/alpha) - K theta - B theta' (alpha = inf: -c)."""
     alpha = np.asarray(alpha, dtype=float)
     finite = np.isfinite(alpha)
     safe = np.where(finite, alpha, 1.0)
     active = np.where(finite, safe * np.tanh(c / safe), c)
-    return -active - (K @ theta[..., None])[..., 0] - (B @ dtheta[..., None])[..., 0]
+    return -active - apply(np.asarray(K), theta) - apply(np.asarray(B), dtheta)
 
 
 def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, theta0,
@@ -55,7 +67,10 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
 
     ``accelerations(theta, dtheta, T)`` gives theta'' (batch shapes, joints last);
     gains are (m, m) matrices, ``alpha`` (m,) torque limits; ``fall(theta)`` -> bool
-    per trajectory stops it (status FELL; its samples are NaN from then on).
+    per trajectory stops it (status FELL; its samples are NaN from then on). The delay,
+    the gains and the limits may differ per trajectory (batch shapes, then (m, m) or
+    (m,)): each trajectory steps with its own h = tau / steps_per_delay, all as many
+    steps as the shortest needs (``t`` is then (n_out, *batch)).
     """
     theta0 = np.asarray(theta0, dtype=float)
     m = theta0.shape[-1]
@@ -65,8 +80,9 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
     B = np.zeros((m, m)) if B is None else np.asarray(B, dtype=float)
     Kp, Kd, Ka = (np.asarray(x, dtype=float) for x in (Kp, Kd, Ka))
     N = int(steps_per_delay)
-    h = float(tau) / N
-    n_steps = int(np.ceil(t_end / h - 1e-9))
+    h = np.asarray(tau, dtype=float) / N
+    hh = h[..., None]  # against the joints
+    n_steps = int(np.ceil(t_end / np.min(h) - 1e-9))
     batch = theta0.shape[:-1]
     ring = np.zeros((N, 4, 3) + theta0.shape)  # stage values of the last N steps
     n_out = n_steps // every + 1
@@ -75,9 +91,6 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
     alive = np.ones(batch, dtype=bool)
     status = np.zeros(batch, dtype=np.int8)
     fall_time = np.full(batch, np.nan)
-
-    def gain(M, x):
-        return (M @ x[..., None])[..., 0]
 
     with np.errstate(over="ignore", invalid="ignore"):
         for n in range(n_steps + 1):
@@ -91,9 +104,9 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
                     pd, dd, ad = theta0, np.zeros_like(theta0), np.zeros_like(theta0)
                 else:
                     pd, dd, ad = ring[slot, i]
-                sp = theta + node * h * kv if i else theta
-                sd = dtheta + node * h * ka if i else dtheta
-                T = torques(gain(Kp, pd) + gain(Kd, dd) + gain(Ka, ad), sp, sd, alpha, K, B)
+                sp = theta + node * hh * kv if i else theta
+                sd = dtheta + node * hh * ka if i else dtheta
+                T = torques(apply(Kp, pd) + apply(Kd, dd) + apply(Ka, ad), sp, sd, alpha, K, B)
                 kv, ka = sd, accelerations(sp, sd, T)
                 if i == 0:
                     first = (ka, T)
@@ -106,8 +119,8 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
                     out[row, j] = np.where(alive[..., None], x, np.nan)
             if n == n_steps:
                 break
-            new_theta = theta + h / 6 * sum_v
-            new_dtheta = dtheta + h / 6 * sum_a
+            new_theta = theta + hh / 6 * sum_v
+            new_dtheta = dtheta + hh / 6 * sum_a
             bad = alive & ~(np.isfinite(new_theta).all(-1) & np.isfinite(new_dtheta).all(-1))
             fell = alive & ~bad & (fall(new_theta) if fall is not None else False)
             status[bad], status[fell] = NONFINITE, FELL
@@ -119,8 +132,8 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
             if not alive.any():
                 out = out[:, : n // every + 1]
                 break
-    t = np.arange(out.shape[1]) * every * h
+    t = np.multiply.outer(np.arange(out.shape[1]) * every, h)
     return JointSimulation(t, out[0], out[1], out[2], out[3], fall_time, status)
 
 
-__all__ = ["JointSimulation", "simulate", "torques", "OK", "FELL", "NONFINITE"]
+__all__ = ["JointSimulation", "apply", "simulate", "torques", "OK", "FELL", "NONFINITE"]

@@ -53,10 +53,12 @@ def _numba():
 
 
 def _constants_tag() -> str:
-    """A digest of the numeric constants of :mod:`balancecli.numerics.roots`."""
-    from . import roots
+    """A digest of the numeric constants of :mod:`balancecli.numerics.roots` (and of
+    :mod:`.matrix_roots`, whose kernel reads them too)."""
+    from . import matrix_roots, roots
 
-    constants = sorted((k, repr(v)) for k, v in vars(roots).items()
+    constants = sorted((f"{m.__name__}.{k}", repr(v)) for m in (roots, matrix_roots)
+                       for k, v in vars(m).items()
                        if k.isupper() and isinstance(v, int | float))
     return "roots-" + hashlib.sha256(repr(constants).encode()).hexdigest()[:12]
 
@@ -239,14 +241,42 @@ def rightmost(alpha, beta, p, d, ka, rounds: int):
     if "rightmost" not in _STATE:
         from . import rightmost_kernel
 
-        # cos and sin of the sample grids w_j = j h, h = 0.1 / 2^k, as the numpy path
-        # computes them (a point beyond the table computes its own)
-        w = (0.1 / 2.0 ** np.arange(TABLE_LEVELS))[:, None] * np.arange(TABLE_SAMPLES)
-        _STATE["rightmost"] = (rightmost_kernel.rightmost, np.cos(w), np.sin(w))
-    entry: Any = _STATE["rightmost"]
-    kernel, cos_tab, sin_tab = entry
+        _STATE["rightmost"] = rightmost_kernel.rightmost
+    kernel: Any = _STATE["rightmost"]
+    cos_tab, sin_tab = _tables()
     n = alpha.size
     out = (np.empty(n, dtype=complex), np.empty(n), np.empty(n, dtype=np.int64),
            np.empty(n, dtype=np.int8))
     kernel(alpha, beta, p, d, ka, rounds, cos_tab, sin_tab, *out)
+    return out
+
+
+def _tables():
+    """cos and sin of the sample grids w_j = j h, h = 0.1 / 2^k, as the numpy path
+    computes them (a point beyond the table computes its own)."""
+    if "tables" not in _STATE:
+        w = (0.1 / 2.0 ** np.arange(TABLE_LEVELS))[:, None] * np.arange(TABLE_SAMPLES)
+        _STATE["tables"] = (np.cos(w), np.sin(w))
+    return _STATE["tables"]
+
+
+def matrix_rightmost(coeffs, kappa, free, rounds: int):
+    """The compiled :func:`balancecli.numerics.matrix_roots.rightmost` over points (rows):
+    ``coeffs`` the (c0, c1, c2) of det Delta (npts, 5), ``kappa`` the eigenvalues of ka
+    (npts, 2), ``free`` the delay-free seeds (npts, 4). Returns (root, abscissa,
+    n_unstable, status, needs_generator), or None if it cannot run here."""
+    if _numba() is None:
+        unavailable("numba is not installed")
+        return None
+    if "matrix_rightmost" not in _STATE:
+        from . import matrix_kernel
+
+        _STATE["matrix_rightmost"] = matrix_kernel.rightmost
+    kernel: Any = _STATE["matrix_rightmost"]
+    n = kappa.shape[0]
+    out = (np.empty(n, dtype=complex), np.empty(n), np.empty(n, dtype=np.int64),
+           np.empty(n, dtype=np.int8), np.empty(n, dtype=np.bool_))
+    c0, c1, c2 = (np.ascontiguousarray(c, dtype=float) for c in coeffs)
+    kernel(c0, c1, c2, np.ascontiguousarray(kappa, dtype=complex),
+           np.ascontiguousarray(free, dtype=complex), rounds, *_tables(), *out)
     return out

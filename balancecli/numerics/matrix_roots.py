@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import crossings as roots_crossings
-from . import roots
+from . import kernels, roots
 from .generator import distinct, spectrum, system_generator_matrix
 from .roots import NEWTON_MAXITER, NEWTON_TOL, RESIDUAL_TOL
 
@@ -275,6 +275,16 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
     status[(rho > 1) & ~degenerate] = roots.NEUTRAL_UNSTABLE
     live = np.nonzero(status == roots.OK)[0]
     if live.size == 0:
+        return roots.Spectrum(root, absabscissa, n_unstable, status)
+    compiled = kernels.matrix_rightmost(_flat(coeffs, live), kappa[live],
+                                        _delay_free_seeds(*(m[live] for m in mats)), rounds)
+    if compiled is not None:  # the points that reach the generator round: numpy's path
+        root[live], absabscissa[live], n_unstable[live], status[live], dense = compiled
+        rest = live[dense]
+        if rest.size:
+            with kernels.numpy_path():
+                sp = rightmost(*(m[rest] for m in mats), rounds=rounds)
+            root[rest], absabscissa[rest], n_unstable[rest], status[rest] = sp
         return roots.Spectrum(root, absabscissa, n_unstable, status)
     c, ka_abs = _flat(coeffs, live), kabs[live]
     with np.errstate(divide="ignore"):
