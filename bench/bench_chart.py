@@ -14,6 +14,11 @@ Figures, all measured in this run on this machine:
 3. The six-panel 401 x 401 chart through the CLI with -j 2 (issue 14: <= 4 s), with the
    compiled code cached, and its first run with an empty cache (the compile time).
 4. Peak memory of a 2001 x 2001 single-panel chart through the CLI (target < 2 GB).
+5. The two-joint (ankle-hip) chart (issue 15: a 401 x 401 chart with -j 2 in at most 5
+   times the single-link chart's time per point): the one-panel 401 x 401 charts of
+   configs/anklehip/chart-ankle.yaml and of 2018 fig. 3 (A = 0), both through the CLI
+   with -j 2 (best of 3, alternating) and both engines serially task by task; the
+   compiled two-joint engine against its numpy path on a sample (speed, verdicts).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from balancecli.numerics import generator, kernels, roots
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG3 = ROOT / "configs" / "zhang2018" / "fig3.yaml"
+ANKLE = ROOT / "configs" / "anklehip" / "chart-ankle.yaml"
 
 
 def grid_points(spec):
@@ -101,6 +107,66 @@ def cli_run(args, tmp: Path, env=None):
     return wall, max(peak, before) / 1024
 
 
+def serial_engine(spec) -> float:
+    """Seconds per point of the chart engine as the runner drives it, serially."""
+    npts = spec.x.num * spec.y.num * len(spec.panels)
+    t0 = time.perf_counter()
+    for task in chart.tasks(spec):
+        chart.solve(spec, task)
+    return (time.perf_counter() - t0) / npts
+
+
+def two_joint(quick: bool, tmpd: Path) -> list[str]:
+    """Section 5 of the module doc."""
+    from balancecli.numerics import matrix_roots
+
+    n = 101 if quick else 401
+    one = ["--set", "chart.panels=null", "--set", f"chart.x.num={n}",
+           "--set", f"chart.y.num={n}"]
+    runs = {"single-link": ["chart", str(FIG3), "-o", "s.h5", "-j", "2", *one,
+                            "--set", "parameters.A=0.0"],
+            "ankle-hip": ["chart", str(ANKLE), "-o", "a.h5", "-j", "2", *one]}
+    walls: dict[str, list[float]] = {k: [] for k in runs}
+    for _ in range(3):
+        for name, cmd in runs.items():
+            walls[name].append(cli_run(cmd, tmpd)[0])
+            (tmpd / cmd[3]).unlink()
+    best = {k: min(w) / (n * n) for k, w in walls.items()}
+    over = ["chart.panels=null", f"chart.x.num={n}", f"chart.y.num={n}"]
+    single = serial_engine(load_chart(FIG3, [*over, "parameters.A=0.0"])[1])
+    _, spec = load_chart(ANKLE, over)
+    double = serial_engine(spec)
+    sc = chart.scaled_grid(spec, 0)
+    mats = [np.reshape(getattr(sc, f), (-1, 2, 2)) for f in ("alpha", "beta", "p", "d", "ka")]
+    idx = np.random.default_rng(15).choice(mats[0].shape[0], min(20000, mats[0].shape[0]),
+                                           replace=False)
+    sample = [m[idx] for m in mats]
+    t0 = time.perf_counter()
+    compiled = matrix_roots.rightmost(*sample)
+    t_kernel = time.perf_counter() - t0
+    with kernels.numpy_path():
+        t0 = time.perf_counter()
+        reference = matrix_roots.rightmost(*sample)
+        t_numpy = time.perf_counter() - t0
+    same = np.mean((compiled.status == reference.status)
+                   & (compiled.n_unstable == reference.n_unstable))
+    return [
+        f"two-joint chart (ankle-hip, chart-ankle.yaml, one panel {n} x {n}) via CLI, -j 2: "
+        f"{min(walls['ankle-hip']):.2f} s = {best['ankle-hip'] * 1e6:.2f} us/point (runs "
+        f"{', '.join(f'{w:.2f}' for w in walls['ankle-hip'])})",
+        f"single-link chart (2018 fig. 3, A = 0, one panel {n} x {n}) via CLI, -j 2:  "
+        f"{min(walls['single-link']):.2f} s = {best['single-link'] * 1e6:.2f} us/point (runs "
+        f"{', '.join(f'{w:.2f}' for w in walls['single-link'])})",
+        f"  two-joint / single-link per point, CLI -j 2: "
+        f"{best['ankle-hip'] / best['single-link']:.2f} x  (issue 15: <= 5)",
+        f"  engines alone, serial task by task: two-joint {double * 1e6:.2f} us/point, "
+        f"single-link {single * 1e6:.2f} us/point: {double / single:.2f} x",
+        f"  two-joint engine compiled vs numpy ({idx.size} sampled points): "
+        f"{t_kernel / idx.size * 1e6:.2f} vs {t_numpy / idx.size * 1e6:.2f} us/point, "
+        f"{t_numpy / t_kernel:.1f} x; identical verdicts at {100 * same:.3f} %",
+    ]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results.txt")
@@ -137,6 +203,7 @@ def main() -> None:
         lines.append(f"{n_big} x {n_big} single panel via CLI, -j 2: {wall:8.2f} s; peak RSS "
                      f"of the largest process {peak:7.1f} MB, of all 3 at most "
                      f"{3 * peak:7.1f} MB (target < 2048 MB)")
+        lines += two_joint(args.quick, tmpd)
     print("\n".join(lines), flush=True)
 
     coeffs = grid_points(spec)

@@ -246,3 +246,69 @@ def test_the_kernel_cache_follows_the_reference_constants(monkeypatch):
     monkeypatch.undo()
     assert kernels._constants_tag() == before
     assert kernels._numba().config.CACHE_DIR.endswith(before)
+
+
+# -- the two-joint engine ---------------------------------------------------------------
+
+def both_matrix_engines(*mats):
+    """The compiled and the numpy :func:`matrix_roots.rightmost` at the same points."""
+    from balancecli.numerics import matrix_roots
+
+    compiled = matrix_roots.rightmost(*mats)
+    with kernels.numpy_path():
+        reference = matrix_roots.rightmost(*mats)
+    return compiled, reference
+
+
+def assert_same_matrix_spectrum(compiled, reference):
+    """Verdicts identical, roots and abscissae equal to 1e-9 relative."""
+    np.testing.assert_array_equal(compiled.status, reference.status)
+    np.testing.assert_array_equal(compiled.n_unstable, reference.n_unstable)
+    np.testing.assert_array_equal(np.isnan(compiled.root), np.isnan(reference.root))
+    np.testing.assert_allclose(compiled.root, reference.root, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(compiled.spectral_abscissa, reference.spectral_abscissa,
+                               rtol=1e-9, atol=1e-12)
+
+
+def test_the_compiled_two_joint_engine_gives_the_numpy_engines_chart():
+    """Both panels of configs/anklehip/chart-ankle.yaml on a 41 x 41 grid."""
+    _, spec = load_chart(CONFIGS / "anklehip" / "chart-ankle.yaml",
+                         ["chart.x.num=41", "chart.y.num=41"])
+    parts = [chart.scaled_grid(spec, k) for k in range(len(spec.panels))]
+    mats = [np.concatenate([np.reshape(getattr(q, f), (-1, 2, 2)) for q in parts])
+            for f in ("alpha", "beta", "p", "d", "ka")]
+    compiled, reference = both_matrix_engines(*mats)
+    assert_same_matrix_spectrum(compiled, reference)
+    assert len(set(reference.n_unstable)) >= 3
+
+
+def test_the_compiled_two_joint_engine_on_hard_points():
+    """Random full matrices with passive terms over wide ranges, short delays (many roots
+    near the delay-free ones; some points need the generator round, which the numpy path
+    takes for the kernel), neutral radii near and beyond 1, rank-one and zero ka."""
+    from balancecli.models import ankle_hip as ah
+    from balancecli.numerics import matrix_roots as mr
+
+    model = models.get("ankle-hip")
+    rng = np.random.default_rng(15)
+    n = 1500
+    body = ah.winter()
+    G0, M0 = ah.gravity_stiffness(body), ah.mass_matrix(0.0, body)
+    def scatter(lo, hi, size):  # a modal gain times a random matrix near 1
+        return rng.uniform(lo, hi, n)[:, None, None] * (1 + size * rng.normal(size=(n, 2, 2)))
+    v = {**body, "tau": rng.uniform(0.01, 0.3, n), "Kp": scatter(0.8, 3, 0.3) * G0,
+         "Kd": scatter(0, 15, 0.3) * M0, "Ka": scatter(-0.9, 0.9, 0.2) * M0,
+         "K": np.abs(rng.normal(size=(n, 2, 2))) * 50, "B": np.abs(rng.normal(size=(n, 2, 2)))}
+    v["Ka"][:100] = 0.0
+    v["Ka"][100:200] = np.array([[20.0, 0.0], [0.0, 0.0]]) * rng.uniform(0, 1.2, 100)[:, None,
+                                                                                      None]
+    sc = model.scaled(model.resolve(v))
+    compiled, reference = both_matrix_engines(*sc[:5])
+    assert_same_matrix_spectrum(compiled, reference)
+    counts = np.bincount(reference.status, minlength=5)
+    assert counts[roots.OK] > 0.7 * n and counts[roots.NEUTRAL_UNSTABLE] > 0
+    live = reference.status == roots.OK
+    mats = [np.reshape(x, (-1, 2, 2))[live] for x in sc[:5]]
+    dense = kernels.matrix_rightmost(mr.det_coefficients(*mats), np.linalg.eigvals(mats[4]),
+                                     mr._delay_free_seeds(*mats), 3)[4]
+    assert 0 < dense.sum() < 0.05 * live.sum()  # the generator round was taken

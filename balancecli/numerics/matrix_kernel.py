@@ -68,20 +68,30 @@ def terms(s, c0, c1, c2):
     """The sum of the moduli of the terms of det Delta at s (the residual's scale)."""
     a = mod(s)
     e = math.exp(-s.real)
-    m0 = horner(np.abs(c0), a)[0]
-    m1 = horner(np.abs(c1), a)[0]
-    m2 = horner(np.abs(c2), a)[0]
+    m0, m1, m2 = abs(c0[4]), abs(c1[4]), abs(c2[4])
+    for k in range(3, -1, -1):
+        m0 = m0 * a + abs(c0[k])
+        m1 = m1 * a + abs(c1[k])
+        m2 = m2 * a + abs(c2[k])
     return m0 + (m1 + m2 * e) * e
 
 
 @jit
 def characteristic(s, c0, c1, c2):
-    """det Delta(s) and its derivative (complex s)."""
-    v0, s0 = horner(c0, s)
-    v1, s1 = horner(c1, s)
-    v2, s2 = horner(c2, s)
-    e = np.exp(-s)
-    return v0 + (v1 + v2 * e) * e, s0 + (s1 - v1 + (s2 - 2 * v2) * e) * e
+    """det Delta(s) and its derivative: with z = e^-s, det Delta = sum_k s^k b_k,
+    b_k = c0_k + c1_k z + c2_k z^2, and d b_k/ds = -g_k, g_k = c1_k z + 2 c2_k z^2, so
+    one Horner scheme with its derivative and one for g give both (a real s stays
+    real)."""
+    z = np.exp(-s)
+    z2 = z * z
+    u, v = c1[4] * z, c2[4] * z2
+    value, slope, g = c0[4] + u + v, 0.0 * z, u + 2 * v
+    for k in range(3, -1, -1):
+        u, v = c1[k] * z, c2[k] * z2
+        slope = slope * s + value
+        value = value * s + (c0[k] + u + v)
+        g = g * s + (u + 2 * v)
+    return value, slope - g
 
 
 @jit
@@ -90,13 +100,8 @@ def newton_step(s, c0, c1, c2):
     derivative vanishes). A real iterate is stepped in real arithmetic (det Delta is
     real there), which gives the numbers of the complex iteration."""
     if s.imag == 0:
+        f, fp = characteristic(s.real, c0, c1, c2)
         x = s.real
-        v0, s0 = horner(c0, x)
-        v1, s1 = horner(c1, x)
-        v2, s2 = horner(c2, x)
-        e = math.exp(-x)
-        f = v0 + (v1 + v2 * e) * e
-        fp = s0 + (s1 - v1 + (s2 - 2 * v2) * e) * e
         if fp == 0:
             return NAN_C, np.nan
         step = f / fp
@@ -208,8 +213,12 @@ def line_samples(sigma, c0, c1, c2, h, level, j0, j1, cos_tab, sin_tab, work):
             c, sn = math.cos(w), math.sin(w)
         s = complex(sigma, w)
         z = complex(E * c, -E * sn)
-        D = horner(c0, s)[0] + (horner(c1, s)[0] + horner(c2, s)[0] * z) * z
-        Q = 1 + (t1 + t2 * z) * z
+        z2 = z * z
+        # det Delta = sum_k s^k (c0_k + c1_k z + c2_k z^2): one Horner scheme in s
+        D = c0[4] + c1[4] * z + c2[4] * z2
+        for k in range(3, -1, -1):
+            D = D * s + (c0[k] + c1[k] * z + c2[k] * z2)
+        Q = 1 + t1 * z + t2 * z2
         F = D * Q.conjugate()
         i = j - j0
         re_D[i] = D.real
@@ -238,7 +247,7 @@ def count(sigma, c0, c1, c2, k0, k1, cos_tab, sin_tab, seeds, work):
     at = np.zeros(k, dtype=np.int64)
     quarters = 0
     ambiguous = False
-    D0 = 0.0
+    D0 = 0j
     j0 = 0
     while True:
         j1 = min(j0 + work.shape[1] - 1, ns)

@@ -283,7 +283,8 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
         rest = live[dense]
         if rest.size:
             with kernels.numpy_path():
-                sp = rightmost(*(m[rest] for m in mats), rounds=rounds)
+                a, b, pp, dd, kk = (m[rest] for m in mats)
+                sp = rightmost(a, b, pp, dd, kk, rounds=rounds)
             root[rest], absabscissa[rest], n_unstable[rest], status[rest] = sp
         return roots.Spectrum(root, absabscissa, n_unstable, status)
     c, ka_abs = _flat(coeffs, live), kabs[live]
