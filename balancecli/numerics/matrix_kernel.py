@@ -35,6 +35,9 @@ from .rightmost_kernel import (
     mod,
     quadrant,
     right_of,
+    track_minima,
+    verdict,
+    winding,
 )
 
 numba = kernels._numba()
@@ -272,16 +275,7 @@ def count(sigma, c0, c1, c2, k0, k1, cos_tab, sin_tab, seeds, work):
                 w2 = ((j0 + i) * h) ** 2
                 g = (1 + w2) * (1 + w2)
                 mag[i] = (re_D[i] * re_D[i] + mag[i] * mag[i]) / (g * g)
-            for j in range(0 if j0 == 0 else j0 + 1, j1):
-                i = j - j0
-                if mag[i] <= mag[1 if j == 0 else i - 1] and mag[i] <= mag[i + 1]:
-                    worst = 0
-                    for m in range(1, k):
-                        if best[m] > best[worst]:
-                            worst = m
-                    if mag[i] < best[worst]:
-                        best[worst] = mag[i]
-                        at[worst] = j
+            track_minima(mag, j0, j1, best, at)
         if j1 == ns:
             break
         j0 = j1 - 1
@@ -291,16 +285,7 @@ def count(sigma, c0, c1, c2, k0, k1, cos_tab, sin_tab, seeds, work):
     theta0 = math.pi if D0.real < 0 else 0.0
     if mod(D0) <= 1e-12 * terms(complex(sigma, 0.0), c0, c1, c2):
         ambiguous = True
-    estimate = theta0 + quarters * (math.pi / 2)
-    theta_end = end + 2 * math.pi * np.rint((estimate - end) / (2 * math.pi))
-    Theta = theta_end - 4 * math.atan(ns * h)
-    kk = np.rint(Theta / (2 * math.pi))
-    if abs(Theta - 2 * math.pi * kk) > math.pi / 2:
-        ambiguous = True
-    n = int(np.rint(theta0 / math.pi - 2 * kk))
-    if n < 0:
-        ambiguous = True
-    return n, ambiguous
+    return winding(theta0, quarters, end, ns * h, 4, ambiguous)
 
 
 @jit
@@ -355,24 +340,7 @@ def rightmost_point(c0, c1, c2, kappa, free, rounds, cos_tab, sin_tab, found, li
             found[nfound + 24 + i] = line + x
         polish(found, nfound, nfound + RESEEDS, c0, c1, c2, live)
         nfound = merge(found, nfound + RESEEDS)
-    lead = found[0] if nfound > 0 else NAN_C
-    if lead.real > bound:
-        root, abscissa = lead, lead.real
-    else:
-        root, abscissa = NAN_C, bound
-    known = certified and line < 0
-    from_roots = right_of(found, nfound, 0.0)
-    n_unstable = from_roots if known else n_axis
-    status = R.OK if certified else R.DISAGREE
-    if known and not axis_ambiguous and n_axis != from_roots:
-        status = R.DISAGREE
-    for i in range(nfound):
-        if abs(found[i].real) <= BOUNDARY_TOL * (1 + mod(found[i])):
-            axis_ambiguous = True
-    if axis_ambiguous:
-        status = R.BOUNDARY
-        n_unstable = -1
-    return root, abscissa, n_unstable, status, False
+    return verdict(found, nfound, bound, certified, line, n_axis, axis_ambiguous) + (False,)
 
 
 @jit

@@ -25,6 +25,8 @@ numba = kernels._numba()  # with the cache under the user's cache folder
 if numba is None:
     raise ImportError("numba is not installed")
 jit = numba.njit(cache=True, error_model="numpy", nogil=True)
+shared = numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")
+"""For the pieces both engines use (the two-joint one in matrix_kernel.py): inlined."""
 
 NEWTON_TOL = R.NEWTON_TOL
 NEWTON_MAXITER = R.NEWTON_MAXITER
@@ -201,6 +203,37 @@ def quadrant(re, im):
     return (2 if im < 0 else 0) + (1 if (re < 0) != (im < 0) else 0)
 
 
+@shared
+def track_minima(mag, j0, j1, best, at):
+    """Keep in ``best``/``at`` the deepest local minima of ``mag`` (samples j0..j1 of a
+    line, held from column 0) among samples j < j1 (sample 0 compares with sample 1)."""
+    for j in range(0 if j0 == 0 else j0 + 1, j1):
+        i = j - j0
+        if mag[i] <= mag[1 if j == 0 else i - 1] and mag[i] <= mag[i + 1]:
+            worst = 0
+            for m in range(1, best.size):
+                if best[m] > best[worst]:
+                    worst = m
+            if mag[i] < best[worst]:
+                best[worst] = mag[i]
+                at[worst] = j
+
+
+@shared
+def winding(theta0, quarters, end, w_end, degree, ambiguous):
+    """:func:`roots.winding_count` at one point: (n, ambiguous)."""
+    estimate = theta0 + quarters * (math.pi / 2)
+    theta_end = end + 2 * math.pi * np.rint((estimate - end) / (2 * math.pi))
+    Theta = theta_end - degree * math.atan(w_end)
+    kk = np.rint(Theta / (2 * math.pi))
+    if abs(Theta - 2 * math.pi * kk) > math.pi / 2:
+        ambiguous = True
+    n = int(np.rint(theta0 / math.pi - 2 * kk))
+    if n < 0:
+        ambiguous = True
+    return n, ambiguous
+
+
 @jit
 def count(sigma, alpha, beta, p, d, ka, cos_tab, sin_tab, seeds, work):
     """:func:`roots.count_right_of` at one point: (n, ambiguous); the deepest minima of
@@ -251,16 +284,7 @@ def count(sigma, alpha, beta, p, d, ka, cos_tab, sin_tab, seeds, work):
             for i in range(j1 - j0 + 1):
                 w2 = ((j0 + i) * h) ** 2
                 mag[i] = (re_D[i] * re_D[i] + mag[i] * mag[i]) / ((1 + w2) * (1 + w2))
-            for j in range(0 if j0 == 0 else j0 + 1, j1):
-                i = j - j0
-                if mag[i] <= mag[1 if j == 0 else i - 1] and mag[i] <= mag[i + 1]:
-                    worst = 0
-                    for m in range(1, k):
-                        if best[m] > best[worst]:
-                            worst = m
-                    if mag[i] < best[worst]:
-                        best[worst] = mag[i]
-                        at[worst] = j
+            track_minima(mag, j0, j1, best, at)
         if j1 == ns:
             break
         j0 = j1 - 1
@@ -270,16 +294,7 @@ def count(sigma, alpha, beta, p, d, ka, cos_tab, sin_tab, seeds, work):
     theta0 = math.pi if D0 < 0 else 0.0
     if abs(D0) <= 1e-12 * terms(complex(sigma, 0.0), alpha, beta, p, d, ka):
         ambiguous = True
-    estimate = theta0 + quarters * (math.pi / 2)
-    theta_end = end + 2 * math.pi * np.rint((estimate - end) / (2 * math.pi))
-    Theta = theta_end - 2 * math.atan(ns * h)
-    kk = np.rint(Theta / (2 * math.pi))
-    if abs(Theta - 2 * math.pi * kk) > math.pi / 2:
-        ambiguous = True
-    n = int(np.rint(theta0 / math.pi - 2 * kk))
-    if n < 0:
-        ambiguous = True
-    return n, ambiguous
+    return winding(theta0, quarters, end, ns * h, 2, ambiguous)
 
 
 @jit
@@ -361,6 +376,29 @@ def certifying_line(found, nfound, bound):
     return base
 
 
+@shared
+def verdict(found, nfound, bound, certified, line, n_axis, axis_ambiguous):
+    """:func:`roots.verdicts` at one point: (root, abscissa, n_unstable, status)."""
+    lead = found[0] if nfound > 0 else NAN_C
+    if lead.real > bound:
+        root, abscissa = lead, lead.real
+    else:
+        root, abscissa = NAN_C, bound
+    known = certified and line < 0
+    from_roots = right_of(found, nfound, 0.0)
+    n_unstable = from_roots if known else n_axis
+    status = R.OK if certified else R.DISAGREE
+    if known and not axis_ambiguous and n_axis != from_roots:
+        status = R.DISAGREE
+    for i in range(nfound):
+        if abs(found[i].real) <= BOUNDARY_TOL * (1 + mod(found[i])):
+            axis_ambiguous = True
+    if axis_ambiguous:
+        status = R.BOUNDARY
+        n_unstable = -1
+    return root, abscissa, n_unstable, status
+
+
 @jit
 def rightmost_point(alpha, beta, p, d, ka, rounds, cos_tab, sin_tab, found, live, none,
                     work):
@@ -401,25 +439,7 @@ def rightmost_point(alpha, beta, p, d, ka, rounds, cos_tab, sin_tab, found, live
             found[nfound + 8 + i] = line + x
         polish(found, nfound, nfound + 12, alpha, beta, p, d, ka, live)
         nfound = merge(found, nfound + 12)
-    lead = found[0] if nfound > 0 else NAN_C
-    if lead.real > bound:
-        root, abscissa = lead, lead.real
-    else:
-        root, abscissa = NAN_C, bound
-    known = certified and line < 0
-    from_roots = right_of(found, nfound, 0.0)
-    n_unstable = from_roots if known else n_axis
-    status = R.OK if certified else R.DISAGREE
-    if known and not axis_ambiguous and n_axis != from_roots:
-        status = R.DISAGREE
-    on_axis = False
-    for i in range(nfound):
-        if abs(found[i].real) <= BOUNDARY_TOL * (1 + mod(found[i])):
-            on_axis = True
-    if axis_ambiguous or on_axis:
-        status = R.BOUNDARY
-        n_unstable = -1
-    return root, abscissa, n_unstable, status
+    return verdict(found, nfound, bound, certified, line, n_axis, axis_ambiguous)
 
 
 @jit
