@@ -123,9 +123,8 @@ class BoundModel:
         """The branch of periodic orbits from the first Hopf point (:class:`Branch`)."""
         from .numerics import analyses
 
-        if self.model.joints > 1:
-            raise ValueError(f"{self.model.name}: the continuation of orbits is for one joint "
-                             f"so far (hopf() gives the normal form)")
+        if self.model.joints > 1 and parameter != "tau":
+            raise ValueError(f"{self.model.name}: orbits are continued in tau only")
         return analyses.continue_orbits(self.model, self._physical("hopf"), parameter=parameter,
                                         p_range=p_range, tau=tau, amplitude_max=amplitude_max,
                                         points=points)

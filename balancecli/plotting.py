@@ -177,7 +177,14 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
             jj, ii = np.nonzero(bad)
             ax.plot(X[ii], Y[jj], ".", color="r", ms=1.5, alpha=0.7, zorder=1)
         if plot["counts"]:
-            _label_domains(ax, X, Y, g["n_unstable"][at])
+            n_unst = g["n_unstable"][at]
+            if f"dcurve_{xn}" not in main and (n_unst >= 0).any():
+                # without D-curves the domains' edges are the count's level lines
+                top = int(n_unst.max())
+                if top > 0:
+                    ax.contour(X, Y, np.where(n_unst >= 0, n_unst, np.nan),
+                               levels=np.arange(top) + 0.5, colors="0.35", linewidths=0.6)
+            _label_domains(ax, X, Y, n_unst)
         if plot["style"] == "decay" and not plot["counts"] and not stable[v][at].all():
             _label_unstable(ax, X, Y, ~stable[v][at])
         undefined = g["status"][at] >= 3  # |A| = 1 or |A| > 1: no verdict

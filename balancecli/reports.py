@@ -170,8 +170,8 @@ def _joint_simulate(spec: JointSimulateSpec, res: dict[str, Any]) -> str:
     lines = []
     for i, (th, dth) in enumerate(zip(spec.theta0, spec.dtheta0)):
         amp = np.nanmax(np.abs(res["theta"][tail, i]), axis=0)
-        stays = (f"stays up; sway amplitude max|theta| {', '.join(f'{a:.3g}' for a in amp)} "
-                 f"rad over the last {TAIL:.0%} of the run")
+        stays = ("stays up; over the last " + f"{TAIL:.0%} of the run " + ", ".join(
+            f"max|theta{k + 1}| {a:.3g} rad" for k, a in enumerate(amp)))
         lines.append(f"theta0 = {list(th)} rad, dtheta0 = {list(dth)} rad/s: "
                      f"{_outcome(res['status'][i], res['fall_time'][i], stays)}")
     return "\n".join(lines)

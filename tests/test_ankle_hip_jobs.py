@@ -137,8 +137,9 @@ def test_the_api_binds_matrices():
     np.testing.assert_array_equal(b.count_unstable(), [0, 2])  # tau_c = 0.1046 s between
     hp = balancecli.model("ankle-hip", **BODY, **GAINS, alpha1=150.0, alpha2=100.0).hopf()
     assert hp.tau_c == pytest.approx(0.104643, abs=1e-6) and hp.sense == "supercritical"
-    with pytest.raises(ValueError, match="continuation of orbits is for one joint"):
-        balancecli.model("ankle-hip", **BODY, **GAINS, alpha1=50.0).continue_orbits()
+    with pytest.raises(ValueError, match="orbits are continued in tau only"):
+        balancecli.model("ankle-hip", **BODY, **GAINS, alpha1=50.0).continue_orbits(
+            parameter="Kp[1,1]", tau=0.1, p_range=(900, 1000))
     with pytest.raises(ValueError, match="unknown parameter 'Kq'"):
         balancecli.model("ankle-hip", Kq=1.0)
 
@@ -183,7 +184,7 @@ def test_what_the_model_does_not_do_yet_is_refused_in_one_line(runner, tmp_path)
     from balancecli.config import basin_spec
 
     doc["basin"]["perturbation"] = {"shape": "lean", "range": [0, 0.2]}
-    with pytest.raises(ConfigError, match="continuation of orbits is for one joint"):
+    with pytest.raises(ConfigError, match="with a lean of one joint"):
         basin_spec({**doc, "basin": {**doc["basin"], "compare_orbits": {"y": 0.0}}})
     with pytest.raises(ConfigError, match="largest entry"):
         basin_spec({**doc, "basin": {**doc["basin"], "perturbation": {
@@ -315,7 +316,7 @@ def _hopf_point(v):
 
 def test_the_hopf_point_of_the_ankle_hip_model(runner, tmp_path):
     """tau_c by both methods of the job, gamma against the adjugate formula of the
-    switches, the mode and the sense; numerical branches are refused for now."""
+    switches, the mode and the sense."""
     out = _run(runner, "hopf", yaml.safe_load((CONFIGS / "anklehip" / "hopf.yaml")
                                                .read_text()), tmp_path)
     with xr.open_dataset(out, engine="h5netcdf") as ds:
@@ -331,13 +332,6 @@ def test_the_hopf_point_of_the_ankle_hip_model(runner, tmp_path):
                                       *model.linear(v)[2:5])))
     w = matrix_roots.critical_delay(*mats, 1.0)[1]
     assert gamma == pytest.approx(matrix_roots._tendency(w, tau_c, *mats), rel=1e-10)
-    with pytest.raises(ConfigError, match="continuation of orbits is for one joint"):
-        from balancecli.config import hopf_spec
-
-        hopf_spec({"model": "ankle-hip", "preset": "winter70",
-                   "parameters": {**GAINS, "alpha1": 150.0, "alpha2": 100.0},
-                   "hopf": {"branches": {"tau": [0.1, 0.2], "amplitude_max": 0.1,
-                                         "numerical": {}}}})
 
 
 def test_the_amplitude_law_against_a_long_simulation():
@@ -381,3 +375,98 @@ def test_a_fall_risk_map_of_pushes(runner, tmp_path):
                            dtheta0=np.array([lower[j, i], upper[j, i]])[:, None] * [1, -1],
                            fall_angle=0.5, steps_per_delay=80)
         assert list(s.status) == [0, 1]
+
+
+def test_the_orbit_code_for_joints_is_the_scalar_code_for_one():
+    """The single-link model written as a one-joint JointSystem: on an orbit of its branch
+    the residual, the Jacobian and the Floquet multipliers of the vector code equal the
+    scalar code's."""
+    from balancecli.numerics import analyses, orbits
+    from balancecli.numerics.actuator import saturated
+
+    sl = balancecli.models.get("single-link")
+    v = {"J": 60.0, "mgl": 600.0, "k_t": 471.0, "Kp": 1200.0, "Kd": 200.0, "Ka": 0.0,
+         "alpha": 60.0, "b_t": 0.0}
+    br = analyses.continue_orbits(sl, v, parameter="tau", p_range=(0.1, 0.2),
+                                  amplitude_max=0.1, points=8)
+    pt = br.points[len(br.points) // 2]
+    ms = orbits.system(sl, {**v, "tau": pt.p})
+
+    def F(th, dth, c):
+        return ms.f(th[..., 0], dth[..., 0], saturated(c[..., 0], ms.s))[..., None]
+    js = orbits.JointSystem(*(np.array([[x]]) for x in (ms.P, ms.D, ms.A)), ms.tau, F,
+                            lambda th, dth, c: tuple(x[..., None, None] for x in ms.partials(
+                                th[..., 0], dth[..., 0], saturated(c[..., 0], ms.s))))
+    # the partial in c is df/du times u'(c): the JointSystem's f takes c itself
+    from balancecli.numerics.actuator import saturated_slope
+
+    def partials(th, dth, c):
+        f_th, f_dth, f_u = ms.partials(th[..., 0], dth[..., 0], saturated(c[..., 0], ms.s))
+        return (f_th[..., None, None], f_dth[..., None, None],
+                (f_u * saturated_slope(c[..., 0], ms.s))[..., None, None])
+    js = js._replace(partials=partials)
+    np.testing.assert_allclose(orbits.joint_residual(pt.phi, pt.omega, js),
+                               orbits.residual(pt.phi, pt.omega, ms), atol=1e-12)
+    J1, J2 = orbits.jacobian(pt.phi, pt.omega, ms), orbits.joint_jacobian(pt.phi, pt.omega, js)
+    np.testing.assert_allclose(J2, J1, atol=1e-10 * np.abs(J1).max())
+    f1, f2 = orbits.floquet(pt.phi, pt.omega, ms), orbits.joint_floquet(pt.phi, pt.omega, js)
+    np.testing.assert_allclose(f2.multipliers[:6], f1.multipliers[:6], atol=1e-10)
+    assert f2.trivial_error < 1e-8
+
+
+def _ankle_branch(points=12):
+    from balancecli.numerics import analyses
+
+    model = balancecli.models.get("ankle-hip")
+    v = model.resolve({**BODY, **GAINS, "alpha1": 150.0, "alpha2": 100.0})
+    return model, v, analyses.continue_orbits(model, v, parameter="tau", p_range=(0.1, 0.13),
+                                              amplitude_max=0.08, points=points)
+
+
+def test_the_joint_jacobian_is_the_derivative_of_the_residual():
+    from balancecli.numerics import orbits
+
+    model, v, br = _ankle_branch(6)
+    pt = br.points[-1]
+    ms = orbits.joint_system(model, {**v, "tau": pt.p})
+    J = orbits.joint_jacobian(pt.phi, pt.omega, ms)
+    h = 1e-6
+    rng = np.random.default_rng(4)
+    for k in rng.choice(pt.phi.size, 6, replace=False):
+        e = np.zeros(pt.phi.size)
+        e[k] = h
+        fd = (orbits.joint_residual(pt.phi + e, pt.omega, ms)
+              - orbits.joint_residual(pt.phi - e, pt.omega, ms)) / (2 * h)
+        np.testing.assert_allclose(J[:, k], fd, atol=1e-6 * np.abs(J).max())
+
+
+def test_the_continued_orbits_of_the_ankle_hip_model():
+    """From the Hopf point: the amplitude is the normal form's within 0.5 % of tau_c (1 %); the
+    leading nontrivial Floquet multiplier is exp(-2 Re(gamma) (tau - tau_c) T) there, the
+    amplitude's relaxation (2 % of 1 - |mu|); the trivial one is 1 (1e-8); and a
+    simulation of the full equations from a point of the orbit stays on it: after 30 s
+    its ankle and hip amplitudes and its period are the branch's (1e-3)."""
+    from balancecli.numerics import orbits
+
+    model, v, br = _ankle_branch()
+    hp = _hopf_point(v)
+    assert br.status == orbits.COMPLETE and (br.residual < 1e-9).all()
+    assert (br.trivial_error < 1e-8).all() and (br.n_unstable == 0).all()
+    near = (br.p - hp.tau_c) < 0.005 * hp.tau_c
+    assert near.sum() >= 3
+    np.testing.assert_allclose(br.amplitude[near], br.amplitude_normal_form[near], rtol=0.01)
+    relax = np.exp(-2 * hp.gamma.real * (br.p - hp.tau_c) * br.period)
+    i = np.nonzero(near & (br.amplitude > 0.01))[0]
+    np.testing.assert_allclose(1 - np.abs(br.multipliers[i, 0]), 1 - relax[i], rtol=0.02)
+    pt = br.points[-1]
+    X = pt.phi.reshape(2, -1)
+    s = model.simulate({**v, "tau": pt.p}, t_end=30.0, theta0=X[:, 0],
+                       dtheta0=np.array([orbits.evaluate(x, np.zeros(1), 1)[0] for x in X])
+                       * pt.omega)
+    tail = s.t > 30.0 - 2 * br.period[-1]
+    amp = np.abs(s.theta[tail]).max(axis=0)
+    np.testing.assert_allclose(amp[0], br.amplitude[-1], rtol=1e-3)
+    np.testing.assert_allclose(amp[1], np.abs(X[1]).max(), rtol=2e-3)
+    crossings_up = np.nonzero((s.theta[:-1, 0] < 0) & (s.theta[1:, 0] >= 0))[0]
+    period = np.diff(s.t[crossings_up])[-3:].mean()
+    assert period == pytest.approx(br.period[-1], rel=1e-3)

@@ -220,10 +220,6 @@ def hopf_spec(raw: Any) -> HopfSpec:
         br = _mapping(hop["branches"], "hopf.branches")
         _check_keys(br, ("tau", "num", "amplitude_max", "numerical"), "hopf.branches")
         orbits = _orbit_options(br.get("numerical"), "hopf.branches.numerical")
-        if orbits is not None and model.joints > 1:
-            raise ConfigError("hopf.branches.numerical", f"the continuation of orbits is for "
-                                                         f"one joint so far (the {model.name} "
-                                                         f"model has the normal-form branches)")
         t = br.get("tau")
         if not isinstance(t, list) or len(t) != 2:
             raise ConfigError("hopf.branches.tau", "must be [tau_min, tau_max] in s")
@@ -776,9 +772,9 @@ def basin_spec(raw: Any) -> BasinSpec:
             raise ConfigError("basin.compare_orbits", "needs x = tau and a lean perturbation "
                                                       "(the orbits are continued in tau)")
         if model.joints > 1:
-            raise ConfigError("basin.compare_orbits", f"the continuation of orbits is for one "
-                                                      f"joint so far (not the {model.name} "
-                                                      f"model)")
+            raise ConfigError("basin.compare_orbits", f"compares the orbit's amplitude with a "
+                                                      f"lean of one joint; not for the "
+                                                      f"{model.name} model")
         orbit_row = _number(co.get("y"), "basin.compare_orbits.y")
         if not y.start <= orbit_row <= y.stop:
             raise ConfigError("basin.compare_orbits.y", f"must lie on the y axis "

@@ -322,16 +322,17 @@ def assemble(spec: BasinSpec, load) -> tuple[dict[str, Group], dict[str, Any], d
         return Variable((a.name,), a.values, par.units, par.long_name)
 
     d2 = (spec.y.name, spec.x.name)
+    amplitude = "max|phi|" if model.joints == 1 else "max_k |theta_k| (the largest joint angle)"
     v: dict[str, Variable] = {
         spec.y.name: axis(spec.y), spec.x.name: axis(spec.x),
         "critical_size": Variable(d2, res["critical"], units, f"smallest {what} that makes "
                                   f"the body fall within the horizon (0: it falls from any, "
                                   f"the upright being linearly unstable with no bounded sway; "
                                   f"NaN: none found)"),
-        "sway_amplitude": Variable(d2, res["sway"], "rad", "amplitude max|phi| of the bounded "
-                                   "sway that replaces the lost upright position (over the "
-                                   f"last {TAIL:.0%} of {SETTLE:g} horizons from a small "
-                                   "lean; NaN: not such a point)"),
+        "sway_amplitude": Variable(d2, res["sway"], "rad", f"amplitude {amplitude} of the "
+                                   "bounded sway that replaces the lost upright position "
+                                   f"(over the last {TAIL:.0%} of {SETTLE:g} horizons from a "
+                                   "small perturbation; NaN: not such a point)"),
         "lower": Variable(d2, res["lower"], units, "largest size tried that did not fall"),
         "upper": Variable(d2, res["upper"], units, "smallest size tried that fell (inf: none)"),
         "status": Variable(d2, res["status"], "1", "status of the point",

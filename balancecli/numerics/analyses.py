@@ -152,6 +152,18 @@ def continue_orbits(model, values: Values, *, parameter: str = "tau", p_range,
             if ok else None
 
     empty = orbits._assemble(parameter, [], [], orbits.NO_HOPF, 0, 0, None, (np.nan, np.nan))
+    if model.joints > 1:  # in the delay, from the critical mode (orbits.JointSystem)
+        if parameter != "tau":
+            raise ValueError(f"{model.name}: orbits are continued in tau only")
+        hp = hopf(model, values)
+        if int(hp.status) not in (crossings.OK, crossings.DEGENERATE) or \
+                not lo <= float(hp.tau_c) <= hi:
+            return empty
+        return orbits.continue_orbits(
+            lambda p: orbits.joint_system(model, {**values, "tau": p}), p0=float(hp.tau_c),
+            omega0=float(hp.omega_c), kappa=float(hp.amplitude_coefficient),
+            p_range=p_range, amplitude_max=amplitude_max, parameter=parameter,
+            mode=hp.mode, **options)
     if parameter == "tau":
         hp = point()
         if hp is None or not lo <= hp[0] <= hi:

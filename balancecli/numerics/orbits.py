@@ -92,6 +92,10 @@ class System(NamedTuple):
     f: Callable
     partials: Callable
 
+    @property
+    def joints(self) -> int:
+        return 1
+
 
 def system(model, v) -> System:
     """The :class:`System` of ``model`` at scalar parameters ``v``."""
@@ -316,6 +320,27 @@ class _Scale(NamedTuple):
     p: float
 
 
+def _residual(phi, omega, ms):
+    return residual(phi, omega, ms) if ms.joints == 1 else joint_residual(phi, omega, ms)
+
+
+def _jacobian(phi, omega, ms):
+    return jacobian(phi, omega, ms) if ms.joints == 1 else joint_jacobian(phi, omega, ms)
+
+
+def _resample(phi, n, m):
+    return resample(phi, n) if m == 1 else joint_resample(phi, n, m)
+
+
+def _error(phi, m):
+    return discretisation_error(phi) if m == 1 else joint_discretisation_error(phi, m)
+
+
+def _first(phi, m):
+    """The samples of the first joint (whose amplitude and phase the branch follows)."""
+    return phi if m == 1 else phi.reshape(m, -1)[0]
+
+
 def _pack(pt: Point, sc: _Scale) -> np.ndarray:
     return np.concatenate([pt.phi / (sc.phi * np.sqrt(pt.phi.size)),
                            [pt.omega / sc.omega, pt.p / sc.p]])
@@ -325,14 +350,15 @@ def _system(pt: Point, build, sc: _Scale):
     """Residual (N) + phase (1) and their Jacobian (N + 1, N + 2) in scaled unknowns."""
     n = pt.phi.size
     m = build(pt.p)
-    R = residual(pt.phi, pt.omega, m)
-    Jp = jacobian(pt.phi, pt.omega, m)
+    R = _residual(pt.phi, pt.omega, m)
+    Jp = _jacobian(pt.phi, pt.omega, m)
     dw = 1e-6 * pt.omega
-    Jw = (residual(pt.phi, pt.omega + dw, m) - residual(pt.phi, pt.omega - dw, m)) / (2 * dw)
+    Jw = (_residual(pt.phi, pt.omega + dw, m) - _residual(pt.phi, pt.omega - dw, m)) / (2 * dw)
     dp = 1e-6 * max(abs(pt.p), 1e-3)
-    Jq = (residual(pt.phi, pt.omega, build(pt.p + dp))
-          - residual(pt.phi, pt.omega, build(pt.p - dp))) / (2 * dp)
-    sin = np.sin(2 * np.pi * np.arange(n) / n)
+    Jq = (_residual(pt.phi, pt.omega, build(pt.p + dp))
+          - _residual(pt.phi, pt.omega, build(pt.p - dp))) / (2 * dp)
+    N = n // m.joints  # the phase condition is the first joint's
+    sin = np.concatenate([np.sin(2 * np.pi * np.arange(N) / N), np.zeros(n - N)])
     F = np.append(R, pt.phi @ sin)
     J = np.zeros((n + 1, n + 2))
     J[:n, :n], J[:n, n], J[:n, n + 1] = Jp, Jw, Jq
@@ -360,7 +386,7 @@ def _newton(pt: Point, build, sc: _Scale, extra, max_iter: int = 10):
             return None, it
         if np.max(np.abs(dz)) < NEWTON_TOL:
             new = _unpack(z, n, sc)
-            if np.max(np.abs(residual(new.phi, new.omega, build(new.p)))) < RESIDUAL_TOL:
+            if np.max(np.abs(_residual(new.phi, new.omega, build(new.p)))) < RESIDUAL_TOL:
                 return new, it
             return None, it
     return None, max_iter
@@ -369,10 +395,11 @@ def _newton(pt: Point, build, sc: _Scale, extra, max_iter: int = 10):
 def correct(point: Point, build, samples: int | None = None) -> Point | None:
     """The orbit at the fixed parameter value ``point.p`` by Newton from ``point``,
     resampled to ``samples`` phases first (None if Newton fails)."""
-    n = (samples or point.phi.size) | 1
-    guess = Point(resample(point.phi, n), point.omega, point.p)
+    m = build(point.p).joints
+    n = (samples or point.phi.size // m) | 1
+    guess = Point(_resample(point.phi, n, m), point.omega, point.p)
     sc = _Scale(float(np.max(np.abs(guess.phi))), point.omega, abs(point.p))
-    fixed = np.eye(n + 2)[-1]
+    fixed = np.eye(m * n + 2)[-1]
     return _newton(guess, build, sc, lambda z: (z[-1] - point.p / sc.p, fixed))[0]
 
 
@@ -401,7 +428,7 @@ def _tangent(pt: Point, build, sc: _Scale, previous: np.ndarray | None = None) -
 def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, amplitude_max,
                     parameter: str = "tau", points: int = 50, samples: int = 33,
                     floquet_degree: int = 16, floquet_pieces: int = 4,
-                    max_points: int | None = None) -> Branch:
+                    max_points: int | None = None, mode=None) -> Branch:
     """The branch of periodic orbits born at a Hopf point, by pseudo-arclength continuation.
 
     ``build(p)`` -> :class:`System` at parameter value p; the Hopf point is at p0 with
@@ -410,9 +437,13 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
     ``p_range`` and max|phi| below ``amplitude_max``; the step is chosen so that about
     ``points`` points cover that box, halved on Newton failure and grown after easy
     steps. Folds of cycles (the parameter turning back, where a multiplier passes +1)
-    are located where dp/ds changes sign.
+    are located where dp/ds changes sign. A model of several joints gives the critical
+    ``mode`` q (q_1 = 1): the first guess is r0 Re(q e^{i theta}), and the amplitude and
+    phase are those of the first joint (kappa is its).
     """
     lo, hi = p_range
+    q = np.ones(1) if mode is None else np.asarray(mode, dtype=complex)
+    m = q.size
     sc = _Scale(amplitude_max, omega0, hi - lo)
     n = samples | 1
     ds_max = 1.5 / points
@@ -422,10 +453,12 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
     # First point: first-harmonic amplitude fixed at r0 (the normal form guesses p).
     r0 = 0.25 * ds_max * amplitude_max
     cos = np.cos(2 * np.pi * np.arange(n) / n)
-    grad = np.zeros(n + 2)
-    grad[:n] = 2 * cos / n * sc.phi * np.sqrt(n)
+    grad = np.zeros(m * n + 2)
+    grad[:n] = 2 * cos / n * sc.phi * np.sqrt(m * n)
     p_guess = p0 + r0**2 / kappa if np.isfinite(kappa) and kappa else p0  # degenerate: p0
-    pt, _ = _newton(Point(r0 * cos, omega0, p_guess), build, sc,
+    guess = r0 * cos if m == 1 else (r0 * q[:, None] * np.exp(
+        2j * np.pi * np.arange(n) / n)).real.ravel()
+    pt, _ = _newton(Point(guess, omega0, p_guess), build, sc,
                     lambda z: (grad @ z - r0, grad))
     if pt is None:
         return _assemble(parameter, [], [], NOT_CONVERGED, floquet_degree, floquet_pieces,
@@ -437,7 +470,7 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
     ds, status = ds_max / 4, COMPLETE
     while len(accepted) < max_points:
         z1 = _pack(accepted[-1], sc)
-        new, iters = _newton(_unpack(z1 + ds * tan, n, sc), build, sc,
+        new, iters = _newton(_unpack(z1 + ds * tan, m * n, sc), build, sc,
                              lambda z, z1=z1, t1=tan, ds=ds: (t1 @ (z - z1) - ds, t1))
         if new is None:
             ds /= 2
@@ -445,7 +478,7 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
                 status = NOT_CONVERGED
                 break
             continue
-        if discretisation_error(new.phi) > DISCRETISATION_TOL and n < MAX_SAMPLES:
+        if _error(new.phi, m) > DISCRETISATION_TOL and n < MAX_SAMPLES:
             # Refine: resample the last point and its tangent and redo the step.
             n = 2 * n + 1
             old = correct(accepted[-1], build, n)
@@ -453,7 +486,7 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
                 status = NOT_CONVERGED
                 break
             accepted[-1] = old
-            tan = _tangent(old, build, sc, _resample_packed(tan, n))
+            tan = _tangent(old, build, sc, _resample_packed(tan, n, m))
             continue
         accepted.append(new)
         tan = _tangent(new, build, sc, tan)
@@ -462,7 +495,7 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
             ds = min(1.5 * ds, ds_max)
         elif iters >= 6:
             ds = max(ds / 1.5, ds_min)
-        amp = max_amplitude(new.phi)
+        amp = max_amplitude(_first(new.phi, m))
         if not lo <= new.p <= hi or amp > amplitude_max:
             break
         if amp < 0.5 * r0:
@@ -475,10 +508,11 @@ def continue_orbits(build, *, p0: float, omega0: float, kappa: float, p_range, a
                      build, (p0, kappa))
 
 
-def _resample_packed(z: np.ndarray, n: int) -> np.ndarray:
-    """A packed vector (samples scaled by 1/sqrt(N), omega, p) carried to n samples."""
-    m = z.size - 2
-    return np.concatenate([resample(z[:m], n) * np.sqrt(m / n), z[m:]])
+def _resample_packed(z: np.ndarray, n: int, m: int = 1) -> np.ndarray:
+    """A packed vector (samples scaled by 1/sqrt(N), omega, p) carried to n samples
+    (per joint)."""
+    size = z.size - 2
+    return np.concatenate([_resample(z[:size], n, m) * np.sqrt(size / (m * n)), z[size:]])
 
 
 def _assemble(parameter, accepted, slopes, status, degree, pieces, build, hopf) -> Branch:
@@ -487,26 +521,28 @@ def _assemble(parameter, accepted, slopes, status, degree, pieces, build, hopf) 
     n_unst = np.zeros(k, dtype=np.int32)
     triv = np.full(k, np.nan)
     ress = np.full(k, np.nan)
+    m = build(accepted[0].p).joints if accepted else 1
     for i, pt in enumerate(accepted):
-        fl = floquet(pt.phi, pt.omega, build(pt.p), degree=degree, pieces=pieces)
+        flo = floquet if m == 1 else joint_floquet
+        fl = flo(pt.phi, pt.omega, build(pt.p), degree=degree, pieces=pieces)
         j = min(N_LEADING, fl.multipliers.size)
         mult[i, :j] = fl.multipliers[:j]
         n_unst[i], triv[i], ress[i] = fl.n_unstable, fl.trivial_error, fl.essential_radius
     p = np.array([pt.p for pt in accepted])
-    amp = np.array([max_amplitude(pt.phi) for pt in accepted])
+    amp = np.array([max_amplitude(_first(pt.phi, m)) for pt in accepted])
     s = np.sign(slopes)
     folds = [_fold(p, amp, i) for i in np.nonzero(s[:-1] * s[1:] < 0)[0]]
     return Branch(
         parameter=parameter, p=p,
         period=np.array([2 * np.pi / pt.omega for pt in accepted]),
         amplitude=amp,
-        amplitude_h1=np.array([first_harmonic(pt.phi) for pt in accepted]),
+        amplitude_h1=np.array([first_harmonic(_first(pt.phi, m)) for pt in accepted]),
         multipliers=mult, n_unstable=n_unst, stable=n_unst == 0, trivial_error=triv,
         essential_radius=ress,
-        residual=np.array([np.max(np.abs(residual(pt.phi, pt.omega, build(pt.p))))
+        residual=np.array([np.max(np.abs(_residual(pt.phi, pt.omega, build(pt.p))))
                            for pt in accepted]),
-        discretisation_error=np.array([discretisation_error(pt.phi) for pt in accepted]),
-        samples=np.array([pt.phi.size for pt in accepted]),
+        discretisation_error=np.array([_error(pt.phi, m) for pt in accepted]),
+        samples=np.array([pt.phi.size // m for pt in accepted]),
         folds=np.array(folds).reshape(-1, 2), status=status, points=accepted,
         hopf=(float(hopf[0]), float(hopf[1])))
 
@@ -520,3 +556,189 @@ def _fold(p, amp, i):
     c = np.polyfit(amp[j - 1:j + 2], p[j - 1:j + 2], 2)
     a_v = -c[1] / (2 * c[0])
     return float(np.polyval(c, a_v)), float(a_v)
+
+
+# --- models of several joints -------------------------------------------------------
+#
+# The orbit of m joints is carried as one flat vector, joint by joint (the N samples of
+# theta_1, then those of theta_2, ...), so that the continuation above works on it as
+# on one joint: the phase condition and the first-harmonic amplitude are those of
+# theta_1 (the first N entries), and the residual, its Jacobian, the resampling, the
+# error estimate and the Floquet multipliers below act on the m components.
+
+class JointSystem(NamedTuple):
+    """One parameter point of a model of several joints: the gains P, D, A per unit of
+    its mass matrix (m x m), the delay tau [s], the right-hand side ``f(theta, theta',
+    c) -> theta''`` (joints last, c = (P theta + D theta' + A theta'')(t - tau)) and its
+    partial derivatives ``partials`` (each (..., m, m))."""
+
+    P: np.ndarray
+    D: np.ndarray
+    A: np.ndarray
+    tau: float
+    f: Callable
+    partials: Callable
+
+    @property
+    def joints(self) -> int:
+        return int(self.P.shape[0])
+
+
+COMPLEX_STEP = 1e-20
+
+
+def joint_system(model, v) -> JointSystem:
+    """The :class:`JointSystem` of a model of several joints at scalar parameters ``v``:
+    its :meth:`linear` gains and :meth:`joint_rhs`, the partials by the complex step
+    (the right-hand side is analytic and real on the reals: exact to rounding)."""
+    lin = model.linear(v)
+    f = model.joint_rhs(v)
+    m = model.joints
+
+    def partials(theta, dtheta, c):
+        args = [np.asarray(x, dtype=complex) for x in (theta, dtheta, c)]
+        out = []
+        for i in range(3):
+            cols = []
+            for k in range(m):
+                moved = [x.copy() for x in args]
+                moved[i][..., k] += 1j * COMPLEX_STEP
+                cols.append(f(*moved).imag / COMPLEX_STEP)
+            out.append(np.stack(cols, -1))
+        return tuple(out)
+    P, D, A = (np.asarray(x, dtype=float) for x in lin[2:5])
+    return JointSystem(P, D, A, float(lin.tau), f, partials)
+
+
+def _columns(phi: np.ndarray, m: int) -> np.ndarray:
+    """The flat orbit (joint by joint) as samples x joints."""
+    return phi.reshape(m, -1).T
+
+
+def _joint_operators(X: np.ndarray, omega: float, ms: JointSystem):
+    """theta', theta'' and c(t - tau) at the sample phases, and the multiplier of the
+    delayed control argument on each harmonic (N, m, m)."""
+    kw = _harmonics(X.shape[0]) * omega
+    mult = np.exp(-1j * kw * ms.tau)[:, None, None] * (
+        ms.P + 1j * kw[:, None, None] * ms.D - (kw**2)[:, None, None] * ms.A)
+    Xh = np.fft.fft(X, axis=0)
+    d1 = np.fft.ifft(1j * kw[:, None] * Xh, axis=0).real
+    d2 = np.fft.ifft(-(kw**2)[:, None] * Xh, axis=0).real
+    c = np.fft.ifft(np.einsum("kab,kb->ka", mult, Xh), axis=0).real
+    return d1, d2, c, mult
+
+
+def joint_residual(phi: np.ndarray, omega: float, ms: JointSystem) -> np.ndarray:
+    """R = theta'' - f(theta, theta', c(t - tau)) at the sample phases (flat) [1/s^2]."""
+    X = _columns(phi, ms.joints)
+    d1, d2, c, _ = _joint_operators(X, omega, ms)
+    return (d2 - ms.f(X, d1, c)).T.ravel()
+
+
+def joint_jacobian(phi: np.ndarray, omega: float, ms: JointSystem) -> np.ndarray:
+    """dR/dphi (N m x N m, the flat order), exact: theta'' acts by the circulant of
+    -k^2 omega^2 on each joint, and f couples the joints through its partials, the
+    delayed argument through the circulants of the multiplier's entries."""
+    m = ms.joints
+    X = _columns(phi, m)
+    N = X.shape[0]
+    kw = _harmonics(N) * omega
+    d1, _, c, mult = _joint_operators(X, omega, ms)
+    f_theta, f_dtheta, f_c = ms.partials(X, d1, c)
+    C1, C2 = _circulant(1j * kw), _circulant(-kw**2 + 0j)
+    delayed = np.stack([np.stack([_circulant(mult[:, a, b]) for b in range(m)], -1)
+                        for a in range(m)], -2)  # (N, N, m, m)
+    eye = np.eye(m)
+    J = (np.einsum("jl,ab->ajbl", C2, eye) - np.einsum("jab,jl->ajbl", f_dtheta, C1)
+         - np.einsum("jab,jl->ajbl", f_theta, np.eye(N))
+         - np.einsum("jac,jlcb->ajbl", f_c, delayed))
+    return J.reshape(m * N, m * N)
+
+
+def joint_resample(phi: np.ndarray, n: int, m: int) -> np.ndarray:
+    """Each joint's interpolant at n phases (flat)."""
+    return np.concatenate([resample(x, n) for x in phi.reshape(m, -1)])
+
+
+def joint_discretisation_error(phi: np.ndarray, m: int) -> float:
+    return max(discretisation_error(x) for x in phi.reshape(m, -1))
+
+
+def joint_monodromy(coefficients, *, P, D, A, tau, period, degree: int = 16,
+                    pieces: int = 4):
+    """:func:`monodromy` for y'' + B(t) y' + Q(t) y + W(t)[P y + D y' + A y''](t - tau)
+    = 0 with y of m components: ``coefficients(t) -> (Q, B, W)`` (each (len(t), m, m)),
+    P, D, A (m, m). The state is the Chebyshev coefficients of every component on each
+    interval of [-tau, 0] (interval, then component, then degree)."""
+    n, k = degree, pieces
+    m = P.shape[0]
+    h = tau / k
+    dc = C.chebder(np.eye(n + 1), axis=0)
+    d1 = np.vstack([dc, np.zeros((1, n + 1))]) * (2 / h)
+    d2 = np.vstack([C.chebder(np.eye(n + 1), 2, axis=0), np.zeros((2, n + 1))]) * (2 / h) ** 2
+    xg, _ = legendre.leggauss(n - 1)
+    V, V1, V2 = (C.chebvander(xg, n) @ d for d in (np.eye(n + 1), d1, d2))
+    ends = C.chebvander(np.array([-1.0, 1.0]), n)
+    E0, E1 = ends @ np.eye(n + 1), ends @ d1
+    eye = np.eye(m)
+    cont_new = np.kron(eye, np.vstack([E0[0], E1[0]]))
+    cont_old = np.kron(eye, np.vstack([E0[1], E1[1]]))
+    n_pieces = int(np.ceil(period / h - 1e-9))
+    size = m * (n + 1)
+    coef = [np.eye(k * size)[j * size:(j + 1) * size] for j in range(k)]
+    times = (np.arange(n_pieces)[:, None] + (xg[None, :] + 1) / 2) * h
+    Qs, Bs, Ws = (np.reshape(x, times.shape + (m, m)) for x in coefficients(times.ravel()))
+    delay_ops = [np.einsum("cb,gk->cgbk", G, W_) for G, W_ in ((P, V), (D, V1), (A, V2))]
+    delay_op = sum(delay_ops)  # (c, g, b, k): [P y + D y' + A y'']_c at point g
+    for i in range(n_pieces):
+        L = (np.einsum("ab,gk->agbk", eye, V2) + np.einsum("gab,gk->agbk", Bs[i], V1)
+             + np.einsum("gab,gk->agbk", Qs[i], V)).reshape(m * (n - 1), size)
+        Rd = -np.einsum("gac,cgbk->agbk", Ws[i], delay_op).reshape(m * (n - 1), size)
+        coef.append(np.linalg.solve(np.vstack([cont_new, L]),
+                                    np.vstack([cont_old @ coef[-1], Rd @ coef[-k]])))
+    xl = np.cos(np.pi * np.arange(n, -1, -1) / n)
+    Vl_inv = np.linalg.inv(C.chebvander(xl, n))
+    rows = []
+    for j in range(k):
+        t = period - tau + j * h + h * (xl + 1) / 2
+        i = np.clip(np.floor(t / h + 1e-12).astype(int), -k, n_pieces - 1)
+        x = 2 * (t - i * h) / h - 1
+        for b in range(m):
+            block = slice(b * (n + 1), (b + 1) * (n + 1))
+            vals = np.stack([C.chebvander(x[r], n)[0] @ coef[i[r] + k][block]
+                             for r in range(n + 1)])
+            rows.append(Vl_inv @ vals)
+    return np.vstack(rows)
+
+
+def joint_floquet(phi: np.ndarray, omega: float, ms: JointSystem, *, degree: int = 16,
+                  pieces: int = 4) -> Floquet:
+    """:func:`floquet` for an orbit of several joints (flat samples ``phi``). The
+    essential radius is estimated by exp((1/tau) int_0^T ln rho(W(t) A) dt), the scalar
+    formula with the spectral radius of the neutral coupling."""
+    m = ms.joints
+    X = _columns(phi, m)
+    kw = _harmonics(X.shape[0]) * omega
+    _, _, _, mult = _joint_operators(X, omega, ms)
+    Xh = np.fft.fft(X, axis=0) / X.shape[0]
+    Ch = np.einsum("kab,kb->ka", mult, Xh)
+
+    def coefficients(t):
+        E = np.exp(1j * omega * np.outer(t, _harmonics(X.shape[0])))
+        x, dx, c = ((E @ H).real for H in (Xh, 1j * kw[:, None] * Xh, Ch))
+        f_theta, f_dtheta, f_c = ms.partials(x, dx, c)
+        return -f_theta, -f_dtheta, -f_c
+
+    T = 2 * np.pi / omega
+    mu = np.linalg.eigvals(joint_monodromy(coefficients, P=ms.P, D=ms.D, A=ms.A,
+                                           tau=ms.tau, period=T, degree=degree,
+                                           pieces=pieces))
+    trivial = int(np.argmin(np.abs(mu - 1)))
+    err = float(abs(mu[trivial] - 1))
+    rest = np.delete(mu, trivial)
+    rest = rest[np.lexsort((-rest.imag, -np.round(np.abs(rest), 10)))]
+    W = coefficients(np.linspace(0, T, 256, endpoint=False))[2]
+    with np.errstate(divide="ignore"):
+        rho = np.abs(np.linalg.eigvals(W @ ms.A)).max(axis=-1)
+        r_ess = float(np.exp(T / ms.tau * np.mean(np.log(rho))))
+    return Floquet(rest, err, r_ess, int(np.sum(np.abs(rest) > 1 + STABILITY_TOL)))

@@ -3,8 +3,10 @@
 # docs/models.md section 4a): tau_c from the crossings of det Delta and from the
 # certified count, the matrix normal form of the full nonlinear equations (mass matrix,
 # Coriolis terms, gravity, tanh), the sense, and the amplitude law
-# max|theta1| ~ sqrt(kappa (tau - tau_c)) of the ankle with the hip's share.
-title: "Ankle-hip model: Hopf point and orbits' amplitude along the ankle's Ka"
+# max|theta1| ~ sqrt(kappa (tau - tau_c)) of the ankle with the hip's share; and the
+# branches of periodic orbits continued numerically (Fourier collocation of the full
+# equations, Floquet multipliers), beside the normal form's.
+title: "Ankle-hip model: Hopf points and periodic orbits along the ankle's $K_{a,11}$"
 model: ankle-hip
 preset: winter70
 parameters:
@@ -14,4 +16,8 @@ parameters:
   alpha2: 100                        # N m, largest hip torque
 hopf:
   sweep: {name: "Ka[1,1]", values: [0, 4, 8, 12]}
-  branches: {tau: [0.1, 0.15], num: 201, amplitude_max: 0.12}
+  branches:
+    tau: [0.1, 0.14]
+    num: 201
+    amplitude_max: 0.12               # rad, of the ankle
+    numerical: {points: 25}           # the orbits continued, with Floquet multipliers

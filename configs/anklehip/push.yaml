@@ -3,8 +3,9 @@
 # (theta2' = -theta1'), under the modal controller of chart-ankle.yaml with acceleration
 # feedback at the ankle, a delay of 0.1 s and saturating joint torques. The full
 # nonlinear equations (mass matrix, Coriolis terms, sin, tanh). Pushes of 0.1 and
-# 0.4 rad/s are recovered, one of 0.45 rad/s falls: the hip flexes until the trunk
-# passes 0.5 rad from the vertical (|theta1 + theta2|).
+# 0.4 rad/s are recovered, one of 0.45 rad/s falls backward: the hip extends (theta2 < 0)
+# until the trunk passes 0.5 rad from the vertical (|theta1 + theta2|). The direction
+# (1, -1) is our idealisation of a push at the hip (docs/models.md section 4a).
 title: "Ankle-hip model: ankle and hip angles after a push at the hip, tau = 0.1 s"
 model: ankle-hip
 preset: winter70
