@@ -43,16 +43,24 @@ class BoundModel:
     """
 
     def __init__(self, model: _models.Model, form: str = "physical", **params: Any):
-        if form not in forms.FORM_NAMES:
-            raise ValueError(f"form must be one of {', '.join(forms.FORM_NAMES)} (got "
+        if form not in model.parameter_forms:
+            raise ValueError(f"form must be one of {', '.join(model.parameter_forms)} (got "
                              f"{form!r})")
         names = model.inputs() if form == "physical" else forms.parameters(model, form)
         for key in params:
             if key not in names:
                 raise ValueError(f"{model.name}: unknown parameter {key!r} (valid: "
                                  f"{', '.join(names)})")
+            stem = model.stem(key)
+            if stem != key and stem in params:
+                raise ValueError(f"{model.name}: {key} is also set by {stem} (give the matrix "
+                                 f"or its entries, not both)")
         self.model, self.form = model, form
-        self.params = model.resolve(params) if form == "physical" else dict(params)
+        try:
+            self.params = model.resolve(params) if form == "physical" else dict(params)
+        except (TypeError, ValueError) as exc:  # a matrix that is not one
+            bad = next((k for k in params if k in model.matrices), "")
+            raise ValueError(f"{model.name}: {bad}: {exc}") from None
         _check(model, self.params, nonlinear=False)
 
     def __repr__(self) -> str:
@@ -129,15 +137,28 @@ class BoundModel:
                                         p_range=p_range, tau=tau, amplitude_max=amplitude_max,
                                         points=points)
 
-    def simulate(self, *, phi0, t_end, dt=None, deadzone=None, fall_angle=0.5,
-                 geometric=True, method="rk4") -> SimulationResult:
+    def simulate(self, *, phi0=None, t_end, dt=None, deadzone=None, fall_angle=0.5,
+                 geometric=True, method="rk4", theta0=None, dtheta0=None):
         """Time history from phi = phi0 on [-tau, 0]; ``dt`` [s] is rounded to divide tau
-        (default tau/50); ``deadzone`` = (phi_s, dphi_s, ddphi_s)."""
+        (default tau/50); ``deadzone`` = (phi_s, dphi_s, ddphi_s). A model of several
+        joints takes ``theta0`` (joints last; a batch along the leading axes) and
+        ``dtheta0`` instead and returns
+        :class:`balancecli.numerics.integrate_joints.JointSimulation`."""
         v = self._physical("simulate")
         tau = float(v["tau"])
         if tau <= 0 or t_end <= 0:
             raise ValueError("tau and t_end must be positive")
         steps = 50 if dt is None else max(1, round(tau / float(dt)))
+        if self.model.joints > 1:
+            if theta0 is None and dtheta0 is None:
+                raise ValueError(f"{self.model.name}: give theta0 and/or dtheta0 (one value "
+                                 f"per joint, joints last)")
+            start = np.asarray(theta0 if theta0 is not None else 0 * np.asarray(dtheta0),
+                               dtype=float)
+            return self.model.simulate(v, t_end=t_end, theta0=start, dtheta0=dtheta0,
+                                       fall_angle=fall_angle, steps_per_delay=steps)
+        if phi0 is None:
+            raise ValueError("simulate needs phi0")
         from .numerics import integrate
 
         s = integrate.simulate(self.model, v, t_end=t_end, phi0=phi0, geometric=geometric,

@@ -470,3 +470,66 @@ def test_the_continued_orbits_of_the_ankle_hip_model():
     crossings_up = np.nonzero((s.theta[:-1, 0] < 0) & (s.theta[1:, 0] >= 0))[0]
     period = np.diff(s.t[crossings_up])[-3:].mean()
     assert period == pytest.approx(br.period[-1], rel=1e-3)
+
+
+def test_an_undamped_mode_counts_where_a_small_delay_moves_it():
+    """Without damping (Kd = B = 0) the delay-free roots lie on the imaginary axis; a
+    small delay moves them right (as for the pure P controller of one joint), so the
+    count as tau -> 0+ is that of the certified engine at a short delay, not 0."""
+    from balancecli.numerics import analyses, roots
+
+    model = balancecli.models.get("ankle-hip")
+    v = model.resolve({**BODY, **GAINS, "Kd": 0.0})
+    n0 = analyses.unstable_at_zero_delay(model, v)
+    short = matrix_roots.rightmost(*model.scaled({**v, "tau": 1e-3})[:5])
+    assert n0 == short.n_unstable[0] == 4
+    a, P = 2.15, 20.0  # one joint: P control alone
+    assert crossings.unstable_at_zero_delay(a, 0.0, P, 0.0, 0.0) == 2
+    sp = roots.rightmost(a * 1e-6, 0.0, P * 1e-6, 0.0, 0.0)
+    assert sp.n_unstable[0] == 2
+
+
+HOPF = {"model": "ankle-hip", "preset": "winter70",
+        "parameters": {**GAINS, "alpha1": 150.0, "alpha2": 100.0}}
+
+
+@pytest.mark.parametrize("build, doc, key, text", [
+    ("hopf", {**HOPF, "hopf": {"sweep": {"name": "Ka[1,1]", "values": [0, 40]}}},
+     "hopf.sweep", "rho(M0^-1 Ka)"),
+    ("chart", {**CHART, "chart": {**CHART["chart"], "panels": {"name": "Ka[1,1]",
+                                                               "values": [0, 40]}}},
+     "chart.panels[1].Ka[1,1]", "rho(M0^-1 Ka)"),
+    ("tau-crit", {"model": "ankle-hip", "switches": {
+        "preset": "winter70", "parameters": GAINS, "tau_max": 0.3,
+        "sweep": {"name": "c2", "values": [0.3, 1.0]}}}, "switches.sweep", "det(Kp + K - G0)"),
+    ("basin", {**HOPF, "basin": {"x": {"name": "tau", "start": 0.08, "stop": 0.12, "num": 3},
+                                 "y": {"name": "Ka[1,1]", "start": 0.0, "stop": 40.0,
+                                       "num": 3},
+                                 "perturbation": {"shape": "push", "range": [0, 1]}}},
+     "basin.y", "on the whole grid"),
+    ("chart", {**CHART, "parameters": {**CHART["parameters"], "Kp[2,2]": 5000.0}},
+     "parameters.Kp[2,2]", "also set by parameters.Kp"),
+    ("basin", {**HOPF, "basin": {"x": {"name": "tau", "start": 0.08, "stop": 0.12, "num": 3},
+                                 "y": {"name": "Ka[1,1]", "start": 0.0, "stop": 8.0, "num": 3},
+                                 "perturbation": {"shape": "push", "range": [0, 1],
+                                                  "direction": [[1, -1], [1, 0]]}}},
+     "basin.perturbation.direction", "one list of 2 values"),
+    ("hopf", {**HOPF, "parameters": {**GAINS, "alpha1": 150.0}}, "parameters",
+     "'alpha2'"),
+])
+def test_the_error_names_the_key_that_is_wrong(build, doc, key, text):
+    from balancecli.config import basin_spec, hopf_spec
+
+    spec_of = {"hopf": hopf_spec, "chart": chart_spec, "tau-crit": tau_crit_spec,
+               "basin": basin_spec}[build]
+    with pytest.raises(ConfigError) as err:
+        spec_of(doc)
+    assert err.value.path.startswith(key) and text in err.value.message, str(err.value)
+
+
+def test_a_body_parameter_sweeps():
+    """Masses and lengths broadcast through the mass matrix (a sweep of m1, l1)."""
+    for name, values in (("m1", [15.0, 20.0, 25.0]), ("l1", [0.8, 0.86])):
+        b = balancecli.model("ankle-hip", **{**BODY, name: np.array(values)}, **GAINS,
+                             tau=0.1)
+        assert b.count_unstable().shape == (len(values),)

@@ -123,18 +123,20 @@ def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str
         name, message = problem
         moved = (name,) + ((*model.acceleration_gain_depends, *model.aliases)
                            if name == Ka_name else ())
-        key = (sweep_key if sweep and sweep.name in moved else
+        key = (sweep_key if sweep and model.stem(sweep.name) in moved else
                f"{params}parameters" + (f".{name}" if name else ""))
         raise ConfigError(key, message)
     if model.joints > 1:
-        lin = model.linear(p)
-        det = np.atleast_1d(np.linalg.det(lin.P - lin.a))
-        if (det <= 0).any():
-            key = (sweep_key if sweep and sweep.name.split("[")[0] in ("Kp", "K") else
+        def det(v):
+            lin = model.linear(v)
+            return np.atleast_1d(np.linalg.det(lin.P - lin.a))
+        d = det(p)
+        if (d <= 0).any():  # the sweep's fault if the fixed values alone pass
+            key = (sweep_key if sweep and (det(system.values) > 0).all() else
                    f"{params}parameters.{Kp_name}")
             raise ConfigError(key, f"needs det(Kp + K - G0) > 0: otherwise a real root >= 0 "
                                    f"stays for every delay (got det M0^-1 (Kp + K - G0) = "
-                                   f"{float(det[np.argmax(det <= 0)]):.4g} s^-4)")
+                                   f"{float(d[np.argmax(d <= 0)]):.4g} s^-4)")
     elif Kp_name in p:
         lin = model.linear(p)
         a, P = np.broadcast_arrays(np.atleast_1d(lin.a), np.atleast_1d(lin.P))
@@ -210,7 +212,7 @@ def hopf_spec(raw: Any) -> HopfSpec:
     _check_keys(hop, ("sweep", "branches"), "hopf")
     sweep = _sweep(hop["sweep"], "hopf.sweep", model) if "sweep" in hop else None
     swept = (sweep.name,) if sweep else ()
-    system = _system(model, raw, "", need=model.body + model.gains + (sat,),
+    system = _system(model, raw, "", need=model.body + model.gains + model.limits,
                      allow_missing=swept)
     _check_gain_ranges(model, system, sweep, "hopf.sweep", "")
     if sat not in swept and system.values.get(sat, 1.0) <= 0:
@@ -539,23 +541,29 @@ JOINT_SIMULATE_FIELDS = {
     "every": SIMULATE_FIELDS["every"]}
 
 
-def _joint_vectors(node, path: str, m: int, bound: float, units: str) -> list[tuple]:
-    """One vector of m joint values ``[.., ..]`` or a list of them, each within +-bound."""
+def _joint_vectors(node, path: str, m: int, bound: float, units: str,
+                   one: bool = False) -> list[tuple]:
+    """One vector of m joint values ``[.., ..]`` or (unless ``one``) a list of them, each
+    within +-bound."""
     if node is None:
         return [(0.0,) * m]
     listed = isinstance(node, list) and bool(node) and isinstance(node[0], list)
+    if listed and one:
+        raise ConfigError(path, f"must be one list of {m} values, one per joint (got a list "
+                                f"of lists)")
     rows = node if listed else [node]
     out = []
     for i, row in enumerate(rows):
         where = f"{path}[{i}]" if listed else path
         if not isinstance(row, list) or len(row) != m:
-            raise ConfigError(where, f"must be a list of {m} values, one per joint, or a "
-                                     f"list of such lists (got {_show(row)})")
+            got = f"a list of {len(row)}" if isinstance(row, list) else _show(row)
+            raise ConfigError(where, f"must be a list of {m} values, one per joint" +
+                              ("" if one else ", or a list of such lists") + f" (got {got})")
         vals = tuple(_number(x, f"{where}[{j}]") for j, x in enumerate(row))
         for j, x in enumerate(vals):
             if abs(x) > bound:
-                raise ConfigError(f"{where}[{j}]", f"must be within +-{bound:g} {units} (got "
-                                                   f"{x:g})")
+                raise ConfigError(f"{where}[{j}]", f"must be within +-{bound:g}"
+                                                   f"{' ' + units if units else ''} (got {x:g})")
         out.append(vals)
     return out
 
@@ -653,7 +661,20 @@ def _check_corners(model, values: Mapping, axes) -> None:
     bound A, which is monotone in each parameter. The error names the axis end (or the
     fixed parameter) that takes A out of range."""
     moves = (model.gains[2], *model.aliases, *model.acceleration_gain_depends)
-    if model.gains[2] not in values and not any(a.name in moves for a, _ in axes):
+    if model.gains[2] not in values and not any(model.stem(a.name) in moves for a, _ in axes):
+        return
+    if model.joints > 1:  # a spectral radius need not be monotone: the whole grid
+        (x, xk), (y, yk) = axes
+        p = {k: np.asarray(v, dtype=float) for k, v in values.items()}
+        X, Y = np.meshgrid(x.values, y.values)
+        model.set_parameter(p, x.name, X)
+        model.set_parameter(p, y.name, Y)
+        rho = model.acceleration_gain(p)
+        if rho is not None and (rho >= 1).any():
+            text = model.acceleration_gain_text()
+            key = xk if model.stem(x.name) in moves else yk
+            raise ConfigError(key, f"needs {text} < 1 on the whole grid: otherwise the upright "
+                                   f"is never stable (got {float(rho.max()):g})")
         return
     ends = [((a.start, f"{key}.start"), (a.stop, f"{key}.stop")) for a, key in axes]
     for (xv, xk) in ends[0]:
@@ -687,7 +708,7 @@ def basin_spec(raw: Any) -> BasinSpec:
     if x.name == y.name or len(targets) < 2:
         raise ConfigError("basin.y.name", f"must differ from basin.x.name ({x.name})")
     sat = model.saturation_name
-    system = _system(model, raw, "", need=model.body + model.gains + (sat, "tau"),
+    system = _system(model, raw, "", need=model.body + model.gains + model.limits + ("tau",),
                      allow_missing=tuple({x.name, y.name} | targets))
     problem = model.violation(system.values)
     if problem is not None:
@@ -710,7 +731,8 @@ def basin_spec(raw: Any) -> BasinSpec:
         default = [1.0] + [0.0] * (model.joints - 1) if shape == "lean" else \
             [1.0, -1.0] + [0.0] * (model.joints - 2)
         direction = _joint_vectors(per.get("direction", default),
-                                   "basin.perturbation.direction", model.joints, 1e3, "")[0]
+                                   "basin.perturbation.direction", model.joints, 1e3, "",
+                                   one=True)[0]
         if max(abs(d) for d in direction) != 1:
             raise ConfigError("basin.perturbation.direction", f"must have largest entry +-1 "
                                                               f"(the size is that joint's; got "

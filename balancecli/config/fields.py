@@ -191,6 +191,11 @@ def given_parameters(model: models.Model, params: Mapping, names, path: str) -> 
     entries (:meth:`Model.expand`)."""
     valid = (*names, *model.matrices)
     given: dict[str, float] = {}
+    for key in params:
+        stem = model.stem(str(key))
+        if stem != key and stem in params:
+            raise ConfigError(f"{path}.{key}", f"is also set by {path}.{stem} (give the "
+                                               f"matrix or its entries, not both)")
     for key, value in params.items():
         where = f"{path}.{key}"
         if key not in valid:
@@ -559,7 +564,7 @@ def chart_spec(raw: Any) -> ChartSpec:
     gains = set(forms.gains(model, form)[:2])
     if (dcurves or taylor) and model.joints > 1:
         raise ConfigError("chart.dcurves" if dcurves else "chart.taylor",
-                          f"are drawn for the scalar equation only; the {model.name} model's "
+                          f"is drawn for the scalar equation only; the {model.name} model's "
                           f"chart shows its unstable-root counts instead (plot.counts: true)")
     if (dcurves or taylor) and {x.name, y.name} != gains:
         key = "chart.dcurves" if dcurves else "chart.taylor"
@@ -615,14 +620,16 @@ def _check_acceleration(model, form, fixed, panels, used) -> None:
     roots (2013 section 4.3) and |A| = 1 is degenerate, so such a panel shows nothing.
     An axis may still cross |A| = 1; those points are flagged in the output."""
     ka_name = forms.gains(model, form)[2]
-    if ka_name in used:
+    if any(model.stem(n) == ka_name for n in used):
         return
     for i, panel in enumerate(panels):
         A = _acceleration_gain(model, form, {**fixed, **panel})
         if A is not None and abs(A) >= 1:
             scales_A = form == "physical" and set(panel) & set(model.acceleration_gain_depends)
-            where = f"chart.panels[{i}]" if ka_name in panel or scales_A else "parameters"
-            key = f"{where}.{ka_name}" if ka_name in panel or where == "parameters" else where
+            mine = [n for n in panel if model.stem(n) == ka_name]  # Ka, or its entries
+            where = f"chart.panels[{i}]" if mine or scales_A else "parameters"
+            key = f"{where}.{mine[0] if mine else ka_name}" if mine or where == "parameters" \
+                else where
             label = model.acceleration_gain_text() if form == "physical" else ka_name
             raise ConfigError(key, f"{label} must satisfy |{label}| < 1 for a chart: |{label}| > 1 "
                                    f"has infinitely many unstable roots and |{label}| = 1 is "

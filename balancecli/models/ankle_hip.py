@@ -85,14 +85,17 @@ def winter(mass: float = 70.0, height: float = 1.75) -> dict[str, float]:
 def matrix(x) -> np.ndarray:
     """A gain given as a 2 x 2 nested list, a pair (its diagonal) or a scalar (times the
     identity), as an array (..., 2, 2)."""
-    x = np.asarray(x, dtype=float)
+    forms = "a 2 x 2 matrix [[.., ..], [.., ..]], a diagonal pair [.., ..] or a number"
+    try:
+        x = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"must be {forms} (got {x!r})") from None
     if x.ndim == 0:
         return x * np.eye(2)
     if x.shape == (2,):
         return np.diag(x)
     if x.shape[-2:] != (2, 2):
-        raise ValueError(f"a gain matrix must be 2 x 2, a diagonal pair or a scalar "
-                         f"(got shape {x.shape})")
+        raise ValueError(f"must be {forms} (got shape {x.shape})")
     return x
 
 
@@ -103,6 +106,7 @@ def mass_matrix(theta2, v) -> np.ndarray:
     m11 = v["I1"] + v["m1"] * v["c1"] ** 2 + I2 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * cos)
     m12 = I2 + m2 * (c2**2 + l1 * c2 * cos)
     m22 = I2 + m2 * c2**2 + 0 * cos
+    m11, m12, m22 = np.broadcast_arrays(m11, m12, m22)
     return np.stack([np.stack([m11, m12], -1), np.stack([m12, m22], -1)], -2)
 
 
@@ -110,8 +114,7 @@ def gravity_stiffness(v) -> np.ndarray:
     """G0 = d g_vec / d theta at upright (..., 2, 2)."""
     g = np.asarray(v.get("g", G_STANDARD), dtype=float)
     m1, c1, m2, l1, c2 = (np.asarray(v[k], dtype=float) for k in ("m1", "c1", "m2", "l1", "c2"))
-    g11 = g * (m1 * c1 + m2 * (l1 + c2))
-    g22 = g * m2 * c2
+    g11, g22 = np.broadcast_arrays(g * (m1 * c1 + m2 * (l1 + c2)), g * m2 * c2)
     return np.stack([np.stack([g11, g22], -1), np.stack([g22, g22], -1)], -2)
 
 
@@ -266,6 +269,10 @@ class AnkleHip(Model):
     @property
     def limits(self) -> tuple[str, ...]:
         return ("alpha1", "alpha2")
+
+    def stem(self, name: str) -> str:
+        head = name.split("[")[0]
+        return head if head in self.matrices and name != head else name
 
     def expand(self, name: str, value) -> dict:
         """A matrix given whole -> its four entries."""

@@ -235,6 +235,11 @@ class Model:
         """The names a config or the API may set: the parameters and the whole matrices."""
         return (*self.parameters, *self.matrices)
 
+    def stem(self, name: str) -> str:
+        """The parameter ``name`` belongs to: itself, or for an entry of a matrix
+        parameter (``Kp[1,2]``) the matrix (``Kp``)."""
+        return name
+
     def expand(self, name: str, value) -> dict[str, Any]:
         """``{name: value}`` as parameters: a matrix parameter becomes its entries
         (ValueError saying what is valid if ``value`` is not one)."""

@@ -115,10 +115,19 @@ def stability_switches(a, b, P, D, A, tau_max: float) -> Switches:
     return Switches(tau, omega, direction, n0 + 2 * np.cumsum(direction))
 
 
+ON_AXIS_TOL = 1e-9
+"""A delay-free root with |Re| below this (relative to 1 + |root|) lies on the axis."""
+
+
 def unstable_at_zero_delay(a, b, P, D, A) -> int:
-    """Unstable roots as tau -> 0+ (|A| < 1): those of (1+A) l^2 + (b+D) l + (P - a)."""
+    """Unstable roots as tau -> 0+ (|A| < 1): those of (1+A) l^2 + (b+D) l + (P - a);
+    a pair on the imaginary axis (no damping, b + D = 0) counts where a small delay
+    moves it, by the sign of Re d lambda/d tau at tau = 0 (the pure P controller's
+    pair moves right: unstable at every delay)."""
     r = np.roots([1 + A, b + D, P - a])
-    return int(np.sum(r.real > 0))
+    on = np.abs(r.real) <= ON_AXIS_TOL * (1 + np.abs(r))
+    moving = [root_tendency(x.imag, 0.0, a, b, P, D, A).real for x in r[on & (r.imag > 0)]]
+    return int(np.sum((r.real > 0) & ~on)) + 2 * int(np.sum(np.array(moving) > 0))
 
 
 def first_crossing(a, b, P, D, A):

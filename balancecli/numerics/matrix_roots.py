@@ -407,11 +407,17 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, omega_max: float = 4
 
 def unstable_at_zero_delay(M, B, S, Kp, Kd, Ka) -> int:
     """Unstable roots as tau -> 0+: those of (M + Ka) l^2 + (B + Kd) l + S + Kp = 0 (a
-    quadratic eigenvalue problem, solved as its companion pencil)."""
+    quadratic eigenvalue problem, solved as its companion pencil), as
+    :func:`balancecli.numerics.crossings.unstable_at_zero_delay` counts them (a pair on
+    the axis by its tendency at tau = 0)."""
     M2, M1, M0 = M + Ka, B + Kd, S + Kp
     inv = np.linalg.inv(M2)
     comp = np.block([[np.zeros((2, 2)), np.eye(2)], [-inv @ M0, -inv @ M1]])
-    return int(np.sum(np.linalg.eigvals(comp).real > 0))
+    r = np.linalg.eigvals(comp)
+    on = np.abs(r.real) <= roots_crossings.ON_AXIS_TOL * (1 + np.abs(r))
+    # a pair on the imaginary axis (an undamped mode) goes where a small delay moves it
+    moving = [_tendency(x.imag, 0.0, M, B, S, Kp, Kd, Ka).real for x in r[on & (r.imag > 0)]]
+    return int(np.sum((r.real > 0) & ~on)) + 2 * int(np.sum(np.array(moving) > 0))
 
 
 def critical_delay(M, B, S, Kp, Kd, Ka, tau_max: float):
