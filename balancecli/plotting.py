@@ -561,8 +561,9 @@ def plot_joint_simulate(h5_path, png_path) -> Path:
     t, m = data["time"], data["theta"].shape[-1]
     values = spec["system"]["values"]
     names = model.joint_names.split(": ")[1].split(", ")
-    fig, axes = plt.subplots(2, m, figsize=(4.0 * m, 4.6), sharex=True, squeeze=False,
-                             constrained_layout=True)
+    extra = 1 if model.segments else 0  # the segments from the vertical, with the fall angle
+    fig, axes = plt.subplots(2, m + extra, figsize=(4.0 * (m + extra), 4.6), sharex=True,
+                             squeeze=False, constrained_layout=True)
     n = min(data["theta"].shape[1], len(COLOURS))
     for k in range(m):
         name = names[k].split(" ")[-1]
@@ -586,13 +587,32 @@ def plot_joint_simulate(h5_path, png_path) -> Path:
         axes[1, k].set_xlim(t[0], t[-1])
         for ax in axes[:, k]:
             ax.axhline(0, color="0.7", lw=0.4)
+    if extra:
+        seg = model.segment_angles(data["theta"][:, :n])
+        ax = axes[0, m]
+        for j in range(n):
+            for i, style in zip(range(seg.shape[-1]), (":", "-")):
+                ax.plot(t, seg[:, j, i], style, lw=0.9, color=COLOURS[j])
+        for sign in (-1, 1):
+            ax.axhline(sign * attrs["fall_angle"], color="0.45", lw=0.8, ls="-.")
+        ax.axhline(0, color="0.7", lw=0.4)
+        ax.set_title("from the vertical: " + ", ".join(
+            f"{s} ({'dotted' if i == 0 else 'solid'})" for i, s in enumerate(model.segments)),
+            fontsize=8)
+        ax.set_ylabel("segment angle [rad]")
+        ax.set_xlabel("time $t$ [s]")
+        ax.tick_params(labelbottom=True)
+        axes[1, m].axis("off")
     handles, labels = axes[0, 0].get_legend_handles_labels()
+    if extra:
+        handles.append(plt.Line2D([], [], color="0.45", lw=0.8, ls="-."))
+        labels.append(rf"fall angle, $\pm${attrs['fall_angle']:g} rad")
     if any(np.isfinite(float(values.get(s, np.inf))) for s in model.limits):
         handles.append(plt.Line2D([], [], color="0.45", lw=0.8, ls="--"))
         labels.append("actuator limits")
     if np.isfinite(data["fall_time"][:n]).any():
         handles.append(plt.Line2D([], [], color="0.3", lw=0.8, ls=":"))
-        labels.append(f"fall: {model.fall_text}, {attrs['fall_angle']:g} rad")
+        labels.append("falls (dotted vertical lines)")
     fig.legend(handles, labels, loc="outside lower center", ncol=1, frameon=False,
                fontsize=7)
     if attrs.get("title"):

@@ -99,6 +99,12 @@ def matrix(x) -> np.ndarray:
     return x
 
 
+def segment_angles(theta) -> np.ndarray:
+    """The legs' and the trunk's angles from the vertical, theta1 and theta1 + theta2
+    (joints last)."""
+    return np.stack([theta[..., 0], theta[..., 0] + theta[..., 1]], -1)
+
+
 def mass_matrix(theta2, v) -> np.ndarray:
     """M(theta) (..., 2, 2), which depends on the hip angle theta2 only."""
     m2, l1, c2, I2 = (np.asarray(v[k], dtype=float) for k in ("m2", "l1", "c2", "I2"))
@@ -194,8 +200,7 @@ def simulate(v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf, steps_per_del
                                            for n in ("alpha1", "alpha2"))), -1)
 
     def fall(theta):
-        return (np.abs(theta[..., 0]) > fall_angle) | \
-            (np.abs(theta[..., 0] + theta[..., 1]) > fall_angle)
+        return (np.abs(segment_angles(theta)) > fall_angle).any(axis=-1)
 
     return integrate_joints.simulate(
         lambda th, dth, T: accelerations(th, dth, T, v), tau=v["tau"],
@@ -264,6 +269,7 @@ class AnkleHip(Model):
                                   "(docs/models.md section 4a)"}
     control = ("torque", Parameter("N m", "joint torque T (active and passive)", r"$T$"))
     joint_names = "joint: 1 ankle, 2 hip"
+    segments = ("legs", "trunk")
     fall_text = "|theta1| or |theta1 + theta2| passed the fall angle"
 
     @property
@@ -344,6 +350,9 @@ class AnkleHip(Model):
 
         F = self.joint_rhs(v, saturated)
         return lambda theta, dtheta, c: cubic_part(F, theta, dtheta, c)
+
+    def segment_angles(self, theta):
+        return segment_angles(theta)
 
     def control_output(self, u, v: Values):
         """The joint torques are the control output already [N m]."""

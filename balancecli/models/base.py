@@ -187,6 +187,14 @@ class Model:
     hip')."""
     fall_text: str = "|phi| passed the fall angle"
     """What a fall is, for the files' descriptions."""
+    segments: tuple[str, ...] = ()
+    """A model of several joints: the body segments whose angles from the vertical
+    (:meth:`segment_angles`) the fall angle bounds."""
+
+    def segment_angles(self, theta):
+        """The angles of :attr:`segments` from the vertical, from the joint angles (last
+        axis)."""
+        raise NotImplementedError
 
     # -- to be defined by a model ---------------------------------------------------------
 
