@@ -57,6 +57,13 @@ and may override, with an exact fast path the tests check against the generic ro
 
 Everything else -- charts, critical delays, Hopf points and branches, simulation,
 fall-risk maps -- is generic (:class:`Bound` and the jobs).
+
+A model of several joints (:mod:`balancecli.models.ankle_hip`) sets ``joints`` and
+returns from ``linear`` the m x m matrices of M theta'' + ... per unit of its mass
+matrix; it declares its ``matrices`` (``expand``, ``stem``), ``acceleration_gain``,
+``limits``, ``parameter_forms`` and ``analyses``, and instead of ``dynamics`` it
+defines ``joint_rhs`` (theta'' = F(theta, theta', c)), ``cubic(v, saturated)``,
+``simulate`` and ``segments`` / ``segment_angles`` (docs/models.md section 6).
 """
 
 from __future__ import annotations
