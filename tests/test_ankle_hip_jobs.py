@@ -154,7 +154,7 @@ CHART = {"model": "ankle-hip", "preset": "winter70", "parameters": {"tau": 0.1, 
     ({"parameters": {"tau": 0.1, "Kp": [[1, 2, 3], [4, 5, 6]], "Kd": 1.0}},
      "parameters.Kp", "a 2 x 2 matrix"),
     ({"parameters": {"tau": 0.1, "Kp": [[1, "x"], [1, 2]], "Kd": 1.0}},
-     "parameters.Kp[0][1]", "must be a number"),
+     "parameters.Kp[1,2]", "must be a number"),
     ({"parameters": {"tau": 0.1, "Kp": 1000.0}}, "parameters", "'Kd' (a 2 x 2 matrix"),
     ({"chart": {**CHART["chart"], "dcurves": True}}, "chart.dcurves", "scalar equation"),
     ({"chart": {**CHART["chart"], "x": {"name": "Kp[1,3]", "start": 0, "stop": 1, "num": 3}}},
@@ -229,7 +229,9 @@ def test_a_push_through_the_job(runner, tmp_path):
     ({"t_end": 1.0, "dtheta0": [[0.1, 0], [0.2, 0]], "theta0": [[0, 0]] * 3},
      "simulate.dtheta0", "one vector or one per theta0"),
     ({"t_end": 1.0, "dtheta0": [200.0, 0]}, "simulate.dtheta0[0]", "within +-100"),
-    ({"t_end": 1.0, "phi0": 0.1}, "simulate.phi0", "unknown key"),
+    ({"t_end": 1.0, "phi0": 0.1}, "simulate.phi0", "give simulate.theta0"),
+    ({"t_end": 1.0, "vary": {"name": "m1", "values": [20]}}, "simulate.vary",
+     "not available for the ankle-hip model"),
 ])
 def test_bad_joint_simulation_input_names_the_key(sim, key, text):
     from balancecli.config import simulate_spec

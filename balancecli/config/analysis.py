@@ -582,6 +582,15 @@ def _joint_simulate_spec(raw: Mapping, model) -> JointSimulateSpec:
         raise ConfigError(f"parameters.{problem[0]}", problem[1])
     system = System(system.name, v)
     raw_sim = _mapping(raw.get("simulate", {}) or {}, "simulate")
+    for key, instead in (("phi0", "theta0"), ("dphi0", "dtheta0")):
+        if key in raw_sim:
+            raise ConfigError(f"simulate.{key}", f"the {model.name} model has one angle per "
+                                                 f"joint: give simulate.{instead}")
+    for key in ("vary", "deadzone", "geometric", "method"):
+        if key in raw_sim:
+            raise ConfigError(f"simulate.{key}", f"is not available for the {model.name} "
+                                                 f"model (valid: "
+                                                 f"{', '.join(JOINT_SIMULATE_FIELDS)})")
     sim = section(raw_sim, "simulate", JOINT_SIMULATE_FIELDS)
     m, tau = model.joints, v["tau"]
     dt, steps = _step(raw_sim, sim, tau)

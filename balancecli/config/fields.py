@@ -177,9 +177,9 @@ def matrix_value(value, path: str) -> list | float:
         if all(isinstance(row, list) for row in value):
             if any(len(row) != 2 for row in value):
                 raise ConfigError(path, f"must be {what} (a row has not 2 entries)")
-            return [[_number(x, f"{path}[{i}][{j}]") for j, x in enumerate(row)]
-                    for i, row in enumerate(value)]
-        return [_number(x, f"{path}[{i}]") for i, x in enumerate(value)]
+            return [[_number(x, f"{path}[{i + 1},{j + 1}]") for j, x in enumerate(row)]
+                    for i, row in enumerate(value)]  # an entry is named as its parameter
+        return [_number(x, f"{path}[{i + 1},{i + 1}]") for i, x in enumerate(value)]
     if isinstance(value, Mapping):
         raise ConfigError(path, f"must be {what} (got a mapping)")
     return _number(value, path)
