@@ -196,6 +196,19 @@ class Floquet(NamedTuple):
     n_unstable: int
 
 
+def _collocation(n: int, h: float):
+    """The collocation of one interval of length h in Chebyshev coefficients of degree
+    n: the n - 1 Gauss-Legendre points, the maps from coefficients to the value and the
+    first two derivatives there, and to the value and slope at both ends."""
+    dc = C.chebder(np.eye(n + 1), axis=0)
+    d1 = np.vstack([dc, np.zeros((1, n + 1))]) * (2 / h)
+    d2 = np.vstack([C.chebder(np.eye(n + 1), 2, axis=0), np.zeros((2, n + 1))]) * (2 / h) ** 2
+    xg, _ = legendre.leggauss(n - 1)
+    V, V1, V2 = (C.chebvander(xg, n) @ d for d in (np.eye(n + 1), d1, d2))
+    ends = C.chebvander(np.array([-1.0, 1.0]), n)
+    return xg, V, V1, V2, ends @ np.eye(n + 1), ends @ d1
+
+
 def monodromy(coefficients, *, P, D, A, tau, period, degree: int = 16, pieces: int = 4):
     """Monodromy matrix of y'' + b(t) y' + q(t) y + w(t)[P y + D y' + A y''](t - tau) = 0.
 
@@ -206,13 +219,7 @@ def monodromy(coefficients, *, P, D, A, tau, period, degree: int = 16, pieces: i
     """
     n, m = degree, pieces
     h = tau / m
-    dc = C.chebder(np.eye(n + 1), axis=0)
-    d1 = np.vstack([dc, np.zeros((1, n + 1))]) * (2 / h)
-    d2 = np.vstack([C.chebder(np.eye(n + 1), 2, axis=0), np.zeros((2, n + 1))]) * (2 / h) ** 2
-    xg, _ = legendre.leggauss(n - 1)
-    V, V1, V2 = (C.chebvander(xg, n) @ d for d in (np.eye(n + 1), d1, d2))
-    ends = C.chebvander(np.array([-1.0, 1.0]), n)
-    E0, E1 = ends @ np.eye(n + 1), ends @ d1
+    xg, V, V1, V2, E0, E1 = _collocation(n, h)
     cont_new = np.vstack([E0[0], E1[0]])  # value and slope at the left end
     cont_old = np.vstack([E0[1], E1[1]])  # ... equal those of the previous interval's right end
     n_pieces = int(np.ceil(period / h - 1e-9))
@@ -673,13 +680,7 @@ def joint_monodromy(coefficients, *, P, D, A, tau, period, degree: int = 16,
     n, k = degree, pieces
     m = P.shape[0]
     h = tau / k
-    dc = C.chebder(np.eye(n + 1), axis=0)
-    d1 = np.vstack([dc, np.zeros((1, n + 1))]) * (2 / h)
-    d2 = np.vstack([C.chebder(np.eye(n + 1), 2, axis=0), np.zeros((2, n + 1))]) * (2 / h) ** 2
-    xg, _ = legendre.leggauss(n - 1)
-    V, V1, V2 = (C.chebvander(xg, n) @ d for d in (np.eye(n + 1), d1, d2))
-    ends = C.chebvander(np.array([-1.0, 1.0]), n)
-    E0, E1 = ends @ np.eye(n + 1), ends @ d1
+    xg, V, V1, V2, E0, E1 = _collocation(n, h)
     eye = np.eye(m)
     cont_new = np.kron(eye, np.vstack([E0[0], E1[0]]))
     cont_old = np.kron(eye, np.vstack([E0[1], E1[1]]))
