@@ -82,63 +82,46 @@ def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: fl
     ``values``: physical parameters per trajectory; ``size``: phi0 [rad] (lean), v0
     [rad/s] (push) or the pulse (the model's ``pulse`` units, e.g. a torque [N m]) over
     ``duration`` s from t = 0; ``settle``: see :data:`SETTLED` (linearly stable points
-    only). A model of several joints is perturbed along ``direction`` (a joint vector
-    times the size; see :func:`_falls_joints`).
+    only). A model of several joints (its ``simulate``) is perturbed along
+    ``direction``: a lean is the constant history theta0 = size x direction, a push the
+    velocities theta'(0) = size x direction from upright; its sway amplitude is the
+    largest joint angle, max_k |theta_k|.
     """
     size = np.asarray(size, dtype=float)
-    if model.joints > 1:
-        return _falls_joints(model, values, shape, size, horizon=horizon, tail=tail,
-                             fall_angle=fall_angle, steps_per_delay=steps_per_delay,
-                             direction=direction)
-    zero = np.zeros_like(size)
-    kw: dict[str, Any] = {"phi0": zero, "dphi0": zero}
-    if shape == "lean":
-        kw["phi0"] = size
-    elif shape == "push":
-        kw["dphi0"] = size
-        kw["history"] = integrate.upright
-    else:
-        kw["pulse"] = (model.pulse_acceleration(size, values), duration)
     t_end = SETTLE * horizon if tail else horizon
     every = max(1, int(TAIL * t_end / np.min(values["tau"]) * steps_per_delay) // 100) \
         if tail else 10**9
-    s = integrate.simulate(model, values, **kw, t_end=t_end, fall_angle=fall_angle,
-                           steps_per_delay=steps_per_delay, every=every, method="rk4-steps",
-                           settle=0.0 if tail else settle)
+    if model.joints > 1:
+        dv = size[:, None] * np.asarray(direction, dtype=float)
+        zero = np.zeros_like(dv)
+        s = model.simulate(values, t_end=t_end, theta0=dv if shape == "lean" else zero,
+                           dtheta0=zero if shape == "lean" else dv, fall_angle=fall_angle,
+                           steps_per_delay=steps_per_delay, every=every)
+        angle = np.abs(s.theta).max(axis=-1)
+    else:
+        zero = np.zeros_like(size)
+        kw: dict[str, Any] = {"phi0": zero, "dphi0": zero}
+        if shape == "lean":
+            kw["phi0"] = size
+        elif shape == "push":
+            kw["dphi0"] = size
+            kw["history"] = integrate.upright
+        else:
+            kw["pulse"] = (model.pulse_acceleration(size, values), duration)
+        s = integrate.simulate(model, values, **kw, t_end=t_end, fall_angle=fall_angle,
+                               steps_per_delay=steps_per_delay, every=every,
+                               method="rk4-steps", settle=0.0 if tail else settle)
+        angle = np.abs(s.phi)
     # A batch runs as many steps as its smallest delay needs: count only what happened
     # within the horizon, so that each trajectory's verdict is its own.
     with np.errstate(invalid="ignore"):
         fell = (s.status != integrate.OK) & (s.fall_time <= horizon)
     if not tail:
         return fell
-    t = np.broadcast_to(s.t, s.phi.shape)
+    t = np.broadcast_to(s.t if s.t.ndim == angle.ndim else s.t[:, None], angle.shape)
     last = (t >= (1 - TAIL) * t_end) & (t <= t_end)
     with np.errstate(invalid="ignore"):
-        amplitude = np.nanmax(np.where(last, np.abs(s.phi), -np.inf), axis=0)
-    return fell, np.where((s.status != integrate.OK) | ~np.isfinite(amplitude), np.nan,
-                          amplitude)
-
-
-def _falls_joints(model, values, shape, size, *, horizon, tail, fall_angle, steps_per_delay,
-                  direction):
-    """:func:`falls` for a model of several joints (its ``simulate``): a lean is the
-    constant history theta0 = size x direction, a push the velocities theta'(0) = size x
-    direction from upright; the sway amplitude is max_k |theta_k|."""
-    dv = size[:, None] * np.asarray(direction, dtype=float)
-    zero = np.zeros_like(dv)
-    t_end = SETTLE * horizon if tail else horizon
-    every = max(1, int(TAIL * t_end / np.min(values["tau"]) * steps_per_delay) // 100) \
-        if tail else 10**9
-    s = model.simulate(values, t_end=t_end, theta0=dv if shape == "lean" else zero,
-                       dtheta0=zero if shape == "lean" else dv, fall_angle=fall_angle,
-                       steps_per_delay=steps_per_delay, every=every)
-    with np.errstate(invalid="ignore"):
-        fell = (s.status != integrate.OK) & (s.fall_time <= horizon)
-    if not tail:
-        return fell
-    last = (s.t >= (1 - TAIL) * t_end) & (s.t <= t_end)
-    with np.errstate(invalid="ignore"):
-        amplitude = np.nanmax(np.where(last[..., None], np.abs(s.theta), -np.inf), axis=(0, 2))
+        amplitude = np.nanmax(np.where(last, angle, -np.inf), axis=0)
     return fell, np.where((s.status != integrate.OK) | ~np.isfinite(amplitude), np.nan,
                           amplitude)
 

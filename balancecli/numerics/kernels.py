@@ -232,17 +232,25 @@ def rk4(dynamics, prm, P, D, A, tau, s, deadzone, N: int, t_end, phi0, dphi0, li
 TABLE_LEVELS, TABLE_SAMPLES = 8, 1 << 14
 
 
-def rightmost(alpha, beta, p, d, ka, rounds: int):
-    """The compiled :func:`balancecli.numerics.roots.rightmost` (no fallback) over flat
-    arrays: (root, abscissa, n_unstable, status), or None if it cannot run here."""
+def _engine(module: str) -> Any:
+    """The compiled ``rightmost`` of a root engine's kernel module (imported, and so
+    loaded or compiled, once), or None without numba."""
     if _numba() is None:
         unavailable("numba is not installed")
         return None
-    if "rightmost" not in _STATE:
-        from . import rightmost_kernel
+    if module not in _STATE:
+        import importlib
 
-        _STATE["rightmost"] = rightmost_kernel.rightmost
-    kernel: Any = _STATE["rightmost"]
+        _STATE[module] = importlib.import_module(f"{__package__}.{module}").rightmost
+    return _STATE[module]
+
+
+def rightmost(alpha, beta, p, d, ka, rounds: int):
+    """The compiled :func:`balancecli.numerics.roots.rightmost` (no fallback) over flat
+    arrays: (root, abscissa, n_unstable, status), or None if it cannot run here."""
+    kernel = _engine("rightmost_kernel")
+    if kernel is None:
+        return None
     cos_tab, sin_tab = _tables()
     n = alpha.size
     out = (np.empty(n, dtype=complex), np.empty(n), np.empty(n, dtype=np.int64),
@@ -265,14 +273,9 @@ def matrix_rightmost(coeffs, kappa, free, rounds: int):
     ``coeffs`` the (c0, c1, c2) of det Delta (npts, 5), ``kappa`` the eigenvalues of ka
     (npts, 2), ``free`` the delay-free seeds (npts, 4). Returns (root, abscissa,
     n_unstable, status, needs_generator), or None if it cannot run here."""
-    if _numba() is None:
-        unavailable("numba is not installed")
+    kernel = _engine("matrix_kernel")
+    if kernel is None:
         return None
-    if "matrix_rightmost" not in _STATE:
-        from . import matrix_kernel
-
-        _STATE["matrix_rightmost"] = matrix_kernel.rightmost
-    kernel: Any = _STATE["matrix_rightmost"]
     n = kappa.shape[0]
     out = (np.empty(n, dtype=complex), np.empty(n), np.empty(n, dtype=np.int64),
            np.empty(n, dtype=np.int8), np.empty(n, dtype=np.bool_))

@@ -264,18 +264,23 @@ def floquet(phi: np.ndarray, omega: float, mdl: System, *, degree: int = 16,
     T = 2 * np.pi / omega
     mu = np.linalg.eigvals(monodromy(coefficients, P=mdl.P, D=mdl.D, A=mdl.A, tau=mdl.tau,
                                      period=T, degree=degree, pieces=pieces))
-    trivial = int(np.argmin(np.abs(mu - 1)))
-    err = float(abs(mu[trivial] - 1))
-    rest = np.delete(mu, trivial)
-    # By modulus, a conjugate pair with Im > 0 first (the modulus rounded so that the two
-    # of a pair tie): an order that rounding cannot swap.
-    rest = rest[np.lexsort((-rest.imag, -np.round(np.abs(rest), 10)))]
+    rest, err = _nontrivial(mu)
     grid = np.linspace(0, T, 512, endpoint=False)
     with np.errstate(divide="ignore"):
         w = coefficients(grid)[2]
         r_ess = float(np.exp(T / mdl.tau * np.mean(np.log(np.abs(mdl.A) * np.abs(w)))))
     n_unstable = int(np.sum(np.abs(rest) > 1 + STABILITY_TOL))
     return Floquet(rest, err, r_ess, n_unstable)
+
+
+def _nontrivial(mu: np.ndarray) -> tuple[np.ndarray, float]:
+    """The multipliers without the trivial one (the nearest to 1), sorted by modulus, a
+    conjugate pair with Im > 0 first (the modulus rounded so that the two of a pair tie:
+    an order that rounding cannot swap); and the trivial one's distance from 1."""
+    trivial = int(np.argmin(np.abs(mu - 1)))
+    rest = np.delete(mu, trivial)
+    return rest[np.lexsort((-rest.imag, -np.round(np.abs(rest), 10)))], \
+        float(abs(mu[trivial] - 1))
 
 
 # --- continuation ---------------------------------------------------------------------
@@ -734,10 +739,7 @@ def joint_floquet(phi: np.ndarray, omega: float, ms: JointSystem, *, degree: int
     mu = np.linalg.eigvals(joint_monodromy(coefficients, P=ms.P, D=ms.D, A=ms.A,
                                            tau=ms.tau, period=T, degree=degree,
                                            pieces=pieces))
-    trivial = int(np.argmin(np.abs(mu - 1)))
-    err = float(abs(mu[trivial] - 1))
-    rest = np.delete(mu, trivial)
-    rest = rest[np.lexsort((-rest.imag, -np.round(np.abs(rest), 10)))]
+    rest, err = _nontrivial(mu)
     W = coefficients(np.linspace(0, T, 256, endpoint=False))[2]
     with np.errstate(divide="ignore"):
         rho = np.abs(np.linalg.eigvals(W @ ms.A)).max(axis=-1)
