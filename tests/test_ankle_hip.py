@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import balancecli
 from balancecli.models import ankle_hip as ah
 from balancecli.numerics import generator, matrix_roots, roots
 
@@ -309,6 +310,59 @@ def test_switch_counts_agree_with_the_certified_engine():
         np.testing.assert_array_equal(sp.n_unstable[ok], expect[ok])
         checked += ok.sum()
     assert checked >= 12
+
+
+EXTREME_GAINS = [  # crossing frequencies above 400 rad/s, the cap main had (issue 21)
+    (np.diag([1e8, 1e8]), np.array([[831.0, 226.0], [226.0, 85.0]])),  # 1109, 7159 rad/s
+    (np.diag([4e6, 1e6]), np.diag([3e4, 1e4])),                        # 342, 5898 rad/s
+    (np.array([[2e6, 5e5], [5e5, 5e5]]), np.array([[2e3, 500.0], [500.0, 300.0]])),  # 427
+]
+
+
+@pytest.mark.parametrize("Kp, Kd", EXTREME_GAINS)
+def test_switches_at_extreme_gains_hold_against_the_certified_count(Kp, Kd):
+    """Gains so high that the crossing frequencies lie far above any fixed search range:
+    the switches come from the roots of the crossing polynomial, with no cap, and the
+    certified engine counts, between consecutive switches, the unstable roots they
+    predict (main, capped at 400 rad/s, gave "stable for 0 < tau < 0.6 s" for the first
+    gains while the certified count at 0.1 s is 264)."""
+    v = {**BODY, "Kp": Kp, "Kd": Kd, "Ka": np.zeros((2, 2))}
+    sw = matrix_roots.stability_switches(*physical(v), tau_max=0.6)
+    edges = np.concatenate([[0.0], sw.tau, [0.6]])
+    mids = 0.5 * (edges[:-1] + edges[1:])
+    expect = np.concatenate([[matrix_roots.unstable_at_zero_delay(*physical(v))],
+                             sw.n_unstable])
+    pick = np.unique(np.r_[0:6, np.linspace(0, mids.size - 1, 10).astype(int)])
+    sp = matrix_roots.rightmost(*ah.scaled_matrices({**v, "tau": mids[pick]})[:5])
+    ok = sp.status == roots.OK
+    assert ok.sum() >= 6 and expect[pick][ok].max() >= 20
+    np.testing.assert_array_equal(sp.n_unstable[ok], expect[pick][ok])
+    # every crossing frequency is a root of the crossing polynomial, with |z| = 1
+    r, size = matrix_roots.crossing_polynomial(*physical(v))
+    w = np.unique(sw.omega)
+    assert w.max() > 400
+    x = w**2
+    assert np.all(np.abs(np.polynomial.polynomial.polyval(x, r))
+                  <= 1e-9 * np.polynomial.polynomial.polyval(x, size))
+    z = np.abs(matrix_roots._z_on_axis(w, *physical(v)))
+    assert np.all(np.min(np.abs(z - 1), axis=-1) < 1e-9)
+
+
+@pytest.mark.parametrize("Kp, Kd", EXTREME_GAINS)
+def test_the_first_hopf_point_at_extreme_gains(Kp, Kd):
+    """The first Hopf point is the first switch, and the certified count is 0 just
+    below it and 2 just above (main reported a later crossing, status ok, for the last
+    two gains and none for the first)."""
+    m = balancecli.model("ankle-hip", **BODY, Kp=Kp, Kd=Kd)
+    h = m.hopf()
+    assert h.status == 0
+    v = {**BODY, "Kp": Kp, "Kd": Kd, "Ka": np.zeros((2, 2))}
+    sw = matrix_roots.stability_switches(*physical(v), tau_max=0.6)
+    assert h.tau_c == pytest.approx(sw.tau[0], rel=1e-12)
+    sp = matrix_roots.rightmost(*ah.scaled_matrices(
+        {**v, "tau": h.tau_c * np.array([0.95, 1.05])})[:5])
+    counts = [n if s == roots.OK else None for n, s in zip(sp.n_unstable, sp.status)]
+    assert counts[1] == 2 and counts[0] in (0, None)
 
 
 def test_short_delays():

@@ -364,40 +364,123 @@ def _tendency(omega, tau, M, B, S, Kp, Kd, Ka):
     return -d_tau / d_lam
 
 
-def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, omega_max: float = 400.0,
-                       n_grid: int = 40000):
+def crossing_polynomial(M, B, S, Kp, Kd, Ka) -> tuple[np.ndarray, np.ndarray]:
+    """The real polynomial R(x), x = omega^2 (coefficients ascending, degree <= 8), that
+    vanishes at every crossing frequency omega of the imaginary axis, and the size of
+    the terms each coefficient sums (its rounding error is ~1e-16 of that).
+
+    lambda = i omega is a root for some delay iff q(z) = det(A + C z) = a2 z^2 + a1 z + a0
+    (:func:`_z_on_axis`) has a root on |z| = 1. Then z is also a root of the reflected
+    q*(z) = z^2 conj(q(1/conj z)) = conj(a0) z^2 + conj(a1) z + conj(a2), so the
+    resultant of q and q* (Sylvester's 4 x 4 determinant),
+
+        R = (|a2|^2 - |a0|^2)^2 - |a2 conj(a1) - a1 conj(a0)|^2,
+
+    vanishes there (and also where two roots satisfy z1 conj(z2) = 1 off the circle,
+    which :func:`crossing_frequencies` discards). The a_j are the coefficients of
+    :func:`det_coefficients` (of M^-1 A, M^-1 C) at s = i omega: polynomials of degree 4
+    in omega with real matrices, so R(-omega) = R(omega) is a polynomial in omega^2. It
+    is the matrix counterpart of the one-joint F(omega) (corrected 2018 eq. 3.10)."""
+    inv = np.linalg.inv(M)
+    c = det_coefficients(-inv @ S, inv @ B, inv @ Kp, inv @ Kd, inv @ Ka)
+    a0, a1, a2 = (x * 1j ** np.arange(5) for x in c)
+    mul, sub = np.polynomial.polynomial.polymul, np.polynomial.polynomial.polysub
+
+    def resultant(a0, a1, a2, sub):
+        u = sub(mul(a2, np.conj(a2)), mul(a0, np.conj(a0)))
+        v = sub(mul(a2, np.conj(a1)), mul(a1, np.conj(a0)))
+        return sub(mul(u, u), mul(v, np.conj(v))).real
+
+    r = resultant(a0, a1, a2, sub)
+    size = resultant(np.abs(a0), np.abs(a1), np.abs(a2), np.polynomial.polynomial.polyadd)
+    r, size = (np.pad(x, (0, 17 - x.size))[::2] for x in (r, size))
+    return r, size
+
+
+CROSSING_TOL = 1e-7
+"""| |z| - 1 | at a polished root of R within which it is a crossing (the rest pair
+z1 conj(z2) = 1 off the circle, | |z| - 1 | of order one)."""
+
+
+def crossing_frequencies(M, B, S, Kp, Kd, Ka) -> tuple[np.ndarray, np.ndarray]:
+    """(omega, branch): every frequency > 0 at which a root z of det(A + C z) lies on the
+    unit circle, and which of the two (sorted by modulus) it is.
+
+    The candidates are the positive real roots x = omega^2 of
+    :func:`crossing_polynomial`, found as the eigenvalues of its companion matrix after
+    scaling x by Fujiwara's bound on its roots (so every coefficient is of order one,
+    however large the gains), polished by Newton's method on R and then by bisection of
+    | z | - 1 where it changes sign, and kept if the polished | z | is 1 (a tangency,
+    where | z | touches 1 without crossing, is kept too: its switch has direction 0).
+    No frequency cap: every root of R lies within the bound."""
+    from scipy.optimize import brentq
+
+    mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
+    r, size = crossing_polynomial(*mats)
+    nz = np.nonzero(np.abs(r) > 1e-12 * size)[0]  # coefficients above their rounding
+    if nz.size == 0 or nz[-1] == nz[0]:
+        return np.zeros(0), np.zeros(0, dtype=int)
+    r = r[:nz[-1] + 1]
+    n = r.size - 1
+    # Fujiwara: every root |x| <= 2 max_k |r_{n-k} / r_n|^(1/k)
+    bound = 2 * max(abs(r[n - k] / r[n]) ** (1.0 / k) for k in range(1, n + 1))
+    xs = np.polynomial.polynomial.polyroots(r * bound ** np.arange(n + 1)) * bound
+    xs = xs[(np.abs(xs.imag) <= 1e-6 * np.abs(xs)) & (xs.real > 0)].real
+    slope = np.polynomial.polynomial.polyder(r)
+    for _ in range(4):  # Newton on R itself: small roots are relative to the bound only
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = (np.polynomial.polynomial.polyval(xs, r)
+                    / np.polynomial.polynomial.polyval(xs, slope))
+        xs = np.where(np.isfinite(step) & (np.abs(step) < 0.5 * xs), xs - step, xs)
+    found: list[tuple[float, int]] = []
+
+    def g(w, b):
+        return abs(_z_on_axis(w, *mats)[b]) - 1
+
+    for w0 in np.sqrt(np.unique(xs)):
+        best = None
+        for h in (1e-10, 1e-8, 1e-6, 1e-4, 1e-3):
+            lo, hi = w0 * (1 - h), w0 * (1 + h)
+            for b in range(2):
+                if g(lo, b) * g(hi, b) < 0:
+                    best = (brentq(g, lo, hi, args=(b,), xtol=1e-14, rtol=1e-15), b)
+                    break
+            if best:
+                break
+        if best is None:  # no sign change: a tangency, or a pair off the circle
+            gs = [abs(g(w0, b)) for b in range(2)]
+            best = (w0, int(np.argmin(gs)))
+        if abs(g(*best)) <= CROSSING_TOL and not any(
+                abs(best[0] - w) <= 1e-9 * w and b == best[1] for w, b in found):
+            found.append(best)
+    found.sort()
+    return (np.array([w for w, _ in found]), np.array([b for _, b in found], dtype=int))
+
+
+def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float):
     """Every delay in (0, tau_max] at which a root pair of
     det(M lambda^2 + B lambda + S + (Kp + Kd lambda + Ka lambda^2) e^{-lambda tau})
     crosses the imaginary axis (physical time; S = K - G0 for the ankle-hip model), as
     :func:`balancecli.numerics.crossings.stability_switches` gives them for one joint.
 
     lambda = i omega is a root iff a root z of the quadratic det(A + C z) (module doc of
-    :func:`_z_on_axis`) has |z| = 1; the crossing frequencies are found where the
-    smaller or the larger |z| passes 1 on a grid of (0, omega_max] and refined by
-    bisection, the delays are tau = (-arg z + 2 pi k) / omega, and the direction is the
-    sign of Re d lambda / d tau. The count starts from tau -> 0+, the roots of
-    (M + Ka) lambda^2 + (B + Kd) lambda + S + Kp (the neutral chains stable when
-    max|kappa(M^-1 Ka)| < 1), and changes by 2 at each crossing.
+    :func:`_z_on_axis`) has |z| = 1; the crossing frequencies are the roots of a
+    polynomial (:func:`crossing_frequencies`), the delays are tau = (-arg z + 2 pi k) /
+    omega, and the direction is the sign of Re d lambda / d tau. The count starts from
+    tau -> 0+, the roots of (M + Ka) lambda^2 + (B + Kd) lambda + S + Kp (the neutral
+    chains stable when max|kappa(M^-1 Ka)| < 1), and changes by 2 at each crossing.
     """
-    from scipy.optimize import brentq
-
     mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
-    omega = np.linspace(omega_max / n_grid, omega_max, n_grid)
-    g = np.abs(_z_on_axis(omega, *mats)) - 1
     taus, omegas, dirs = [], [], []
-    for branch in range(2):
-        gb = g[:, branch]
-        for i in np.nonzero(np.sign(gb[:-1]) * np.sign(gb[1:]) < 0)[0]:
-            w = brentq(lambda x, b=branch: abs(_z_on_axis(x, *mats)[b]) - 1, omega[i],
-                       omega[i + 1], xtol=1e-14, rtol=1e-15)
-            z = _z_on_axis(w, *mats)[branch]
-            theta = np.mod(-np.angle(z), 2 * np.pi)
-            k = np.arange(int(np.floor((tau_max * w - theta) / (2 * np.pi))) + 1)
-            t = (theta + 2 * np.pi * k) / w
-            for tk in t[(t > 0) & (t <= tau_max)]:
-                taus.append(tk)
-                omegas.append(w)
-                dirs.append(int(np.sign(_tendency(w, tk, *mats).real)))
+    for w, branch in zip(*crossing_frequencies(*mats)):
+        z = _z_on_axis(w, *mats)[branch]
+        theta = np.mod(-np.angle(z), 2 * np.pi)
+        k = np.arange(int(np.floor((tau_max * w - theta) / (2 * np.pi))) + 1)
+        t = (theta + 2 * np.pi * k) / w
+        for tk in t[(t > 0) & (t <= tau_max)]:
+            taus.append(tk)
+            omegas.append(w)
+            dirs.append(int(np.sign(_tendency(w, tk, *mats).real)))
     order = np.argsort(taus)
     tau, om = np.array(taus)[order], np.array(omegas)[order]
     direction = np.array(dirs, dtype=int)[order]
