@@ -40,7 +40,7 @@ demo: zhang2018-fig3
 test: $(STAMP)
 	$(BIN)/ruff check balancecli tests bench
 	$(BIN)/mypy --check-untyped-defs balancecli
-	$(BIN)/python -m pytest -q -n $(JOBS) -p no:cacheprovider
+	$(BIN)/python -m pytest -q -n $(JOBS) -p no:cacheprovider --durations=15
 
 ## test-slow: long checks (fine grids, extra hypothesis examples)
 test-slow: $(CROSS)

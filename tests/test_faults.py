@@ -24,7 +24,7 @@ from balancecli.cli import main
 
 from .conftest import CONFIGS
 from .helpers import assert_same_h5
-from .test_runner import RESUME_CHART, _start, _wait_for_tasks
+from .test_runner import RESUME_CHART, _default_sigint, _start, _wait_for_tasks, balance_process
 
 
 def cli(*args):
@@ -307,7 +307,8 @@ def _kill_during_final_write(cfg: Path, out: Path) -> subprocess.Popen:
         "os.replace = replace\n"
         "from balancecli.cli import main\n"
         f"main(['chart', {str(cfg)!r}, '-o', {str(out)!r}, '-j', '2', '--no-plot', '-q'])\n")
-    return subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE)
+    return subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE,
+                            preexec_fn=_default_sigint)
 
 
 def test_a_kill_during_the_final_write(tmp_path, reference):
@@ -343,9 +344,8 @@ def test_ctrl_c_with_two_workers_is_quiet(tmp_path, reference):
     """Ctrl-C at a terminal reaches every process of the group, workers included."""
     cfg, _ = reference
     out = tmp_path / "out.h5"
-    proc = subprocess.Popen([sys.executable, "-m", "balancecli.cli", "chart", str(cfg), "-o",
-                             str(out), "-j", "2", "--no-plot", "-q"], stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+    proc = balance_process("chart", cfg, "-o", out, "-j", "2", "--no-plot", "-q",
+                           stderr=subprocess.PIPE, text=True, start_new_session=True)
     _wait_for_tasks(tmp_path / "out.h5.partial", 2, proc)
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
@@ -360,10 +360,9 @@ def test_workers_die_with_a_killed_run(tmp_path):
     if not Path("/proc/self/task").exists():
         pytest.skip("needs /proc")
     cfg = CONFIGS / "zhang2018" / "basin-tau-A.yaml"
-    proc = subprocess.Popen([sys.executable, "-m", "balancecli.cli", "basin", str(cfg), "-o",
-                             str(tmp_path / "out.h5"), "-j", "2", "--no-plot", "-q", "--set",
-                             "basin.horizon=1200", "--set", "basin.x.num=40", "--set",
-                             "basin.y.num=40"])  # four long tasks: no calibration, both busy
+    proc = balance_process("basin", cfg, "-o", tmp_path / "out.h5", "-j", "2", "--no-plot",
+                           "-q", "--set", "basin.horizon=1200", "--set", "basin.x.num=40",
+                           "--set", "basin.y.num=40")  # four long tasks: no calibration, both busy
     children: list[str] = []
     t0 = time.time()
     while len(children) < 2:

@@ -57,10 +57,22 @@ def test_serial_executor_matches_pool(small_config, tmp_path):
             assert np.array_equal(value, results["pool"][key][var], equal_nan=True), var
 
 
+def _default_sigint() -> None:
+    """Run in a child before it starts: SIGINT back to its default disposition. A
+    non-interactive shell starts a background job (``make test &``), and so every child,
+    with SIGINT ignored; a Python started so never sees the Ctrl-C a test sends."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def balance_process(*args: str | Path, **popen) -> subprocess.Popen:
+    """``balance ARGS`` in a child process that a test may signal (SIGINT at default)."""
+    return subprocess.Popen([sys.executable, "-m", "balancecli.cli", *map(str, args)],
+                            preexec_fn=_default_sigint, **popen)
+
+
 def _start(cfg: Path, out: Path) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "balancecli.cli", "chart", str(cfg), "-o",
-                             str(out), "-j", "1", "--no-plot", "-q"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return balance_process("chart", cfg, "-o", out, "-j", "1", "--no-plot", "-q",
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def _wait_for_tasks(partial: Path, n: int, proc: subprocess.Popen, timeout: float = 120) -> None:
