@@ -21,7 +21,7 @@ BASINS := zhang2018-basin-tau-A zhang2018-basin-tau-alpha stick-basin-l-tau ankl
 
 .PHONY: demo test test-slow lint figures report bench clean $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS) $(BASINS)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'

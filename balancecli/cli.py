@@ -421,6 +421,32 @@ def report(output: Path, root: Path) -> None:
 
 
 @main.command()
+@click.argument("folder", metavar="DIR", type=click.Path(path_type=Path))
+@click.option("--force", is_flag=True, help="Replace example files that exist already.")
+def examples(folder: Path, force: bool) -> None:
+    """Write the example configs (DIR/configs/, one per figure) and the docs with the
+    errata (DIR/docs/) that ship with the package: run the configs and ``balance
+    report`` there.
+
+    \b
+    Example:
+      balance examples balance-examples && cd balance-examples
+      balance chart configs/zhang2018/fig3.yaml && balance report
+    """
+    from .examples import write_examples
+
+    try:
+        written = write_examples(folder, force=force)
+    except ConfigError as exc:
+        raise BadInput(str(exc)) from None
+    except OSError as exc:
+        raise BadInput(f"DIR: cannot write to {exc.filename or folder}: "
+                       f"{exc.strerror or exc}") from None
+    click.echo(f"wrote {len(written)} files into {folder} (configs/, docs/); run e.g. "
+               f"balance chart {folder / 'configs' / 'zhang2018' / 'fig3.yaml'}")
+
+
+@main.command()
 @click.argument("h5_path", metavar="RESULT.h5", type=click.Path(path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path),
               help="PNG file to write [default: beside the result, .png].")

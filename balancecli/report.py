@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from . import h5io
-from .config import default_output
+from .config import ConfigError, default_output, read_yaml
 
 DEVIATION_NOTED = 0.01
 """Relative deviations above this from a printed value are highlighted (where they are
@@ -103,16 +103,33 @@ def _published_table(path: Path) -> str:
             f"<table>{''.join(rows)}</table>")
 
 
+JOB_OF_SECTION = {"chart": "chart", "stabilisability": "tau-crit", "switches": "tau-crit",
+                  "hopf": "hopf", "simulate": "simulate", "basin": "basin"}
+"""The subcommand that runs a config, by the job's section in it."""
+
+
+def _job_of(config: Path) -> str:
+    """The subcommand of a config, from its sections ('JOB' if it cannot be read)."""
+    try:
+        _, doc = read_yaml(config)
+    except ConfigError:
+        return "JOB"
+    sections = doc if isinstance(doc, dict) else {}
+    return next((JOB_OF_SECTION[k] for k in sections if k in JOB_OF_SECTION), "JOB")
+
+
 def _item(config: Path, root: Path, out_dir: Path) -> str:
     rel_cfg = os.path.relpath(config, out_dir)
     h5 = default_output(config)
     h5 = h5 if h5.is_absolute() else Path.cwd() / h5
     name = config.relative_to(root / "configs").with_suffix("")
-    if not h5.is_file():
+    if not h5.is_file():  # the command, from the project folder (the checkout or examples)
         target = str(name).replace("/", "-")
+        command = f"balance {_job_of(config)} configs/{name}.yaml"
         return (f'<h3 id="{html.escape(target)}">{html.escape(str(name))}</h3>'
-                f'<p class="missing">not made yet: <code>make {html.escape(target)}</code> '
-                f'(config <a href="{html.escape(rel_cfg)}">{html.escape(str(name))}.yaml</a>)'
+                f'<p class="missing">not made yet: <code>{html.escape(command)}</code> '
+                f"(in the checkout: <code>make {html.escape(target)}</code>; config "
+                f'<a href="{html.escape(rel_cfg)}">{html.escape(str(name))}.yaml</a>)'
                 f"</p>")
     _, attrs, _ = h5io.read(h5)
     title = html.escape(_text(attrs.get("title", name)))
@@ -163,8 +180,8 @@ def write_report(root: str | os.PathLike, out: str | os.PathLike) -> tuple[Path,
             f"<title>balance: figures, tables and errata</title><style>{STYLE}</style></head>"
             f"<body><h1>balance: every figure and table, and the errata</h1>"
             f"<p>{len(configs) - missing} of {len(configs)} configs have a result. Each item "
-            f"names the command that made it; <code>make report</code> makes them all and "
-            f"this page.</p>{''.join(sections)}"
+            f"names the command that made it; in the checkout, <code>make report</code> makes "
+            f"them all and this page.</p>{''.join(sections)}"
             f'<h2 id="errata">Errata (docs/deviations.md)</h2>{errata}</body></html>')
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp")
