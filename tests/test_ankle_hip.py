@@ -365,6 +365,31 @@ def test_the_first_hopf_point_at_extreme_gains(Kp, Kd):
     assert counts[1] == 2 and counts[0] in (0, None)
 
 
+def test_a_root_cluster_at_a_short_delay_is_not_counted_unstable():
+    """Acceleration feedback and delays of 1-2 ms: three roots within ~tau of the origin
+    misled the axis count into 2 unstable roots, status ok, where every root is stable
+    (the generator's count, and the switches: the first is at 4.2 ms). Both engines now
+    give the generator's count or flag the point."""
+    from balancecli.numerics import kernels
+
+    v = {**BODY, "Kp": np.array([[1578.06, 66.57], [66.57, 2229.94]]),
+         "Kd": np.diag([197.91, 748.88]), "Ka": np.diag([2.439, 1.4706])}
+    assert matrix_roots.stability_switches(*physical(v), tau_max=0.01).tau[0] > 0.004
+    taus = np.array([1e-3, 2e-3, 3e-3])
+    sc = ah.scaled_matrices({**v, "tau": taus})
+    truth = [matrix_roots.generator_spectrum(*(m[i] if np.ndim(m) == 3 else m
+                                               for m in sc[:5]), n=64)[2]
+             for i in range(taus.size)]
+    assert truth == [0, 0, 0]
+    spectra = [matrix_roots.rightmost(*sc[:5])]
+    with kernels.numpy_path():
+        spectra.append(matrix_roots.rightmost(*sc[:5]))
+    for sp in spectra:
+        ok = sp.status == roots.OK
+        assert ok[-1]
+        np.testing.assert_array_equal(sp.n_unstable[ok], np.array(truth)[ok])
+
+
 def test_short_delays():
     """tau = 0.02 s with diagonal ankle and hip gains (scaled roots small against 1,
     where the delay-free roots seed Newton): spectral abscissae and counts as the

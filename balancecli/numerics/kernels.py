@@ -60,7 +60,10 @@ def _constants_tag() -> str:
     constants = sorted((f"{m.__name__}.{k}", repr(v)) for m in (roots, matrix_roots)
                        for k, v in vars(m).items()
                        if k.isupper() and isinstance(v, int | float))
-    return "roots-" + hashlib.sha256(repr(constants).encode()).hexdigest()[:12]
+    # and of the kernels' sources: a kernel inlines functions of the other's file
+    sources = [(Path(__file__).parent / f"{name}.py").read_bytes()
+               for name in ("rightmost_kernel", "matrix_kernel")]
+    return "roots-" + hashlib.sha256(repr(constants).encode() + b"".join(sources)).hexdigest()[:12]
 
 
 @contextmanager

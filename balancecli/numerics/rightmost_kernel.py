@@ -390,6 +390,9 @@ def verdict(found, nfound, bound, certified, line, n_axis, axis_ambiguous):
     status = R.OK if certified else R.DISAGREE
     if known and not axis_ambiguous and n_axis != from_roots:
         status = R.DISAGREE
+    if certified and not known and not axis_ambiguous and (
+            n_axis < from_roots or (from_roots == 0 and n_axis > 0)):
+        status = R.DISAGREE
     for i in range(nfound):
         if abs(found[i].real) <= BOUNDARY_TOL * (1 + mod(found[i])):
             axis_ambiguous = True

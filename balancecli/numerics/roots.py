@@ -477,12 +477,18 @@ def verdicts(found, bound, certified, line, axis: LineCount):
     abscissa = np.where(right_of_chain, lead.real, bound)
     # Where the certifying line lies left of the axis, every root right of it is known
     # to Newton accuracy, so the unstable count follows from them; the axis count is the
-    # cross-check (ambiguous only when a root lies within ~1e-3 of the axis).
+    # cross-check (ambiguous only when a root lies within ~1e-3 of the axis). Where it
+    # lies right of the axis (the rightmost root near the neutral chain) the count is the
+    # axis count, which must not fall short of the unstable roots found, nor claim some
+    # where every root found is stable (at short delays of a neutral model a cluster of
+    # roots within ~tau of the origin misled it).
     known = certified & (line < 0)
     from_roots = _multiplicity_right_of(found, np.zeros(found.shape[0]))
     n_unstable = np.where(known, from_roots, axis.n)
     status = np.where(certified, OK, DISAGREE).astype(np.int8)
     status[known & ~axis.ambiguous & (axis.n != from_roots)] = DISAGREE
+    status[certified & ~known & ~axis.ambiguous
+           & ((axis.n < from_roots) | ((from_roots == 0) & (axis.n > 0)))] = DISAGREE
     # The axis count is ambiguous only when a root sits on the axis (to rounding, or a
     # multiple root Newton cannot place): then there is no count to certify.
     on_axis = (np.abs(found.real) <= BOUNDARY_TOL * (1 + np.abs(found))).any(axis=1)
