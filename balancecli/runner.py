@@ -77,12 +77,49 @@ def _die_with_parent() -> None:
         pass
 
 
-def _single_threaded(fn, item):
-    """``fn(item)`` with one BLAS thread (for tasks on Dask workers)."""
-    from threadpoolctl import threadpool_limits
+GLIBC_MMAP_THRESHOLD_MAX = 32 * 2**20
+"""The ceiling of glibc's dynamic mmap threshold on 64-bit (DEFAULT_MMAP_THRESHOLD_MAX);
+its dynamic trim threshold is twice the mmap threshold."""
 
-    with threadpool_limits(limits=1):
-        return fn(item)
+_ALLOCATOR_CHECKED = False
+
+
+def _undo_fixed_malloc_thresholds() -> bool:
+    """Once per process: if ``MALLOC_TRIM_THRESHOLD_`` is in the environment (a Dask
+    nanny puts it in its worker's, from ``distributed.nanny.pre-spawn-environ``), set
+    glibc's mmap and trim thresholds to where its dynamic ones end up (32 and 64 MiB).
+
+    Setting that variable switches glibc's dynamic mmap threshold off, so every
+    temporary above 128 KiB is mmap'd and unmapped again (page faults on every touch):
+    it made the 2018 fig. 5 hopf run 20 % and a basin map 10 % slower. With these
+    thresholds a process keeps up to 64 MiB of freed memory for reuse instead of
+    returning it to the system at once; numbers do not change. Returns whether it set
+    them (never on other C libraries, or without the variable)."""
+    global _ALLOCATOR_CHECKED
+    if _ALLOCATOR_CHECKED:
+        return False
+    _ALLOCATOR_CHECKED = True
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ or not _is_glibc():
+        return False
+    import ctypes
+
+    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's <malloc.h>
+    libc = ctypes.CDLL(None)
+    done = (libc.mallopt(m_mmap_threshold, GLIBC_MMAP_THRESHOLD_MAX) == 1
+            and libc.mallopt(m_trim_threshold, 2 * GLIBC_MMAP_THRESHOLD_MAX) == 1)
+    if done:
+        logging.getLogger(__name__).info(
+            "MALLOC_TRIM_THRESHOLD_ is set: glibc malloc thresholds set to mmap %d MiB, "
+            "trim %d MiB for balance's tasks", GLIBC_MMAP_THRESHOLD_MAX >> 20,
+            GLIBC_MMAP_THRESHOLD_MAX >> 19)
+    return done
+
+
+def _is_glibc() -> bool:
+    try:
+        return os.confstr("CS_GNU_LIBC_VERSION") is not None
+    except (ValueError, OSError, AttributeError):  # not a GNU system
+        return False
 
 
 class ProcessExecutor:
@@ -154,7 +191,7 @@ class DaskExecutor:
         from distributed import as_completed
 
         items = iter(items)
-        first = [self._client.submit(_single_threaded, fn, item, pure=False)
+        first = [self._client.submit(fn, item, pure=False)
                  for item in itertools.islice(items, self._window)]
         if not first:
             return
@@ -165,7 +202,7 @@ class DaskExecutor:
                 result = future.result()
                 nxt = next(items, None)
                 if nxt is not None:
-                    pending.add(self._client.submit(_single_threaded, fn, nxt, pure=False))
+                    pending.add(self._client.submit(fn, nxt, pure=False))
             except StopIteration:
                 return
             except TaskError:
@@ -563,7 +600,10 @@ def check_space(out_path: str | os.PathLike, nbytes: int, kept: str) -> None:
 class _Call:
     """Picklable ``task -> (key, solve(spec, task))`` with the task named on failure, run
     with one BLAS thread wherever it runs (a worker, this process, -j 1), so that a
-    task's numbers do not depend on where it ran (threaded BLAS sums in another order)."""
+    task's numbers do not depend on where it ran (threaded BLAS sums in another order),
+    and, in a process whose environment fixed glibc's malloc thresholds (a Dask nanny's
+    worker), with them set back to where glibc's own would be
+    (:func:`_undo_fixed_malloc_thresholds`)."""
 
     def __init__(self, solve: Callable[[Any, Any], dict], spec: Any):
         self.solve = solve
@@ -572,6 +612,7 @@ class _Call:
     def __call__(self, task):
         from threadpoolctl import threadpool_limits
 
+        _undo_fixed_malloc_thresholds()
         try:
             with threadpool_limits(limits=1):
                 return task.key, self.solve(self.spec, task)
