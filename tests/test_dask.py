@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import socket
 import subprocess
@@ -65,6 +66,49 @@ def invoke(*args):
     result = CliRunner().invoke(main, list(args), prog_name="balance")
     assert result.exit_code == 0, result.output
     return result.output
+
+
+@pytest.fixture(scope="module")
+def nanny_cluster():
+    """Two default workers, each under a nanny, as ``dask worker`` and dask-jobqueue start
+    them (a LocalCluster with processes; the workers are spawned with the nanny's
+    ``distributed.nanny.pre-spawn-environ``)."""
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as c:
+        yield c
+
+
+def freed_temporaries_faults(dask_worker) -> tuple[bool, bool, int]:
+    """In a worker process: whether its environment fixes glibc's trim threshold, whether
+    it ran a task, and the page faults of 50 temporaries of 1 MiB, each
+    written and freed (mmap'd at a 128 KiB threshold: 256 faults each; reused heap: next
+    to none)."""
+    import resource
+
+    import numpy as np
+
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(50):
+        np.ones(2**17)
+    return ("MALLOC_TRIM_THRESHOLD_" in os.environ, dask_worker.state.executed_count > 0,
+            resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+
+
+def test_chart_on_nanny_workers_equals_local_and_reuses_memory(nanny_cluster, small_config,
+                                                              tmp_path):
+    """Default (nanny) workers give the file of -j 2, and once a worker has run a task its
+    process reuses freed memory as one without the nanny's MALLOC_TRIM_THRESHOLD_ does
+    (with it, every temporary above 128 KiB is mmap'd and unmapped again)."""
+    local, remote = tmp_path / "local.h5", tmp_path / "nanny.h5"
+    invoke("chart", str(small_config), "-o", str(local), "-j", "2", "--no-plot", "-q")
+    invoke("chart", str(small_config), "-o", str(remote), "--scheduler",
+           nanny_cluster.scheduler_address, "--no-plot", "-q")
+    assert_same_h5(local, remote)
+    with distributed.Client(nanny_cluster.scheduler_address) as client:
+        found = list(client.run(freed_temporaries_faults).values())
+    assert all(fixed for fixed, _, _ in found), "the nanny no longer sets it: test nothing"
+    ran = [faults for _, ran_task, faults in found if ran_task]
+    assert ran and all(faults < 2000 for faults in ran), found
 
 
 def test_chart_on_dask_equals_local(cluster, small_config, tmp_path):
