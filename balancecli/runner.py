@@ -105,14 +105,8 @@ def _undo_fixed_malloc_thresholds() -> bool:
 
     m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's <malloc.h>
     libc = ctypes.CDLL(None)
-    done = (libc.mallopt(m_mmap_threshold, GLIBC_MMAP_THRESHOLD_MAX) == 1
+    return (libc.mallopt(m_mmap_threshold, GLIBC_MMAP_THRESHOLD_MAX) == 1
             and libc.mallopt(m_trim_threshold, 2 * GLIBC_MMAP_THRESHOLD_MAX) == 1)
-    if done:
-        logging.getLogger(__name__).info(
-            "MALLOC_TRIM_THRESHOLD_ is set: glibc malloc thresholds set to mmap %d MiB, "
-            "trim %d MiB for balance's tasks", GLIBC_MMAP_THRESHOLD_MAX >> 20,
-            GLIBC_MMAP_THRESHOLD_MAX >> 19)
-    return done
 
 
 def _is_glibc() -> bool:

@@ -124,9 +124,10 @@ def main() -> None:
                 nanny[name] = paired(job, address, args.repeats, tmp)
     lines = ["balance Dask backend benchmark",
              "401 x 401 chart (2018 fig. 3, A = 0.6), best of 2:",
-             f"local -j 2:                                  {local:7.2f} s",
+             f"local -j 2:                                     {local:7.2f} s",
              f"Dask, running scheduler + 2 --no-nanny workers: {dask:7.2f} s",
-             f"ratio Dask / local:                          {dask / local:7.2f} (target < 1.5)",
+             f"ratio Dask / local:                             {dask / local:7.2f} "
+             f"(target < 1.5)",
              f"Dask --scheduler local:2 (cluster start-up counted): {fresh:7.2f} s, "
              f"ratio {fresh / local:.2f}",
              f"Two default (nanny) workers / -j 2, {args.repeats} paired runs each, "
