@@ -146,7 +146,8 @@ class DaskExecutor:
     loss, and data transfer; this only feeds it a bounded window of futures).
 
     ``address`` is a scheduler (``tcp://host:8786``) or ``local:N`` for a LocalCluster of
-    N single-threaded worker processes. Connecting fails after ``timeout`` seconds.
+    N single-threaded workers in this process, to try it. Connecting fails after
+    ``timeout`` seconds.
     """
 
     def __init__(self, address: str, timeout: float = 10.0, window: int | None = None):
@@ -155,7 +156,8 @@ class DaskExecutor:
         self._cluster = None
         if address.startswith("local:"):
             n = int(address.split(":", 1)[1])
-            # No nannies: nanny-managed workers ran these tasks about 2x slower here.
+            # Workers in this process (threads, whatever ``processes`` says with this
+            # worker class): nothing to start, and they share the kernels it has loaded.
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                          dashboard_address=None, worker_class="distributed.Worker")
             address = self._cluster.scheduler_address
@@ -182,11 +184,16 @@ class DaskExecutor:
         self._window = window or 4 * workers
 
     def map_unordered(self, fn, items):
-        from distributed import as_completed
-
+        """The first window is submitted now, as a pool starts at once: the workers
+        compute while the caller goes on (:func:`run` times a calibration task)."""
         items = iter(items)
         first = [self._client.submit(fn, item, pure=False)
                  for item in itertools.islice(items, self._window)]
+        return self._as_completed(fn, items, first)
+
+    def _as_completed(self, fn, items, first):
+        from distributed import as_completed
+
         if not first:
             return
         pending = as_completed(first, loop=self._client.loop)
