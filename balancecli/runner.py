@@ -141,6 +141,10 @@ class ProcessExecutor:
             self._pool.join()
 
 
+LOOPBACK_HTTP = {"dashboard_address": "127.0.0.1:0"}
+"""Scheduler options for a LocalCluster: its HTTP server on a free port of 127.0.0.1."""
+
+
 class DaskExecutor:
     """Tasks on a Dask distributed cluster (Dask does the scheduling, retries on worker
     loss, and data transfer; this only feeds it a bounded window of futures).
@@ -158,8 +162,12 @@ class DaskExecutor:
             n = int(address.split(":", 1)[1])
             # Workers in this process (threads, whatever ``processes`` says with this
             # worker class): nothing to start, and they share the kernels it has loaded.
+            # The scheduler's HTTP server, which it starts even without a dashboard, on a
+            # free port: on 8787 it warns when another Dask holds that port.
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, worker_class="distributed.Worker")
+                                         host="127.0.0.1", dashboard_address=None,
+                                         scheduler_kwargs=LOOPBACK_HTTP,
+                                         worker_class="distributed.Worker")
             address = self._cluster.scheduler_address
         failure = ""
         try:

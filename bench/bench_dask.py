@@ -56,8 +56,9 @@ def wall(args, cwd) -> float:
 def cluster(nanny: bool) -> Iterator[str]:
     """A scheduler and two single-threaded workers on 127.0.0.1, started by hand as a
     user would: one ``dask worker --nworkers 2`` (two nannies, each with its worker
-    process) or two ``dask worker --no-nanny``. Yields the scheduler's address; every
-    process is stopped on exit."""
+    process) or two ``dask worker --no-nanny``; their HTTP servers too on 127.0.0.1 (by
+    default on 0.0.0.0, dashboard or not). Yields the scheduler's address; every process
+    is stopped on exit."""
     from distributed import Client
 
     with socket.socket() as sock:
@@ -66,10 +67,10 @@ def cluster(nanny: bool) -> Iterator[str]:
     dask = Path(sys.executable).with_name("dask")
     address = f"tcp://127.0.0.1:{port}"
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-    worker = [str(dask), "worker", address, "--nthreads", "1", "--host", "127.0.0.1",
-              "--no-dashboard"]
-    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port",
-                               str(port), "--no-dashboard"], **quiet)]
+    loopback = ["--host", "127.0.0.1", "--no-dashboard", "--dashboard-address", "127.0.0.1:0"]
+    worker = [str(dask), "worker", address, "--nthreads", "1", *loopback]
+    procs = [subprocess.Popen([str(dask), "scheduler", "--port", str(port), *loopback],
+                              **quiet)]
     try:
         if nanny:
             procs.append(subprocess.Popen([*worker, "--nworkers", "2"], **quiet))

@@ -14,12 +14,15 @@ import pytest
 from click.testing import CliRunner
 
 from balancecli.cli import main
+from balancecli.runner import LOOPBACK_HTTP
 
 from .helpers import assert_same_h5
 from .test_runner import RESUME_CHART
 
 distributed = pytest.importorskip("distributed")
 DASK = Path(sys.executable).with_name("dask")
+LOOPBACK = ["--host", "127.0.0.1", "--no-dashboard", "--dashboard-address", "127.0.0.1:0"]
+"""Every listening socket on 127.0.0.1 (the HTTP server, dashboard or not, included)."""
 
 
 def free_port() -> int:
@@ -35,11 +38,10 @@ class Cluster:
         port = free_port()
         self.address = f"tcp://127.0.0.1:{port}"
         quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-        self.scheduler = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1",
-                                           "--port", str(port), "--no-dashboard"], **quiet)
+        self.scheduler = subprocess.Popen([str(DASK), "scheduler", "--port", str(port),
+                                           *LOOPBACK], **quiet)
         self.workers = [subprocess.Popen([str(DASK), "worker", self.address, "--nthreads", "1",
-                                          "--no-nanny", "--host", "127.0.0.1", "--no-dashboard"],
-                                         **quiet)
+                                          "--no-nanny", *LOOPBACK], **quiet)
                         for _ in range(n_workers)]
         client = distributed.Client(self.address, timeout="30s")
         client.wait_for_workers(n_workers, timeout=60)
@@ -74,7 +76,8 @@ def nanny_cluster():
     them (a LocalCluster with processes; the workers are spawned with the nanny's
     ``distributed.nanny.pre-spawn-environ``)."""
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as c:
+                                  host="127.0.0.1", dashboard_address=None,
+                                  scheduler_kwargs=LOOPBACK_HTTP) as c:
         yield c
 
 
