@@ -114,6 +114,20 @@ def test_chart_on_nanny_workers_equals_local_and_reuses_memory(nanny_cluster, sm
     assert ran and all(faults < 2000 for faults in ran), found
 
 
+def test_dask_workers_start_when_the_map_is_made(cluster):
+    """As a local pool does: the first window is submitted before the first result is
+    asked for, so the workers compute while the caller times its calibration task."""
+    from balancecli.runner import DaskExecutor
+
+    executor = DaskExecutor(cluster.address)
+    try:
+        results = executor.map_unordered(abs, [-1, -2, -3])
+        assert len(executor._client.futures) == 3
+        assert sorted(results) == [1, 2, 3]
+    finally:
+        executor.close()
+
+
 def test_chart_on_dask_equals_local(cluster, small_config, tmp_path):
     local, remote = tmp_path / "local.h5", tmp_path / "dask.h5"
     invoke("chart", str(small_config), "-o", str(local), "-j", "2", "--no-plot", "-q")
