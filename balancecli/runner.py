@@ -77,12 +77,43 @@ def _die_with_parent() -> None:
         pass
 
 
-def _single_threaded(fn, item):
-    """``fn(item)`` with one BLAS thread (for tasks on Dask workers)."""
-    from threadpoolctl import threadpool_limits
+GLIBC_MMAP_THRESHOLD_MAX = 32 * 2**20
+"""The ceiling of glibc's dynamic mmap threshold on 64-bit (DEFAULT_MMAP_THRESHOLD_MAX);
+its dynamic trim threshold is twice the mmap threshold."""
 
-    with threadpool_limits(limits=1):
-        return fn(item)
+_ALLOCATOR_CHECKED = False
+
+
+def _undo_fixed_malloc_thresholds() -> bool:
+    """Once per process: if ``MALLOC_TRIM_THRESHOLD_`` is in the environment (a Dask
+    nanny puts it in its worker's, from ``distributed.nanny.pre-spawn-environ``), set
+    glibc's mmap and trim thresholds to where its dynamic ones end up (32 and 64 MiB).
+
+    Setting that variable switches glibc's dynamic mmap threshold off, so every
+    temporary above 128 KiB is mmap'd and unmapped again (page faults on every touch):
+    it made the 2018 fig. 5 hopf run 20 % and a basin map 10 % slower. With these
+    thresholds a process keeps up to 64 MiB of freed memory for reuse instead of
+    returning it to the system at once; numbers do not change. Returns whether it set
+    them (never on other C libraries, or without the variable)."""
+    global _ALLOCATOR_CHECKED
+    if _ALLOCATOR_CHECKED:
+        return False
+    _ALLOCATOR_CHECKED = True
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ or not _is_glibc():
+        return False
+    import ctypes
+
+    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's <malloc.h>
+    libc = ctypes.CDLL(None)
+    return (libc.mallopt(m_mmap_threshold, GLIBC_MMAP_THRESHOLD_MAX) == 1
+            and libc.mallopt(m_trim_threshold, 2 * GLIBC_MMAP_THRESHOLD_MAX) == 1)
+
+
+def _is_glibc() -> bool:
+    try:
+        return os.confstr("CS_GNU_LIBC_VERSION") is not None
+    except (ValueError, OSError, AttributeError):  # not a GNU system
+        return False
 
 
 class ProcessExecutor:
@@ -110,12 +141,17 @@ class ProcessExecutor:
             self._pool.join()
 
 
+LOOPBACK_HTTP = {"dashboard_address": "127.0.0.1:0"}
+"""Scheduler options for a LocalCluster: its HTTP server on a free port of 127.0.0.1."""
+
+
 class DaskExecutor:
     """Tasks on a Dask distributed cluster (Dask does the scheduling, retries on worker
     loss, and data transfer; this only feeds it a bounded window of futures).
 
     ``address`` is a scheduler (``tcp://host:8786``) or ``local:N`` for a LocalCluster of
-    N single-threaded worker processes. Connecting fails after ``timeout`` seconds.
+    N single-threaded workers in this process, to try it. Connecting fails after
+    ``timeout`` seconds.
     """
 
     def __init__(self, address: str, timeout: float = 10.0, window: int | None = None):
@@ -124,9 +160,14 @@ class DaskExecutor:
         self._cluster = None
         if address.startswith("local:"):
             n = int(address.split(":", 1)[1])
-            # No nannies: nanny-managed workers ran these tasks about 2x slower here.
+            # Workers in this process (threads, whatever ``processes`` says with this
+            # worker class): nothing to start, and they share the kernels it has loaded.
+            # The scheduler's HTTP server, which it starts even without a dashboard, on a
+            # free port: on 8787 it warns when another Dask holds that port.
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, worker_class="distributed.Worker")
+                                         host="127.0.0.1", dashboard_address=None,
+                                         scheduler_kwargs=LOOPBACK_HTTP,
+                                         worker_class="distributed.Worker")
             address = self._cluster.scheduler_address
         failure = ""
         try:
@@ -151,11 +192,16 @@ class DaskExecutor:
         self._window = window or 4 * workers
 
     def map_unordered(self, fn, items):
+        """The first window is submitted now, as a pool starts at once: the workers
+        compute while the caller goes on (:func:`run` times a calibration task)."""
+        items = iter(items)
+        first = [self._client.submit(fn, item, pure=False)
+                 for item in itertools.islice(items, self._window)]
+        return self._as_completed(fn, items, first)
+
+    def _as_completed(self, fn, items, first):
         from distributed import as_completed
 
-        items = iter(items)
-        first = [self._client.submit(_single_threaded, fn, item, pure=False)
-                 for item in itertools.islice(items, self._window)]
         if not first:
             return
         pending = as_completed(first, loop=self._client.loop)
@@ -165,7 +211,7 @@ class DaskExecutor:
                 result = future.result()
                 nxt = next(items, None)
                 if nxt is not None:
-                    pending.add(self._client.submit(_single_threaded, fn, nxt, pure=False))
+                    pending.add(self._client.submit(fn, nxt, pure=False))
             except StopIteration:
                 return
             except TaskError:
@@ -563,7 +609,10 @@ def check_space(out_path: str | os.PathLike, nbytes: int, kept: str) -> None:
 class _Call:
     """Picklable ``task -> (key, solve(spec, task))`` with the task named on failure, run
     with one BLAS thread wherever it runs (a worker, this process, -j 1), so that a
-    task's numbers do not depend on where it ran (threaded BLAS sums in another order)."""
+    task's numbers do not depend on where it ran (threaded BLAS sums in another order),
+    and, in a process whose environment fixed glibc's malloc thresholds (a Dask nanny's
+    worker), with them set back to where glibc's own would be
+    (:func:`_undo_fixed_malloc_thresholds`)."""
 
     def __init__(self, solve: Callable[[Any, Any], dict], spec: Any):
         self.solve = solve
@@ -572,6 +621,7 @@ class _Call:
     def __call__(self, task):
         from threadpoolctl import threadpool_limits
 
+        _undo_fixed_malloc_thresholds()
         try:
             with threadpool_limits(limits=1):
                 return task.key, self.solve(self.spec, task)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import socket
 import subprocess
@@ -13,12 +14,15 @@ import pytest
 from click.testing import CliRunner
 
 from balancecli.cli import main
+from balancecli.runner import LOOPBACK_HTTP
 
 from .helpers import assert_same_h5
 from .test_runner import RESUME_CHART
 
 distributed = pytest.importorskip("distributed")
 DASK = Path(sys.executable).with_name("dask")
+LOOPBACK = ["--host", "127.0.0.1", "--no-dashboard", "--dashboard-address", "127.0.0.1:0"]
+"""Every listening socket on 127.0.0.1 (the HTTP server, dashboard or not, included)."""
 
 
 def free_port() -> int:
@@ -34,11 +38,10 @@ class Cluster:
         port = free_port()
         self.address = f"tcp://127.0.0.1:{port}"
         quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-        self.scheduler = subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1",
-                                           "--port", str(port), "--no-dashboard"], **quiet)
+        self.scheduler = subprocess.Popen([str(DASK), "scheduler", "--port", str(port),
+                                           *LOOPBACK], **quiet)
         self.workers = [subprocess.Popen([str(DASK), "worker", self.address, "--nthreads", "1",
-                                          "--no-nanny", "--host", "127.0.0.1", "--no-dashboard"],
-                                         **quiet)
+                                          "--no-nanny", *LOOPBACK], **quiet)
                         for _ in range(n_workers)]
         client = distributed.Client(self.address, timeout="30s")
         client.wait_for_workers(n_workers, timeout=60)
@@ -65,6 +68,64 @@ def invoke(*args):
     result = CliRunner().invoke(main, list(args), prog_name="balance")
     assert result.exit_code == 0, result.output
     return result.output
+
+
+@pytest.fixture(scope="module")
+def nanny_cluster():
+    """Two default workers, each under a nanny, as ``dask worker`` and dask-jobqueue start
+    them (a LocalCluster with processes; the workers are spawned with the nanny's
+    ``distributed.nanny.pre-spawn-environ``)."""
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None,
+                                  scheduler_kwargs=LOOPBACK_HTTP) as c:
+        yield c
+
+
+def freed_temporaries_faults(dask_worker) -> tuple[bool, bool, int]:
+    """In a worker process: whether its environment fixes glibc's trim threshold, whether
+    it ran a task, and the page faults of 50 temporaries of 1 MiB, each
+    written and freed (mmap'd at a 128 KiB threshold: 256 faults each; reused heap: next
+    to none)."""
+    import resource
+
+    import numpy as np
+
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(50):
+        np.ones(2**17)
+    return ("MALLOC_TRIM_THRESHOLD_" in os.environ, dask_worker.state.executed_count > 0,
+            resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+
+
+def test_chart_on_nanny_workers_equals_local_and_reuses_memory(nanny_cluster, small_config,
+                                                              tmp_path):
+    """Default (nanny) workers give the file of -j 2, and once a worker has run a task its
+    process reuses freed memory as one without the nanny's MALLOC_TRIM_THRESHOLD_ does
+    (with it, every temporary above 128 KiB is mmap'd and unmapped again)."""
+    local, remote = tmp_path / "local.h5", tmp_path / "nanny.h5"
+    invoke("chart", str(small_config), "-o", str(local), "-j", "2", "--no-plot", "-q")
+    invoke("chart", str(small_config), "-o", str(remote), "--scheduler",
+           nanny_cluster.scheduler_address, "--no-plot", "-q")
+    assert_same_h5(local, remote)
+    with distributed.Client(nanny_cluster.scheduler_address) as client:
+        found = list(client.run(freed_temporaries_faults).values())
+    assert all(fixed for fixed, _, _ in found), "the nanny no longer sets it: test nothing"
+    ran = [faults for _, ran_task, faults in found if ran_task]
+    assert ran and all(faults < 2000 for faults in ran), found
+
+
+def test_dask_workers_start_when_the_map_is_made(cluster):
+    """As a local pool does: the first window is submitted before the first result is
+    asked for, so the workers compute while the caller times its calibration task."""
+    from balancecli.runner import DaskExecutor
+
+    executor = DaskExecutor(cluster.address)
+    try:
+        results = executor.map_unordered(abs, [-1, -2, -3])
+        assert len(executor._client.futures) == 3
+        assert sorted(results) == [1, 2, 3]
+    finally:
+        executor.close()
 
 
 def test_chart_on_dask_equals_local(cluster, small_config, tmp_path):
