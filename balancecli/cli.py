@@ -32,21 +32,40 @@ class BadInput(click.ClickException):
 def _check_writable(path: Path, key: str = "output", suffix: str = ".h5") -> None:
     """Fail early (before any computing) if the output cannot be written or does not end
     in ``suffix``: a result is .h5 and its figure the .png beside it, so no output can
-    replace a config, a result or a figure of another kind."""
-    if path.is_dir():
-        raise BadInput(f"{key}: {path} is a directory; give a file name ending in {suffix}")
-    if path.suffix != suffix:
-        raise BadInput(f"{key}: must name a {suffix} file (got {path})")
-    parent = path.parent
-    existing = next((a for a in (parent, *parent.parents) if a.exists()), Path("."))
-    if not existing.is_dir():
-        raise BadInput(f"{key}: cannot create {parent}: {existing} is a file, not a directory")
-    try:  # a real write into the nearest existing folder (access() is wrong for root)
+    replace a config, a result or a figure of another kind. Whatever its name, an HDF5
+    file is only ever replaced by a balance result, and a file at a result's name only
+    if it is a balance result (never another program's file, or one that is damaged)."""
+    from . import h5io
+
+    try:
+        if path.is_dir():
+            raise BadInput(f"{key}: {path} is a directory; give a file name ending in {suffix}")
+        if path.suffix != suffix:
+            raise BadInput(f"{key}: must name a {suffix} file (got {path})")
+        if path.exists() and suffix != ".h5" and h5io.is_hdf5(path):
+            raise BadInput(f"{key}: {path} is an HDF5 file (a result?), which balance never "
+                           f"writes over; choose another name")
+        if path.exists() and suffix == ".h5" and not h5io.is_result(path):
+            raise BadInput(f"{key}: {path} exists and is not a balance result (damaged, or "
+                           f"another program's file), which balance never writes over; remove "
+                           f"it or choose another name")
+        parent = path.parent
+        existing = next((a for a in (parent, *parent.parents) if a.exists()), Path("."))
+        if not existing.is_dir():
+            raise BadInput(f"{key}: cannot create {parent}: {existing} is a file, not a "
+                           f"directory")
+        # a real write into the nearest existing folder (access() is wrong for root)
         fd, tmp = tempfile.mkstemp(dir=existing, prefix=f".{path.name}.")  # its name fits
         os.close(fd)
         os.unlink(tmp)
-    except OSError as exc:
-        raise BadInput(f"{key}: cannot write to {existing}: {exc.strerror or exc}") from None
+    except OSError as exc:  # a name too long, a folder we may not read, ...
+        raise BadInput(f"{key}: cannot write {_short(path)}: {exc.strerror or exc}") from None
+
+
+def _short(path: Path, width: int = 120) -> str:
+    """A path for an error line: whole, or its two ends if it is very long."""
+    text = str(path)
+    return text if len(text) <= width else f"{text[:width // 2]}...{text[-width // 2:]}"
 
 
 MAX_JOBS = 4 * (os.cpu_count() or 1)
@@ -187,8 +206,10 @@ def _run(name: str, config_path: Path, output: Path | None, overrides, no_plot: 
     job = JOBS[name]
     text, spec, opts = _load(config_path, overrides, job.load_spec)
     out = output or default_output(config_path)
-    _check_writable(out)
     png = out.with_suffix(".png")
+    for path, suffix in ((out, ".h5"), (png, ".png"), (out.with_suffix(".txt"), ".txt")):
+        if suffix != ".png" or not no_plot:
+            _check_writable(path, suffix=suffix)  # the files beside the result too
     with _faults(), runner.output_lock(out):
         if (resume and not no_plot and not png.exists()
                 and h5io.fingerprint_of(out) == runner.run_fingerprint(spec, __version__)):
@@ -237,10 +258,24 @@ def _write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+class DrawError(Exception):
+    """A stored result that cannot be drawn: what it lacks, or why drawing failed."""
+
+
 def _draw(name: str, h5: Path, png: Path) -> Path:
+    """Draw the figure of a result; a result that cannot be drawn (a variable missing,
+    values matplotlib cannot lay out) is a :class:`DrawError` naming the cause."""
     from . import plotting  # matplotlib only when drawing
 
-    return plotting.DRAWERS[name](h5, png)
+    try:
+        return plotting.DRAWERS[name](h5, png)
+    except KeyError as exc:
+        raise DrawError(f"{h5} lacks {exc.args[0]!r}, which a {name} figure needs") from None
+    except (ValueError, TypeError, IndexError, ArithmeticError, RuntimeError) as exc:
+        # JSONDecodeError is a ValueError; an axis of 1e300 overflows (OverflowError)
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        raise DrawError(f"cannot draw {h5} as a {name} result ({type(exc).__name__}: "
+                        f"{first[:200]})") from None
 
 
 @contextmanager
@@ -261,6 +296,9 @@ def _faults():
         _fail(f"{exc}; when the scheduler is back, resume with: {_command()}", 1)
     except (OutputBusy, TooLarge) as exc:
         _fail(str(exc), EXIT_BAD_INPUT)
+    except DrawError as exc:  # the result is whole; only its figure failed
+        _fail(f"the result is written, but its figure is not: {exc} (an extreme value? "
+              f"the numbers are in the file)", 1)
     except RunError as exc:
         _fail(str(exc), 1)
     except OSError as exc:  # an I/O fault outside the runner's own checks
@@ -433,30 +471,31 @@ def plot(h5_path: Path, output: Path | None) -> None:
     """
     from . import h5io, models, plotting
 
-    if not h5_path.is_file():
-        raise BadInput(f"RESULT.h5: no such file: {h5_path}")
     try:
+        if not h5_path.is_file():
+            raise BadInput(f"RESULT.h5: no such file: {_short(h5_path)}")
+        if not h5io.is_hdf5(h5_path):
+            raise BadInput(f"RESULT.h5: not an HDF5 file: {h5_path}")
         kind = h5io.job_of(h5_path)
-    except OSError:
-        raise BadInput(f"RESULT.h5: not an HDF5 file: {h5_path}") from None
+        model = h5io.model_of(h5_path) if kind in plotting.DRAWERS else ""
+    except OSError as exc:  # a name too long, a file cut short, unreadable
+        raise BadInput(f"RESULT.h5: cannot read {_short(h5_path)}: "
+                       f"{exc.strerror or str(exc).splitlines()[0]}") from None
     if kind not in plotting.DRAWERS:
         raise BadInput(f"RESULT.h5: {h5_path} is not a balance result")
     out = output or h5_path.with_suffix(".png")
     _check_writable(out, suffix=".png")
-    model = h5io.model_of(h5_path)
     if model not in models.models():
-        raise BadInput(f"RESULT.h5: {h5_path} is a result of the model '{model}', which is not "
+        raise BadInput(f"RESULT.h5: {h5_path} is a result of the model {model!r}, which is not "
                        f"installed (installed: {', '.join(models.models())})")
     try:
-        click.echo(f"wrote {plotting.DRAWERS[kind](h5_path, out)}")
-    except KeyError as exc:
-        raise BadInput(f"RESULT.h5: {h5_path} lacks {exc.args[0]!r}, which a {kind} figure "
-                       f"needs (a damaged or edited file?); recompute it with balance "
-                       f"{kind}") from None
-    except (ValueError, TypeError, IndexError) as exc:  # JSONDecodeError is a ValueError
-        raise BadInput(f"RESULT.h5: cannot draw {h5_path} as a {kind} result "
-                       f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
-                       f"a damaged or edited file? recompute it with balance {kind}") from None
+        click.echo(f"wrote {_draw(kind, h5_path, out)}")
+    except DrawError as exc:
+        raise BadInput(f"RESULT.h5: {exc}; a damaged or edited file? recompute it with "
+                       f"balance {kind}") from None
+    except OSError as exc:
+        raise BadInput(f"RESULT.h5: cannot read {_short(h5_path)} ({exc.strerror or exc})"
+                       f"; a damaged file?") from None
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -180,9 +180,40 @@ def job_of(path: str | os.PathLike) -> str:
     with h5py.File(path, "r") as fh:
         job = fh.attrs.get("job")
         source = str(fh.attrs.get("source", ""))
-    if job is not None:
-        return job.decode() if isinstance(job, bytes) else str(job)
+    if job is not None:  # text, or not ours (another program's attribute of that name)
+        return job.decode(errors="replace") if isinstance(job, bytes) else \
+            job if isinstance(job, str) else ""
     return source.rsplit(" ", 1)[-1] if source.startswith("balance ") else ""
+
+
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+"""The first bytes of an HDF5 superblock, at offset 0 or, after a user block, at 512,
+1024, 2048, ... (the HDF5 file format specification, section 2.1)."""
+
+
+def is_hdf5(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is an HDF5 file by its signature (whatever its name; a damaged
+    file that still has its superblock counts); False if it cannot be read."""
+    try:
+        with open(path, "rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            offset = 0
+            while offset + len(HDF5_SIGNATURE) <= size:
+                fh.seek(offset)
+                if fh.read(len(HDF5_SIGNATURE)) == HDF5_SIGNATURE:
+                    return True
+                offset = max(512, 2 * offset)
+    except OSError:
+        return False
+    return False
+
+
+def is_result(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a readable balance result (an HDF5 file naming its job)."""
+    try:
+        return job_of(path) != ""
+    except (OSError, ValueError, TypeError):  # damaged, not HDF5, or an odd attribute
+        return False
 
 
 def fingerprint_of(path: str | os.PathLike) -> str | None:
