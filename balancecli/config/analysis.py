@@ -32,7 +32,9 @@ from .fields import (
     _mapping,
     _number,
     _show,
+    evaluating,
     given_parameters,
+    key_of,
     model_of,
     read_yaml,
     section,
@@ -78,10 +80,10 @@ def _system(model, raw: Mapping, path: str, need: tuple[str, ...], allow_missing
     if missing:
         raise ConfigError(f"{path}parameters", f"missing a value for {missing[0]}"
                           if missing[0].startswith("'") else f"missing {missing[0]}")
-    problem = model.violation(values, nonlinear=False)
+    with evaluating(f"{path}parameters"):
+        problem = model.violation(values, nonlinear=False) or model.check(values)
     if problem is not None:
-        key, message = problem
-        raise ConfigError(f"{path}parameters" + (f".{key}" if key else ""), message)
+        raise ConfigError(key_of(f"{path}parameters", problem[0]), problem[1])
     return System(name or "system", values)
 
 
@@ -118,18 +120,20 @@ def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str
     if sweep is not None:
         model.set_parameter(p, sweep.name, sweep.values)
     Kp_name, _, Ka_name = model.gains
-    problem = model.violation(p)
+    with evaluating(f"{params}parameters"):  # the fixed values alone, then the sweep
+        alone = model.violation(system.values)
+    with evaluating(sweep_key if sweep else f"{params}parameters"):
+        problem = alone or model.violation(p)
     if problem is not None:
         name, message = problem
-        moved = (name,) + ((*model.acceleration_gain_depends, *model.aliases)
-                           if name == Ka_name else ())
-        key = (sweep_key if sweep and model.stem(sweep.name) in moved else
-               f"{params}parameters" + (f".{name}" if name else ""))
+        key = (sweep_key if sweep and alone is None else
+               key_of(f"{params}parameters", name))
         raise ConfigError(key, message)
     if model.joints > 1:
         def det(v):
-            lin = model.linear(v)
-            return np.atleast_1d(np.linalg.det(lin.P - lin.a))
+            with evaluating(sweep_key if sweep and v is p else f"{params}parameters"):
+                lin = model.linear(v)
+                return np.atleast_1d(np.linalg.det(lin.P - lin.a))
         d = det(p)
         if (d <= 0).any():  # the sweep's fault if the fixed values alone pass
             key = (sweep_key if sweep and (det(system.values) > 0).all() else
@@ -442,7 +446,8 @@ def simulate_spec(raw: Any) -> SimulateSpec | JointSimulateSpec:
     v.setdefault(Ka, 0.0)
     v.setdefault(sat, float("inf"))
     system = System(system.name, v)
-    A = float(model.linear(v).A)
+    with evaluating("parameters"):
+        A = float(model.linear(v).A)
     if abs(A) >= 1:
         text = model.acceleration_gain_text()
         raise ConfigError(f"parameters.{Ka}", f"needs |{text}| < 1: the neutral equation has "
@@ -526,7 +531,7 @@ def _check_size(t_end: float, h: float, every: int, series: int) -> None:
     samples = (t_end / h / every + 1) * series
     if samples > MAX_SAMPLES:
         raise ConfigError("simulate", f"would store {samples:.3g} samples (about "
-                                      f"{samples * 8 / 2**30:.1f} GiB); raise simulate.every "
+                                      f"{samples * 8 / 2**30:.3g} GiB); raise simulate.every "
                                       f"or shorten simulate.t_end")
     if t_end / h > MAX_STEPS:
         raise ConfigError("simulate.t_end", f"would take {t_end / h:.3g} steps per "
@@ -577,9 +582,10 @@ def _joint_simulate_spec(raw: Mapping, model) -> JointSimulateSpec:
     system = _system(model, raw, "", need=model.body + model.gains[:2] + ("tau",))
     v = model.resolve({model.gains[2]: 0.0, **{k: float("inf") for k in model.limits},
                        **system.values})
-    problem = model.violation(v)
+    with evaluating("parameters"):
+        problem = model.violation(v)
     if problem is not None:
-        raise ConfigError(f"parameters.{problem[0]}", problem[1])
+        raise ConfigError(key_of("parameters", problem[0]), problem[1])
     system = System(system.name, v)
     raw_sim = _mapping(raw.get("simulate", {}) or {}, "simulate")
     for key, instead in (("phi0", "theta0"), ("dphi0", "dtheta0")):
@@ -672,18 +678,16 @@ def _check_corners(model, values: Mapping, axes) -> None:
     moves = (model.gains[2], *model.aliases, *model.acceleration_gain_depends)
     if model.gains[2] not in values and not any(model.stem(a.name) in moves for a, _ in axes):
         return
-    if model.joints > 1:  # a spectral radius need not be monotone: the whole grid
-        (x, xk), (y, yk) = axes
-        p = {k: np.asarray(v, dtype=float) for k, v in values.items()}
-        X, Y = np.meshgrid(x.values, y.values)
-        model.set_parameter(p, x.name, X)
-        model.set_parameter(p, y.name, Y)
-        rho = model.acceleration_gain(p)
-        if rho is not None and (rho >= 1).any():
+    if model.joints > 1:  # a spectral radius need not be monotone: every value on the grid
+        movers = [(a, key) for a, key in axes if model.stem(a.name) in moves]
+        with evaluating(movers[-1][1] if movers else "parameters"):
+            rho = max((_largest_gain(model, values, movers, part)
+                       for part in _grid_parts(*(a.num for a, _ in movers))), default=None)
+        if rho is not None and rho >= 1:
             text = model.acceleration_gain_text()
-            key = xk if model.stem(x.name) in moves else yk
-            raise ConfigError(key, f"needs {text} < 1 on the whole grid: otherwise the upright "
-                                   f"is never stable (got {float(rho.max()):g})")
+            raise ConfigError(movers[-1][1] if movers else f"parameters.{model.gains[2]}",
+                              f"needs {text} < 1 on the whole grid: otherwise the upright "
+                              f"is never stable (got {rho:g})")
         return
     ends = [((a.start, f"{key}.start"), (a.stop, f"{key}.stop")) for a, key in axes]
     for (xv, xk) in ends[0]:
@@ -698,6 +702,36 @@ def _check_corners(model, values: Mapping, axes) -> None:
                 raise ConfigError(moved[-1] if moved else f"parameters.{model.gains[2]}",
                                   f"needs |{text}| < 1 on the whole axis: |A| >= 1 never has "
                                   f"a stable upright position (got A = {A:g})")
+
+
+GRID_CHECK_POINTS = 2**20
+"""Grid points a check evaluates at most at once: a check never holds the whole grid
+(a 20001 x 20001 grid of one float is 3 GiB)."""
+
+
+def _grid_parts(*nums: int):
+    """Index blocks covering the grid of the axes' ``nums`` (one axis, two, or none),
+    each of at most :data:`GRID_CHECK_POINTS` points: tuples of ranges per axis."""
+    if not nums:
+        yield ()
+        return
+    if len(nums) == 1:
+        for i in range(0, nums[0], GRID_CHECK_POINTS):
+            yield (range(i, min(i + GRID_CHECK_POINTS, nums[0])),)
+        return
+    rows = max(1, GRID_CHECK_POINTS // nums[0])
+    for j in range(0, nums[1], rows):
+        yield range(nums[0]), range(j, min(j + rows, nums[1]))
+
+
+def _largest_gain(model, values: Mapping, movers, part) -> float:
+    """The largest acceleration gain (spectral radius) on one block of the grid of the
+    axes that move it (the other axis does not change it: it is not evaluated)."""
+    p = {k: np.asarray(v, dtype=float) for k, v in values.items()}
+    grids = np.meshgrid(*(a.values[r.start:r.stop] for (a, _), r in zip(movers, part)))
+    for (a, _), g in zip(movers, grids):
+        model.set_parameter(p, a.name, g)
+    return float(np.max(model.acceleration_gain(p)))
 
 
 def basin_spec(raw: Any) -> BasinSpec:
@@ -719,9 +753,10 @@ def basin_spec(raw: Any) -> BasinSpec:
     sat = model.saturation_name
     system = _system(model, raw, "", need=model.body + model.gains + model.limits + ("tau",),
                      allow_missing=tuple({x.name, y.name} | targets))
-    problem = model.violation(system.values)
+    with evaluating("parameters"):
+        problem = model.violation(system.values)
     if problem is not None:
-        raise ConfigError("parameters" + (f".{problem[0]}" if problem[0] else ""), problem[1])
+        raise ConfigError(key_of("parameters", problem[0]), problem[1])
     _check_corners(model, system.values, ((x, "basin.x"), (y, "basin.y")))
     for axis, key in ((x, "basin.x"), (y, "basin.y")):
         if axis.name == sat and axis.start <= 0:

@@ -24,6 +24,7 @@ import difflib
 import math
 import os
 from collections.abc import Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -193,7 +194,7 @@ def given_parameters(model: models.Model, params: Mapping, names, path: str) -> 
     given: dict[str, float] = {}
     for key in params:
         stem = model.stem(str(key))
-        if stem != key and stem in params:
+        if stem != key and stem in params and key in valid:
             raise ConfigError(f"{path}.{key}", f"is also set by {path}.{stem} (give the "
                                                f"matrix or its entries, not both)")
     for key, value in params.items():
@@ -211,6 +212,22 @@ TOP_KEYS = ("title", "model", "form", "preset", "parameters", "chart", "plot", "
 CHART_KEYS = ("x", "y", "panels", "markers", "dcurves", "taylor", "zoom")
 AXIS_KEYS = ("name", "start", "stop", "num")
 PLOT_STYLES = ("decay", "shade")
+
+
+def key_of(path: str, name: str | None) -> str:
+    """The key path of parameter ``name`` under ``path`` (``path`` itself if no name)."""
+    return f"{path}.{name}" if name else path
+
+
+@contextmanager
+def evaluating(path: str):
+    """The model evaluated at a config's values: a numerical failure (a singular mass
+    matrix, an overflow at an extreme value) is a :class:`ConfigError` at ``path``."""
+    try:
+        yield
+    except (np.linalg.LinAlgError, ArithmeticError) as exc:
+        raise ConfigError(path, f"the model cannot be evaluated at these values "
+                                f"({type(exc).__name__}: {exc}); an extreme value?") from None
 
 
 def _known(value, choices) -> bool:
@@ -531,6 +548,7 @@ def chart_spec(raw: Any) -> ChartSpec:
     params = _mapping(raw.get("parameters", {}) or {}, "parameters")
     given = given_parameters(model, params, names, "parameters")
     fixed = model.merge(fixed, given) if form == "physical" else {**fixed, **given}
+    unswept = dict(fixed)  # before the axes and panels take their parameters
 
     chart = _mapping(raw.get("chart"), "chart") if "chart" in raw else None
     if chart is None:
@@ -556,7 +574,11 @@ def chart_spec(raw: Any) -> ChartSpec:
     if missing:
         raise ConfigError("parameters", f"missing a value for {missing[0]}, needed by form "
                                         f"{form}: set it here, on a chart axis, or per panel")
-    _check_acceleration(model, form, fixed, panels, used)
+    with evaluating("parameters"):
+        problem = model.check({**unswept, **panels[0]}) if form == "physical" else None
+        if problem is not None:
+            raise ConfigError(key_of("parameters", problem[0]), problem[1])
+        _check_acceleration(model, form, fixed, panels, used, unswept)
 
     markers = _markers(chart.get("markers", []), "chart.markers", x, y)
     dcurves = _boolean(chart.get("dcurves", False), "chart.dcurves")
@@ -615,25 +637,32 @@ def _zoom(node, path: str, x: Axis, y: Axis, n_panels: int):
     return tuple(windows), tuple(panels)
 
 
-def _check_acceleration(model, form, fixed, panels, used) -> None:
+def _check_acceleration(model, form, fixed, panels, used, unswept) -> None:
     """A chart needs |A| < 1 wherever A is fixed: |A| > 1 has infinitely many unstable
     roots (2013 section 4.3) and |A| = 1 is degenerate, so such a panel shows nothing.
-    An axis may still cross |A| = 1; those points are flagged in the output."""
+    An axis may still cross |A| = 1; those points are flagged in the output. The error
+    names the panel only if the fixed parameters alone (``unswept``) pass."""
     ka_name = forms.gains(model, form)[2]
     if any(model.stem(n) == ka_name for n in used):
         return
+    label = model.acceleration_gain_text() if form == "physical" else ka_name
     for i, panel in enumerate(panels):
         A = _acceleration_gain(model, form, {**fixed, **panel})
-        if A is not None and abs(A) >= 1:
-            scales_A = form == "physical" and set(panel) & set(model.acceleration_gain_depends)
-            mine = [n for n in panel if model.stem(n) == ka_name]  # Ka, or its entries
-            where = f"chart.panels[{i}]" if mine or scales_A else "parameters"
-            key = f"{where}.{mine[0] if mine else ka_name}" if mine or where == "parameters" \
-                else where
-            label = model.acceleration_gain_text() if form == "physical" else ka_name
-            raise ConfigError(key, f"{label} must satisfy |{label}| < 1 for a chart: |{label}| > 1 "
-                                   f"has infinitely many unstable roots and |{label}| = 1 is "
-                                   f"degenerate (got {A:g})")
+        if A is None or abs(A) < 1:
+            continue
+        try:
+            alone = _acceleration_gain(model, form, unswept)
+        except KeyError:  # a parameter given per panel only
+            alone = None
+        scales_A = form == "physical" and set(panel) & set(model.acceleration_gain_depends)
+        mine = [n for n in panel if model.stem(n) == ka_name]  # Ka, or its entries
+        if (alone is not None and abs(alone) >= 1) or not (mine or scales_A):
+            key = f"parameters.{ka_name}"
+        else:
+            key = f"chart.panels[{i}]" + (f".{mine[0]}" if mine else "")
+        raise ConfigError(key, f"{label} must satisfy |{label}| < 1 for a chart: |{label}| > 1 "
+                               f"has infinitely many unstable roots and |{label}| = 1 is "
+                               f"degenerate (got {A:g})")
 
 
 def _markers(node, path: str, x: Axis, y: Axis) -> tuple[Marker, ...]:
