@@ -68,7 +68,11 @@ def run(job: ModuleType, spec, out_path: str | os.PathLike, *, config_text: str,
         prov = h5io.provenance()
         todo = job.tasks(spec)
         if hasattr(job, "prepare"):
-            job.prepare(spec)
+            try:
+                job.prepare(spec)
+            except Exception as exc:  # as a task's failure: one line naming what failed
+                raise runner.TaskError(f"preparing the {job.NAME} run failed: "
+                                       f"{type(exc).__name__}: {exc}") from exc
         store, computed = runner.run_job(job.solve, spec, todo, out_path,
                                          version=prov["balance_version"], jobs=jobs,
                                          resume=resume, progress=progress, executor=executor,
