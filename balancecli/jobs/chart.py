@@ -81,7 +81,8 @@ def spectrum(sc: Scaled) -> tuple[roots.Spectrum, np.ndarray, tuple]:
                          np.full(n, roots.BOUNDARY, dtype=np.int8))
     if finite.any():
         tau = np.broadcast_to(sc.tau, shape)[finite]
-        sp = roots.rightmost_of(Scaled(*(m[finite] for m in mats), tau=tau))[0]
+        alpha, beta, pp, dd, ka = (m[finite] for m in mats)
+        sp = roots.rightmost_of(Scaled(alpha, beta, pp, dd, ka, tau))[0]
         for full, part in zip(out, sp):
             full[finite.ravel()] = part
     return out, np.ravel(np.broadcast_to(sc.tau, shape)), shape

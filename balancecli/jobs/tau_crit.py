@@ -29,6 +29,7 @@ import numpy as np
 from ..config import TauCritSpec, tau_crit_spec
 from ..h5io import Group, Variable, index_dimension
 from ..numerics import analyses, crossings, matrix_roots, stabilisability
+from ..runner import RangeTask, range_tasks
 
 NAME = "tau-crit"
 TITLE = "critical delays"
@@ -36,12 +37,20 @@ load_spec = tau_crit_spec
 
 TAU_START, TAU_MAX = 1e-3, 100.0
 """Delays [s] from which the numerical critical delay is searched, and up to which."""
+SCAN_TASKS = 100
+"""The numerical switch scan runs in this many pieces of its delay grid
+(:func:`crossings.switches_numeric`): a long scan (tau_max = 100 s takes the ankle-hip
+model about an hour, the count at 100 s 0.8 s a delay) is estimated from its last piece,
+the slowest, before the rest runs, and resumes piece by piece."""
+SWEEP_POINTS_PER_TASK = (100, 5)
+"""Sweep points per task for one joint and for several (whose points take seconds
+each: a crossing search and a scan per point), so that a long sweep is estimated."""
 
 
 @dataclass(frozen=True)
 class Task:
-    """One part of the job: ``system`` i's stabilisability rows, or ``switches``, or
-    ``sweep``."""
+    """One part of the job: ``system`` i's stabilisability rows, the closed-form
+    ``switches``, or piece i of their numerical ``scan``."""
 
     part: str
     index: int = 0
@@ -50,12 +59,28 @@ class Task:
     def key(self) -> str:
         return f"{self.part}-{self.index:03d}"
 
+    @property
+    def calibrates(self) -> bool:
+        """The runner times the last piece of the scan (the longest delays, the slowest)."""
+        return self.part == "scan" and self.index == SCAN_TASKS - 1
 
-def tasks(spec: TauCritSpec) -> list[Task]:
-    out = [Task("system", i) for i in range(len(spec.systems))]
-    if spec.switches is not None:
-        out.append(Task("sweep" if spec.sweep is not None else "switches"))
+
+def tasks(spec: TauCritSpec) -> list[Task | RangeTask]:
+    """The presets' rows, then the switches (closed forms, then the scan in pieces) or
+    the sweep in blocks of points."""
+    out: list[Task | RangeTask] = [Task("system", i) for i in range(len(spec.systems))]
+    if spec.switches is not None and spec.sweep is not None:
+        block = SWEEP_POINTS_PER_TASK[spec.model_object().joints > 1]
+        out += range_tasks(len(spec.sweep.values), block)
+    elif spec.switches is not None:
+        out += [Task("switches")] + [Task("scan", i) for i in range(SCAN_TASKS)]
     return out
+
+
+def scan_part(index: int) -> slice:
+    """The delays of the scan grid that piece ``index`` covers."""
+    n = crossings.SCAN_POINTS
+    return slice(index * n // SCAN_TASKS, (index + 1) * n // SCAN_TASKS)
 
 
 def _scaled(model, v, tau, damped=True):
@@ -150,34 +175,37 @@ def intervals(switch_tau, n_after, n0, tau_max):
     return [(edges[i], edges[i + 1]) for i in range(counts.size) if counts[i] == 0]
 
 
-def solve(spec: TauCritSpec, task: Task) -> dict[str, np.ndarray]:
+def solve(spec: TauCritSpec, task: Task | RangeTask) -> dict[str, np.ndarray]:
     model = spec.model_object()
+    if isinstance(task, RangeTask):
+        return _sweep(spec, model, task)
     if task.part == "system":
         return stabilisability_rows(spec, task.index)
     assert spec.switches is not None
-    if task.part == "switches":
-        v = spec.switches.values
-        sw = analyses.critical_delays(model, v, spec.tau_max)
-        n0 = analyses.unstable_at_zero_delay(model, v)
-        tn, dn = crossings.switches_numeric(*model.linear(v)[:5], spec.tau_max, model.joints)
-        return {"tau": sw.tau, "omega": sw.omega, "direction": sw.direction,
-                "n_unstable": sw.n_unstable, "tau_numeric": tn, "direction_numeric": dn // 2,
-                "n0": np.array(n0)}
-    return _sweep(spec, model)
+    v = spec.switches.values
+    if task.part == "scan":
+        tn, dn = crossings.switches_numeric(*model.linear(v)[:5], spec.tau_max, model.joints,
+                                            part=scan_part(task.index))
+        return {"tau_numeric": tn, "direction_numeric": dn // 2}
+    sw = analyses.critical_delays(model, v, spec.tau_max)
+    n0 = analyses.unstable_at_zero_delay(model, v)
+    return {"tau": sw.tau, "omega": sw.omega, "direction": sw.direction,
+            "n_unstable": sw.n_unstable, "n0": np.array(n0)}
 
 
-def _sweep(spec: TauCritSpec, model) -> dict[str, np.ndarray]:
-    """tau_c along the sweep: closed form of the linear class and root tracking."""
+def _sweep(spec: TauCritSpec, model, task: RangeTask) -> dict[str, np.ndarray]:
+    """tau_c at the sweep points of one task: closed form of the linear class and root
+    tracking."""
     assert spec.sweep is not None and spec.switches is not None
-    pts: dict[str, Any] = {k: np.full(len(spec.sweep.values), x)
-                           for k, x in spec.switches.values.items()}
-    model.set_parameter(pts, spec.sweep.name, np.array(spec.sweep.values))
+    values = np.array(spec.sweep.values)[task.start:task.stop]
+    pts: dict[str, Any] = {k: np.full(values.size, x) for k, x in spec.switches.values.items()}
+    model.set_parameter(pts, spec.sweep.name, values)
     if model.joints > 1:  # the crossings of det Delta, and the certified count
         a, b, P, D, A = model.linear(pts)[:5]
         M, B, S = analyses.matrices(model, pts)[:3]
         tc, wc, st = (np.array(x) for x in zip(*(
             matrix_roots.critical_delay(M, B[i], S[i], P[i], D[i], A[i], spec.tau_max)
-            for i in range(len(spec.sweep.values)))))
+            for i in range(values.size))))
         tn, wn = crossings.critical_delay_scan(a, b, P, D, A, spec.tau_max, model.joints)
         return {"tau_c": tc, "omega_c": wc, "tau_c_numeric": tn, "omega_c_numeric": wn,
                 "status": st.astype(np.int8)}
@@ -198,7 +226,7 @@ def assemble(spec: TauCritSpec, load) -> tuple[dict[str, Group], dict[str, Any],
     res: dict[str, Any] = {}
     groups: dict[str, Group] = {}
     if spec.systems:
-        parts = [load(t) for t in todo if t.part == "system"]
+        parts = [load(t) for t in todo if isinstance(t, Task) and t.part == "system"]
         rows = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
         labels = [c for _ in spec.systems for c in cases(spec)]
         rows["system"] = np.array([s.name for s in spec.systems for _ in cases(spec)])
@@ -223,6 +251,8 @@ def assemble(spec: TauCritSpec, load) -> tuple[dict[str, Group], dict[str, Any],
         groups["stabilisability"] = Group(var)
     if spec.switches is not None and spec.sweep is None:
         s = load(Task("switches"))
+        scan = [load(t) for t in todo if isinstance(t, Task) and t.part == "scan"]
+        s.update({k: np.concatenate([p[k] for p in scan]) for k in scan[0]})
         s["stable_intervals"] = intervals(s["tau"], s["n_unstable"], int(s["n0"]),
                                           spec.tau_max)
         res["switches"] = s
@@ -235,7 +265,8 @@ def assemble(spec: TauCritSpec, load) -> tuple[dict[str, Group], dict[str, Any],
             "n_unstable": _v(["switch"], s["n_unstable"], "1",
                              "unstable roots just after the switch")})
     if spec.sweep is not None:
-        sw = load(Task("sweep"))
+        parts = [load(t) for t in todo if isinstance(t, RangeTask)]
+        sw: dict[str, Any] = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
         name = spec.sweep.name
         sw["name"], sw["values"] = name, np.array(spec.sweep.values)
         res["sweep"] = sw

@@ -212,9 +212,15 @@ def unstable_counts(a, b, P, D, A, tau, joints: int = 1):
     return sp.n_unstable.reshape(tau.shape), (sp.root / tau.ravel()).reshape(tau.shape)
 
 
-def switches_numeric(a, b, P, D, A, tau_max: float, joints: int = 1):
-    """Stability switches by scanning the certified unstable count in tau (bisection)."""
-    tau = np.linspace(tau_max / SCAN_POINTS, tau_max, SCAN_POINTS)
+def switches_numeric(a, b, P, D, A, tau_max: float, joints: int = 1,
+                     part: slice = slice(None)):
+    """Stability switches by scanning the certified unstable count in tau (bisection).
+
+    ``part``: only the switches between the scan delays of that slice of the grid and
+    the delay before it, so that a long scan splits into independent pieces whose
+    switches, concatenated in order, are those of the whole scan."""
+    start, stop, _ = part.indices(SCAN_POINTS)
+    tau = np.linspace(tau_max / SCAN_POINTS, tau_max, SCAN_POINTS)[max(start - 1, 0):stop]
     n = unstable_counts(a, b, P, D, A, tau, joints)[0]
     idx = np.nonzero((n[1:] != n[:-1]) & (n[1:] >= 0) & (n[:-1] >= 0))[0]
     out = []
