@@ -103,18 +103,25 @@ def _published_table(path: Path) -> str:
             f"<table>{''.join(rows)}</table>")
 
 
-def _item(config: Path, root: Path, out_dir: Path) -> str:
+def _item(config: Path, root: Path, out_dir: Path) -> tuple[str, bool]:
+    """The HTML of one config's item, and whether its result is there and readable."""
     rel_cfg = os.path.relpath(config, out_dir)
     h5 = default_output(config)
     h5 = h5 if h5.is_absolute() else Path.cwd() / h5
     name = config.relative_to(root / "configs").with_suffix("")
-    if not h5.is_file():
-        target = str(name).replace("/", "-")
+    target = str(name).replace("/", "-")
+    try:
+        attrs = h5io.read(h5)[1] if h5.is_file() else None
+        table = _published_table(h5) if attrs and "published" in attrs["groups"] else ""
+    except (OSError, KeyError, ValueError, TypeError, IndexError) as exc:  # damaged, foreign
+        attrs, table = None, f"{type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
+    if attrs is None:
+        why = (f"its result {html.escape(h5.name)} cannot be read ({html.escape(table)}), "
+               f"so it is made again by" if table else "not made yet:")
         return (f'<h3 id="{html.escape(target)}">{html.escape(str(name))}</h3>'
-                f'<p class="missing">not made yet: <code>make {html.escape(target)}</code> '
+                f'<p class="missing">{why} <code>make {html.escape(target)}</code> '
                 f'(config <a href="{html.escape(rel_cfg)}">{html.escape(str(name))}.yaml</a>)'
-                f"</p>")
-    _, attrs, _ = h5io.read(h5)
+                f"</p>"), False
     title = html.escape(_text(attrs.get("title", name)))
     parts = [f'<h3 id="{html.escape(str(name).replace("/", "-"))}">{title}</h3>',
              f"<p>Made by <code>{html.escape(_command(attrs))}</code> from "
@@ -129,13 +136,14 @@ def _item(config: Path, root: Path, out_dir: Path) -> str:
     else:
         parts.append(f'<p class="missing">no figure: <code>balance plot '
                      f"{html.escape(str(h5.relative_to(root)))}</code></p>")
-    if "published" in attrs["groups"]:
-        parts.append(_published_table(h5))
+    if table:
+        parts.append(table)
     text = h5.with_suffix(".txt")
     if text.is_file():  # what the command printed
+        printed = text.read_text(encoding="utf-8", errors="replace")
         parts.append(f"<details><summary>The report it printed</summary><pre>"
-                     f"{html.escape(text.read_text(encoding='utf-8'))}</pre></details>")
-    return "\n".join(parts)
+                     f"{html.escape(printed)}</pre></details>")
+    return "\n".join(parts), True
 
 
 def write_report(root: str | os.PathLike, out: str | os.PathLike) -> tuple[Path, int, int]:
@@ -147,8 +155,8 @@ def write_report(root: str | os.PathLike, out: str | os.PathLike) -> tuple[Path,
     # The papers' folders (named by year) first, then the models beyond them.
     configs = sorted((root / "configs").rglob("*.yaml"),
                      key=lambda c: (not c.parent.name[-4:].isdigit(), str(c)))
-    items = [_item(c, root, out.parent) for c in configs]
-    missing = sum('class="missing">not made yet' in i for i in items)
+    items, made = zip(*(_item(c, root, out.parent) for c in configs)) if configs else ((), ())
+    missing = made.count(False)
     sections, current = [], None
     for c, item in zip(configs, items):
         folder = c.parent.name
