@@ -146,9 +146,12 @@ def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str
         a, P = np.broadcast_arrays(np.atleast_1d(lin.a), np.atleast_1d(lin.P))
         if (P <= a).any():
             i = int(np.argmax(P <= a))
-            unit = float(np.atleast_1d(model.linear({**p, Kp_name: 1.0}).P)[i])
+            unit = float(np.broadcast_to(model.linear({**p, Kp_name: 1.0}).P, a.shape)[i])
             Kp = float(np.broadcast_to(p[Kp_name], a.shape)[i])
-            key = sweep_key if sweep and sweep.name == Kp_name else f"{params}parameters.{Kp_name}"
+            fixed = model.linear(system.values) if Kp_name in system.values else None
+            alone = fixed is not None and bool(np.all(np.asarray(fixed.P) > fixed.a))
+            key = sweep_key if sweep and (sweep.name == Kp_name or alone) else \
+                f"{params}parameters.{Kp_name}"
             units = model.parameters[Kp_name].units.replace("N m rad-1", "N m/rad")
             raise ConfigError(key, f"needs {Kp_name} > {model.proportional_threshold_text} = "
                                    f"{float(a[i]) / unit:g} {units} (P > a): below it a real "
