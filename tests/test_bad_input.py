@@ -229,6 +229,41 @@ CASES += [
     ("basin", BASIN, ["title={a: 1}"], "title: must be text"),
 ]
 
+# Issue 21, found by an audit of every model with extreme values (docs/reliability.md,
+# "Extreme values and odd files"): each failed on 0.5.0 (a traceback, or another key named).
+AH_CHART, AH_SW, AH_CD, AH_HOPF, AH_PUSH, AH_BASIN = (f"anklehip/{n}" for n in (
+    "chart-ankle", "switches", "critical-delay", "hopf", "push", "basin-push"))
+M0 = "the body's mass matrix M0 must be positive definite"
+UNEVALUABLE = "the model cannot be evaluated at these values (LinAlgError: Singular matrix)"
+WRONG_KEY = [
+    ("chart", AH_CHART, ["parameters.Ka=[[0, 0], [0, 1e300]]"], "parameters.Ka: rho(M0^-1 Ka) "
+     "must satisfy"),  # was blamed on the panel, which sets Ka[1,1] only
+    ("chart", AH_CHART, ["parameters.Kp[3,1]=1"], "parameters.Kp[3,1]: unknown key"),
+    ("tau-crit", SW, ["switches.sweep={name: k_t, values: [471, 700]}"],
+     "switches.sweep: needs m g l > k_t"),
+    ("tau-crit", SW, ["switches.sweep={name: k_t, values: [471, -1e5]}"],
+     "switches.sweep: needs Kp > m g l - k_t = 100600"),
+    ("tau-crit", SW, ["switches.sweep={name: Kp, values: [1200, 10]}"],
+     "switches.sweep: needs Kp > m g l - k_t = 129"),
+    ("simulate", FIG7, ["simulate.vary={name: k_t, values: [471, 700]}"],
+     "simulate.vary: needs m g l > k_t"),
+]
+NUMERICAL = [  # a singular mass matrix at extreme values: one line, in every subcommand
+    ("chart", AH_CHART, ["parameters.I2=1e300"], f"parameters: {M0}"),
+    ("tau-crit", AH_SW, ["switches.parameters.I2=1e300"], f"switches.parameters: {M0}"),
+    ("tau-crit", AH_CD, ["switches.sweep={name: I2, values: [1e300]}"],
+     f"switches.sweep: {UNEVALUABLE}"),
+    ("hopf", AH_HOPF, ["parameters.I2=1e300"], f"parameters: {M0}"),
+    ("hopf", AH_HOPF, ["hopf.sweep={name: I2, values: [1e300]}"], f"hopf.sweep: {UNEVALUABLE}"),
+    ("simulate", AH_PUSH, ["parameters.I2=1e300"], f"parameters: {M0}"),
+    ("simulate", AH_PUSH, ["parameters.c2=1e9"], f"parameters: {M0}"),
+    ("simulate", AH_PUSH, ["parameters.m2=1e20"], f"parameters: {UNEVALUABLE}"),
+    ("simulate", AH_PUSH, ["parameters.tau=1e-300"],
+     "simulate: would store 1.2e+304 samples (about 8.94e+295 GiB); raise simulate.every"),
+    ("basin", AH_BASIN, ["parameters.I2=1e300"], f"parameters: {M0}"),
+]
+CASES += WRONG_KEY + NUMERICAL
+
 # Raw config texts: structure and YAML (the key, or the file, named in the line).
 TEXTS = [
     ("chart", "form: zhang2018\nform: insperger2013\n", "form: duplicate key (lines 1 and 2)"),
@@ -275,7 +310,8 @@ def _check(tmp_path, monkeypatch, command, config: Path, overrides, expected):
         p.name for p in (config, out) if p.parent == tmp_path)
 
 
-FAST = {0, 6, 10, 29, 52, 58, 66, 82, 96, 110, 122, 125, 131, 146}
+FAST = {0, 6, 10, 29, 52, 58, 66, 82, 96, 110, 122, 125, 131, 146} | {
+    CASES.index(WRONG_KEY[0]), CASES.index(NUMERICAL[0]), CASES.index(NUMERICAL[5])}
 """The sample of CASES that ``make test`` runs (one per subcommand and class)."""
 
 
@@ -301,3 +337,214 @@ def test_bad_document(tmp_path, monkeypatch, command, text, expected):
 def test_the_matrix_is_large_enough():
     assert len(CASES) + len(TEXTS) >= 120
     assert {c[0] for c in CASES} == {"chart", "tau-crit", "hopf", "simulate", "basin"}
+
+
+# -- files: odd names, damaged or foreign files, a result at a figure's name ---------------
+
+LONG = "a" * 300  # longer than a file name may be (255 bytes)
+HDF5_HERE = "is an HDF5 file (a result?), which balance never writes over"
+FILES = [  # (arguments, with {t} the test's folder; start of the error line)
+    (["plot", "{t}/X.png"], f"output: {{t}}/X.png {HDF5_HERE}"),  # a result named .png
+    (["plot", "{t}/r.h5", "-o", "{t}/X.png"], f"output: {{t}}/X.png {HDF5_HERE}"),
+    (["plot", f"{{t}}/{LONG}.h5"], "RESULT.h5: cannot read"),
+    (["plot", "{t}/r.h5", "-o", f"{{t}}/{LONG}.png"], "output: cannot write"),
+    (["report", "-o", f"{{t}}/{LONG}.html"], "output: cannot write"),
+    (["chart", f"{FIG3}", "-o", f"{{t}}/{LONG}.h5"], "output: cannot write"),
+    (["chart", f"{AH_CHART}", "-o", "{t}/foreign.h5"],
+     "output: {t}/foreign.h5 exists and is not a balance result"),
+    (["simulate", f"{AH_PUSH}", "-o", "{t}/text.h5"],
+     "output: {t}/text.h5 exists and is not a balance result"),
+    (["tau-crit", f"{AH_SW}", "-o", "{t}/Y.h5"], f"output: {{t}}/Y.png {HDF5_HERE}"),
+    (["basin", f"{STICK_BASIN}", "-o", "{t}/Y.h5"], f"output: {{t}}/Y.png {HDF5_HERE}"),
+    (["hopf", f"{T2}", "-o", "{t}/r.txt.h5", "--no-plot"], "output: {t}/r.txt.h5 exists"),
+]
+
+
+def _hdf5(path: Path, **attrs) -> Path:
+    import h5py
+
+    with h5py.File(path, "w") as fh:
+        fh["a"] = [1.0, 2.0]
+        fh.attrs.update(attrs)
+    return path
+
+
+@pytest.mark.parametrize("args, expected", FILES, ids=[f"{a[0]}-{i}" for i, (a, _) in
+                                                        enumerate(FILES)])
+def test_odd_files(tmp_path, monkeypatch, args, expected):
+    """A file of another kind at an output's name, a name too long: one line, exit 2,
+    every file unchanged, nothing computed (the job is a stub that fails the test)."""
+    import balancecli.jobs
+
+    monkeypatch.setattr(balancecli.jobs, "run", lambda *a, **k: pytest.fail("computed"))
+    _hdf5(tmp_path / "r.h5", job="chart")
+    (tmp_path / "X.png").write_bytes((tmp_path / "r.h5").read_bytes())
+    (tmp_path / "Y.png").write_bytes((tmp_path / "r.h5").read_bytes())
+    _hdf5(tmp_path / "foreign.h5")  # another program's HDF5 file
+    (tmp_path / "text.h5").write_text("not a result")
+    (tmp_path / "r.txt.h5").write_bytes(b"\x89HDF\r\n\x1a\n cut short")
+    before = {p: _digest(p) for p in tmp_path.iterdir()}
+    argv = [a.format(t=tmp_path) for a in args]
+    if argv[0] != "plot" and argv[0] != "report":
+        argv[1] = str(CONFIGS / f"{argv[1]}.yaml")
+    result = CliRunner().invoke(main, argv, prog_name="balance")
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output and len(result.output.strip().splitlines()) == 1
+    assert result.output.startswith(f"Error: {expected.format(t=tmp_path)}"), result.output
+    assert {p: _digest(p) for p in tmp_path.iterdir()} == before
+
+
+def test_report_lists_damaged_results(tmp_path):
+    """Results cut short, not HDF5, or lacking a group are listed to be made again."""
+    for name in ("fig3", "table2", "fig4"):
+        (tmp_path / "configs" / "zhang2018").mkdir(parents=True, exist_ok=True)
+        (tmp_path / "configs" / "zhang2018" / f"{name}.yaml").write_text(
+            (CONFIGS / "zhang2018" / f"{name}.yaml").read_text())
+    out = tmp_path / "outputs" / "zhang2018"
+    out.mkdir(parents=True)
+    _hdf5(out / "fig3.h5", job="chart")
+    (out / "fig3.h5").write_bytes((out / "fig3.h5").read_bytes()[:1000])  # cut short
+    (out / "table2.h5").write_text("text")
+    _hdf5(out / "fig4.h5", job="hopf")
+    import h5py
+
+    with h5py.File(out / "fig4.h5", "a") as fh:
+        fh.create_group("published")  # a group the report reads, without its variables
+    (out / "fig4.txt").write_bytes(b"\xff\xfe")
+    result = CliRunner().invoke(main, ["report", "--root", str(tmp_path), "-o",
+                                       str(tmp_path / "r.html")], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    assert "with 0 items (3 configs without a result" in result.output
+    assert (tmp_path / "r.html").read_text().count("cannot be read") == 3
+
+
+# -- numerical failures at extreme values: status flags, or one line ----------------------
+
+def _chart(tmp_path, config, *sets, plot=False):
+    out = tmp_path / "c.h5"
+    args = ["chart", str(CONFIGS / f"{config}.yaml"), "-o", str(out), "-j", "1", "-q",
+            "--set", "chart.x.num=3", "--set", "chart.y.num=3", *(["--no-plot"] * (not plot))]
+    for s in sets:
+        args += ["--set", s]
+    return CliRunner().invoke(main, args, prog_name="balance"), out
+
+
+@pytest.mark.parametrize("config", [AH_CHART, FIG3, "stick/chart-kp-kd"])
+def test_chart_of_an_overflowing_delay_is_flagged(tmp_path, config):
+    """tau = 1e300 overflows the scaled coefficients: every point is flagged on a
+    boundary with no count, by the engine of several joints as by the one-joint engine
+    (the ankle-hip chart ended in a LinAlgError)."""
+    from balancecli import h5io
+
+    result, out = _chart(tmp_path, config, "parameters.tau=1e300")
+    assert result.exit_code == 0, result.output
+    data, _, _ = h5io.read(out)
+    assert (data["status"] == 1).all() and (data["n_unstable"] == -1).all()
+
+
+def test_a_failure_while_preparing_is_one_line(tmp_path, monkeypatch):
+    import numpy as np
+
+    from balancecli.jobs import chart
+
+    def fail(spec):
+        raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
+    monkeypatch.setattr(chart, "prepare", fail)
+    result, out = _chart(tmp_path, FIG3)
+    assert result.exit_code == 1 and len(result.output.strip().splitlines()) == 1
+    assert result.output.startswith("Error: preparing the chart run failed: LinAlgError: "
+                                    "Array must not contain infs or NaNs"), result.output
+
+
+def test_a_figure_that_fails_after_the_result_is_one_line(tmp_path, monkeypatch):
+    """The result is whole; the figure's failure (an axis of 1e300 overflowing) is one
+    line with exit code 1."""
+    from balancecli import h5io, plotting
+
+    def overflow(h5, png):
+        raise OverflowError("cannot convert float infinity to integer")
+    monkeypatch.setitem(plotting.DRAWERS, "chart", overflow)
+    result, out = _chart(tmp_path, FIG3, plot=True)
+    assert result.exit_code == 1 and len(result.output.strip().splitlines()) == 1
+    assert result.output.startswith(
+        f"Error: the result is written, but its figure is not: cannot draw {out} as a chart "
+        f"result (OverflowError: cannot convert float infinity to integer)"), result.output
+    assert h5io.is_result(out)
+
+
+def test_a_check_without_a_key_names_its_section(monkeypatch):
+    """A model's check that names no parameter: 'parameters', never 'parameters.:'."""
+    from balancecli.config import ConfigError, simulate_spec
+    from balancecli.config.fields import read_yaml
+    from balancecli.models.ankle_hip import AnkleHip
+
+    monkeypatch.setattr(AnkleHip, "check", lambda self, v: (None, "a body of no shape"))
+    with pytest.raises(ConfigError) as err:
+        simulate_spec(read_yaml(CONFIGS / f"{AH_PUSH}.yaml")[1])
+    assert str(err.value) == "parameters: a body of no shape"
+
+
+# -- memory and time: checked and estimated before anything is allocated or run -----------
+
+def test_a_grid_check_does_not_allocate_the_grid():
+    """The ankle-hip map's check of the acceleration gain over a 4001 x 4001 grid holds
+    no array of the grid (one float of it is 122 MiB; 20001 x 20001 was killed)."""
+    import tracemalloc
+
+    from balancecli.config import basin_spec
+    from balancecli.config.fields import apply_overrides, read_yaml
+
+    doc = apply_overrides(read_yaml(CONFIGS / f"{AH_BASIN}.yaml")[1],
+                          ["basin.x.num=4001", "basin.y.num=4001"])
+    tracemalloc.start()
+    try:
+        basin_spec(doc)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 16 * 2**20, peak
+
+
+@pytest.mark.parametrize("overrides", [[], ["switches.sweep={name: Ka, start: 0, stop: 50, "
+                                            "num: 1000}"]])
+def test_one_long_task_is_estimated_first(tmp_path, overrides):
+    """A switch scan, or a sweep, runs in pieces: the estimate (here refusing the run)
+    comes after one piece, the slowest (the last of the scan), not after the whole."""
+    from balancecli import runner
+    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.jobs import JOBS, run, tau_crit
+
+    spec = tau_crit.load_spec(apply_overrides(read_yaml(CONFIGS / f"{SW}.yaml")[1], overrides))
+    seen = []
+
+    def refuse(est):
+        seen.append(est)
+        raise runner.TooLarge("refused")
+    out = tmp_path / "out.h5"
+    with pytest.raises(runner.TooLarge):
+        run(JOBS["tau-crit"], spec, out, config_text="", command="", jobs=1,
+            executor=runner.SerialExecutor(), progress=False, on_estimate=refuse)
+    kept = sorted(p.name for p in (tmp_path / "out.h5.partial").glob("task-*.npz"))
+    assert len(seen) == 1 and seen[0].tasks > 4 and len(kept) == 1
+    assert kept == (["task-scan-099.npz"] if not overrides else ["task-0000000.npz"])
+
+
+@pytest.mark.parametrize("config", [SW, AH_SW])
+def test_the_pieces_of_a_scan_are_the_whole_scan(config):
+    """The switches of the scan's pieces, concatenated, are those of the whole scan."""
+    import numpy as np
+
+    from balancecli.config.fields import read_yaml
+    from balancecli.jobs import tau_crit
+    from balancecli.numerics import crossings
+
+    spec = tau_crit.load_spec(read_yaml(CONFIGS / f"{config}.yaml")[1])
+    model = spec.model_object()
+    lin = model.linear(spec.switches.values)[:5]
+    whole = crossings.switches_numeric(*lin, spec.tau_max, model.joints)
+    parts = [crossings.switches_numeric(*lin, spec.tau_max, model.joints,
+                                        part=tau_crit.scan_part(i))
+             for i in range(tau_crit.SCAN_TASKS)]
+    assert whole[0].size >= 2
+    for k in range(2):
+        assert np.array_equal(np.concatenate([p[k] for p in parts]), whole[k])
