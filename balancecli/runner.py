@@ -509,9 +509,11 @@ that streams its blocks into the file declares fewer (``ASSEMBLY_COPIES`` in its
 
 
 def estimate(first: dict[str, np.ndarray], seconds: float, task_memory: int, tasks: int,
-             pending: int, workers: int, copies: int = ASSEMBLY_COPIES) -> Estimate:
-    """Extrapolate one task's result size, time and memory to the whole run."""
-    per_task = sum(np.asarray(x).nbytes for x in first.values())
+             pending: int, workers: int, copies: int = ASSEMBLY_COPIES,
+             scale: float = 1.0) -> Estimate:
+    """Extrapolate one task's result size, time and memory to the whole run (``scale``:
+    a whole task's result is that many times the size of ``first``, a probe's)."""
+    per_task = scale * sum(np.asarray(x).nbytes for x in first.values())
     total = per_task * tasks
     memory = max(task_memory, per_task) * workers + copies * total
     return Estimate(tasks, pending, seconds * pending / max(1, min(workers, pending)),

@@ -548,3 +548,25 @@ def test_the_pieces_of_a_scan_are_the_whole_scan(config):
     assert whole[0].size >= 2
     for k in range(2):
         assert np.array_equal(np.concatenate([p[k] for p in parts]), whole[k])
+
+
+def test_a_long_simulation_is_estimated_before_it_starts(tmp_path):
+    """Two trajectories over 10^7 steps are one task: estimated from 2000 steps of it
+    (here refused) before any of it is computed."""
+    from balancecli import runner
+    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.jobs import JOBS, run, simulate
+
+    doc = apply_overrides(read_yaml(CONFIGS / f"{FIG7}.yaml")[1],
+                          ["simulate.t_end=10000", "simulate.every=1000"])
+    spec = simulate.load_spec(doc)
+    seen = []
+
+    def refuse(est):
+        seen.append(est)
+        raise runner.TooLarge("refused")
+    with pytest.raises(runner.TooLarge):
+        run(JOBS["simulate"], spec, tmp_path / "out.h5", config_text="", command="", jobs=1,
+            executor=runner.SerialExecutor(), progress=False, on_estimate=refuse)
+    assert len(seen) == 1 and seen[0].tasks == 1 and seen[0].seconds > 60
+    assert not (tmp_path / "out.h5.partial").exists()

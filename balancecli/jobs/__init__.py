@@ -10,6 +10,9 @@ A job module defines
     the independent pieces of work, each with a ``key`` (its checkpoint name);
 ``solve(spec, task)``
     the science of one task: a dict of numpy arrays (pure, picklable, any process);
+``probe(spec, workers)`` (optional)
+    the :class:`balancecli.runner.Estimate` of a run whose tasks may each be long (the
+    runner estimates only runs of many tasks), from a short piece of its work, or None;
 ``prepare(spec)`` (optional)
     load what every task needs (the compiled kernels) once, before the worker
     processes are forked, so that they inherit it;
@@ -67,6 +70,9 @@ def run(job: ModuleType, spec, out_path: str | os.PathLike, *, config_text: str,
         removed = runner.remove_stale_temporaries(out_path)
         prov = h5io.provenance()
         todo = job.tasks(spec)
+        first = job.probe(spec, jobs) if hasattr(job, "probe") else None
+        if first is not None:  # a long run in few tasks: estimated before it starts
+            check(first)
         if hasattr(job, "prepare"):
             try:
                 job.prepare(spec)

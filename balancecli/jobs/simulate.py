@@ -6,6 +6,8 @@ dimension)."""
 
 from __future__ import annotations
 
+import dataclasses
+import time
 from typing import Any
 
 import numpy as np
@@ -13,7 +15,7 @@ import numpy as np
 from ..config import JointSimulateSpec, SimulateSpec, simulate_spec
 from ..h5io import Group, Variable
 from ..numerics import integrate
-from ..runner import RangeTask, range_tasks
+from ..runner import Estimate, RangeTask, estimate, range_tasks
 
 NAME = "simulate"
 TITLE = "time histories"
@@ -22,6 +24,27 @@ load_spec = simulate_spec
 TRAJECTORIES_PER_TASK = 2048
 """Trajectories integrated together in one task: large, since a step costs numpy about
 the same for one trajectory as for thousands."""
+
+
+PROBE_STEPS = 2000
+"""A run of trajectories longer than ten times this many steps is estimated from its
+first task integrated over this many steps (:func:`probe`): the work of a step is the
+same along a trajectory, and one task may hold a whole run."""
+
+
+def probe(spec: SimulateSpec | JointSimulateSpec, workers: int) -> Estimate | None:
+    """The estimate of a long run (time, memory, disk) before it starts: its first task
+    integrated over :data:`PROBE_STEPS` steps, timed and extrapolated to the horizon and
+    to every task; None for a run of short trajectories."""
+    steps = spec.t_end / spec.dt
+    if steps <= 10 * PROBE_STEPS:
+        return None
+    todo = tasks(spec)
+    t0 = time.process_time()
+    first = solve(dataclasses.replace(spec, t_end=PROBE_STEPS * spec.dt), todo[0])
+    scale = steps / PROBE_STEPS
+    return estimate(first, (time.process_time() - t0) * scale, 0, len(todo), len(todo),
+                    workers, scale=scale)
 
 
 def tasks(spec: SimulateSpec | JointSimulateSpec) -> list[RangeTask]:
