@@ -533,8 +533,10 @@ def _check_size(t_end: float, h: float, every: int, series: int) -> None:
     """Refuse a run that would store too much or take too many steps."""
     samples = (t_end / h / every + 1) * series
     if samples > MAX_SAMPLES:
-        raise ConfigError("simulate", f"would store {samples:.3g} samples (about "
-                                      f"{samples * 8 / 2**30:.3g} GiB); raise simulate.every "
+        gib = samples * 8 / 2**30
+        size = f"{gib:.1f}" if gib < 1e6 else f"{gib:.3g}"  # never hundreds of digits
+        raise ConfigError("simulate", f"would store {samples:.3g} samples (about {size} "
+                                      f"GiB); raise simulate.every "
                                       f"or shorten simulate.t_end")
     if t_end / h > MAX_STEPS:
         raise ConfigError("simulate.t_end", f"would take {t_end / h:.3g} steps per "
