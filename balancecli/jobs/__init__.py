@@ -10,6 +10,9 @@ A job module defines
     the independent pieces of work, each with a ``key`` (its checkpoint name);
 ``solve(spec, task)``
     the science of one task: a dict of numpy arrays (pure, picklable, any process);
+``probe(spec, workers)`` (optional)
+    the :class:`balancecli.runner.Estimate` of a run whose tasks may each be long (the
+    runner estimates only runs of many tasks), from a short piece of its work, or None;
 ``prepare(spec)`` (optional)
     load what every task needs (the compiled kernels) once, before the worker
     processes are forked, so that they inherit it;
@@ -67,8 +70,15 @@ def run(job: ModuleType, spec, out_path: str | os.PathLike, *, config_text: str,
         removed = runner.remove_stale_temporaries(out_path)
         prov = h5io.provenance()
         todo = job.tasks(spec)
+        first = job.probe(spec, jobs) if hasattr(job, "probe") else None
+        if first is not None:  # a long run in few tasks: estimated before it starts
+            check(first)
         if hasattr(job, "prepare"):
-            job.prepare(spec)
+            try:
+                job.prepare(spec)
+            except Exception as exc:  # as a task's failure: one line naming what failed
+                raise runner.TaskError(f"preparing the {job.NAME} run failed: "
+                                       f"{type(exc).__name__}: {exc}") from exc
         store, computed = runner.run_job(job.solve, spec, todo, out_path,
                                          version=prov["balance_version"], jobs=jobs,
                                          resume=resume, progress=progress, executor=executor,
