@@ -94,6 +94,8 @@ MAX_STEPS = 10_000_000
 delays; hours of computing for a batch)."""
 MAX_RATE = 100.0
 """rad/s: the largest initial angular velocity a simulation takes."""
+MAX_LEAN = np.pi / 2
+"""rad: the largest start or fall angle (a quarter turn from upright is lying down)."""
 MAX_HORIZON = 3600.0
 """s: the longest horizon of a fall-risk map (each point bisects over it)."""
 MAX_BISECTIONS = 40
@@ -455,31 +457,12 @@ def simulate_spec(raw: Any) -> SimulateSpec | JointSimulateSpec:
     t_end = sim["t_end"]
     tau = v["tau"]
     dt, steps = _step(raw_sim, sim, tau)
-    phi0 = sim["phi0"]
-    phi0 = phi0 if isinstance(phi0, list) else [phi0]
-    if not phi0:
-        raise ConfigError("simulate.phi0", "must be a number or a non-empty list of numbers")
-    phi0 = [_number(x, f"simulate.phi0[{i}]") for i, x in enumerate(phi0)]
-    for i, x in enumerate(phi0):
-        if abs(x) > np.pi / 2:
-            raise ConfigError(f"simulate.phi0[{i}]", f"must be a lean within +-pi/2 rad (got "
-                                                     f"{x:g})")
+    phi0 = leans(sim["phi0"], "simulate.phi0")
     dphi0, geometric = sim["dphi0"], sim["geometric"]
     if abs(dphi0) > MAX_RATE:
         raise ConfigError("simulate.dphi0", f"must be within +-{MAX_RATE:g} rad/s (got "
                                             f"{dphi0:g})")
-    deadzone = None
-    if sim["deadzone"] is not None:
-        dz = _mapping(sim["deadzone"], "simulate.deadzone")
-        _check_keys(dz, ("phi", "dphi", "ddphi"), "simulate.deadzone")
-        vals = []
-        for key in ("phi", "dphi", "ddphi"):
-            x = _number(dz.get(key, 0.0), f"simulate.deadzone.{key}")
-            if x < 0:
-                raise ConfigError(f"simulate.deadzone.{key}",
-                                  f"a sensory threshold must be >= 0 (got {x:g})")
-            vals.append(x)
-        deadzone = (vals[0], vals[1], vals[2])
+    deadzone = deadzone_of(sim["deadzone"], "simulate.deadzone")
     fall, method, every = sim["fall_angle"], sim["method"], sim["every"]
     vary = (_sweep(sim["vary"], "simulate.vary", model)
             if sim["vary"] is not None else None)
@@ -505,31 +488,62 @@ def simulate_spec(raw: Any) -> SimulateSpec | JointSimulateSpec:
                         model.name)
 
 
-def _step(raw_sim: Mapping, sim: Mapping, tau: float) -> tuple[float | None, int]:
+def leans(node, path: str) -> list[float]:
+    """Starting leans phi0 [rad]: a number or a non-empty list of numbers within
+    +-pi/2 rad."""
+    phi0 = node if isinstance(node, list) else [node]
+    if not phi0:
+        raise ConfigError(path, "must be a number or a non-empty list of numbers")
+    phi0 = [_number(x, f"{path}[{i}]") for i, x in enumerate(phi0)]
+    for i, x in enumerate(phi0):
+        if abs(x) > MAX_LEAN:
+            raise ConfigError(f"{path}[{i}]", f"must be a lean within +-pi/2 rad (got {x:g})")
+    return phi0
+
+
+def deadzone_of(node, path: str) -> tuple[float, float, float] | None:
+    """A dead zone ``{phi, dphi, ddphi}`` of sensory thresholds (each >= 0), or None."""
+    if node is None:
+        return None
+    dz = _mapping(node, path)
+    _check_keys(dz, ("phi", "dphi", "ddphi"), path)
+    vals = []
+    for key in ("phi", "dphi", "ddphi"):
+        x = _number(dz.get(key, 0.0), f"{path}.{key}")
+        if x < 0:
+            raise ConfigError(f"{path}.{key}", f"a sensory threshold must be >= 0 (got {x:g})")
+        vals.append(x)
+    return (vals[0], vals[1], vals[2])
+
+
+def _step(raw_sim: Mapping, sim: Mapping, tau: float,
+          path: str = "simulate.") -> tuple[float | None, int]:
     """(dt requested, steps per delay) from ``simulate.dt`` or ``steps_per_delay``."""
     if "dt" in raw_sim and "steps_per_delay" in raw_sim:
-        raise ConfigError("simulate.dt", "give dt or steps_per_delay, not both")
+        raise ConfigError(f"{path}dt", "give dt or steps_per_delay, not both")
     if sim["dt"] is None:
         return None, sim["steps_per_delay"]
     dt = sim["dt"]
     if tau / dt > MAX_STEPS:
-        raise ConfigError("simulate.dt", f"must be at least tau / {MAX_STEPS:.0e} = "
+        raise ConfigError(f"{path}dt", f"must be at least tau / {MAX_STEPS:.0e} = "
                                          f"{tau / MAX_STEPS:.3g} s (got {dt:g})")
     if dt > tau:
-        raise ConfigError("simulate.dt", f"must not exceed the delay tau = {tau:g} s "
+        raise ConfigError(f"{path}dt", f"must not exceed the delay tau = {tau:g} s "
                                          f"(got {dt:g})")
     return dt, max(1, round(tau / dt))
 
 
-def _check_size(t_end: float, h: float, every: int, series: int) -> None:
+def _check_size(t_end: float, h: float, every: int, series: int,
+                path: str = "simulate.") -> None:
     """Refuse a run that would store too much or take too many steps."""
     samples = (t_end / h / every + 1) * series
     if samples > MAX_SAMPLES:
-        raise ConfigError("simulate", f"would store {samples:.3g} samples (about "
-                                      f"{samples * 8 / 2**30:.1f} GiB); raise simulate.every "
-                                      f"or shorten simulate.t_end")
+        raise ConfigError(path.rstrip(".") or "t_end",
+                          f"would store {samples:.3g} samples (about {samples * 8 / 2**30:.1f} "
+                          f"GiB); " + (f"raise {path}every or shorten {path}t_end" if path
+                                       else "shorten t_end or take a larger dt"))
     if t_end / h > MAX_STEPS:
-        raise ConfigError("simulate.t_end", f"would take {t_end / h:.3g} steps per "
+        raise ConfigError(f"{path}t_end", f"would take {t_end / h:.3g} steps per "
                                             f"trajectory (at most {MAX_STEPS:.0e}); shorten it "
                                             f"or take fewer steps per delay")
 
@@ -594,7 +608,7 @@ def _joint_simulate_spec(raw: Mapping, model) -> JointSimulateSpec:
     sim = section(raw_sim, "simulate", JOINT_SIMULATE_FIELDS)
     m, tau = model.joints, v["tau"]
     dt, steps = _step(raw_sim, sim, tau)
-    theta0 = _joint_vectors(sim["theta0"], "simulate.theta0", m, np.pi / 2, "rad")
+    theta0 = _joint_vectors(sim["theta0"], "simulate.theta0", m, MAX_LEAN, "rad")
     dtheta0 = _joint_vectors(sim["dtheta0"], "simulate.dtheta0", m, MAX_RATE, "rad/s")
     if len(theta0) != len(dtheta0) and 1 not in (len(theta0), len(dtheta0)):
         raise ConfigError("simulate.dtheta0", f"must give one vector or one per theta0 "
@@ -700,6 +714,73 @@ def _check_corners(model, values: Mapping, axes) -> None:
                                   f"a stable upright position (got A = {A:g})")
 
 
+def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
+                    inner: str = "basin.perturbation.") -> dict[str, Any]:
+    """The perturbation of a fall-risk map and how each point is decided: ``bas`` holds
+    ``perturbation`` (shape, range, tol, duration, direction), ``horizon``,
+    ``fall_angle``, ``steps_per_delay`` and ``ladder``; ``tau_max`` [s] is the longest
+    delay of the map; ``top`` and ``inner`` prefix the key paths of the errors (the
+    Python API names its keywords alone)."""
+    per = _mapping(bas["perturbation"], inner.rstrip(".") or "perturbation")
+    _check_keys(per, ("shape", "range", "tol", "duration") + (("direction",) if model.joints > 1
+                                                              else ()), inner.rstrip("."))
+    shape = per.get("shape", "lean")
+    if not _known(shape, PERTURBATIONS):
+        raise ConfigError(f"{inner}shape", _choice_message(shape, PERTURBATIONS))
+    direction: tuple[float, ...] = ()
+    if model.joints > 1:
+        if shape == "pulse":
+            raise ConfigError(f"{inner}shape", f"must be lean or push for the {model.name} "
+                                               f"model (got pulse)")
+        default = [1.0] + [0.0] * (model.joints - 1) if shape == "lean" else \
+            [1.0, -1.0] + [0.0] * (model.joints - 2)
+        direction = _joint_vectors(per.get("direction", default), f"{inner}direction",
+                                   model.joints, 1e3, "", one=True)[0]
+        if max(abs(d) for d in direction) != 1:
+            raise ConfigError(f"{inner}direction", f"must have largest entry +-1 (the size is "
+                                                   f"that joint's; got {list(direction)})")
+    units = model.pulse.units if shape == "pulse" else PERTURBATIONS[shape]
+    rng = per.get("range")
+    if not isinstance(rng, list) or len(rng) != 2:
+        raise ConfigError(f"{inner}range", f"must be [smallest, largest] size to try, in "
+                                           f"{units}")
+    lo, hi = (_number(v, f"{inner}range") for v in rng)
+    if lo < 0 or hi <= lo:
+        raise ConfigError(f"{inner}range", f"needs 0 <= smallest < largest (got [{lo:g}, "
+                                           f"{hi:g}] {units})")
+    tol = _number(per.get("tol", 1e-4 * (hi - lo) / 0.2), f"{inner}tol")
+    if not (hi - lo) / 2**MAX_BISECTIONS <= tol < hi - lo:
+        raise ConfigError(f"{inner}tol", f"must be below the range width {hi - lo:g} and at "
+                                         f"least width / 2^{MAX_BISECTIONS} (got {tol:g})")
+    duration = 0.0
+    if shape == "pulse":
+        if "duration" not in per:
+            raise ConfigError(f"{inner}duration", "missing: the pulse length in s")
+        duration = _number(per["duration"], f"{inner}duration")
+        if duration <= 0:
+            raise ConfigError(f"{inner}duration", f"must be positive (got {duration:g})")
+    elif "duration" in per:
+        raise ConfigError(f"{inner}duration", "only a pulse has a duration")
+    horizon = Number(units="s", hi=MAX_HORIZON).parse(bas.get("horizon", DEFAULT_HORIZON),
+                                                       f"{top}horizon")
+    if horizon < MIN_HORIZON_DELAYS * tau_max:
+        raise ConfigError(f"{top}horizon", f"must be at least {MIN_HORIZON_DELAYS} delays "
+                                           f"({MIN_HORIZON_DELAYS * tau_max:g} s here): a fall "
+                                           f"takes several sways (got {horizon:g} s)")
+    if horizon < duration:
+        raise ConfigError(f"{top}horizon", f"must exceed the pulse duration {duration:g} s")
+    fall = _number(bas.get("fall_angle", DEFAULT_FALL_ANGLE), f"{top}fall_angle")
+    if not 0 < fall < MAX_LEAN:
+        raise ConfigError(f"{top}fall_angle", f"must be between 0 and pi/2 rad (got {fall:g})")
+    if shape == "lean" and hi >= fall:
+        raise ConfigError(f"{inner}range", f"the largest lean must be below the fall angle "
+                                           f"{fall:g} rad (got {hi:g})")
+    ints = {key: Integer(default, lo=lo_i, hi=hi_i).parse(bas.get(key, default), f"{top}{key}")
+            for key, default, lo_i, hi_i in (("steps_per_delay", 20, 4, 400), ("ladder", 4, 1, 64))}
+    return {"shape": str(shape), "range": (lo, hi), "tol": tol, "duration": duration,
+            "direction": direction, "horizon": horizon, "fall_angle": fall, **ints}
+
+
 def basin_spec(raw: Any) -> BasinSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
     _check_keys(raw, ("title", "model", "preset", "parameters", "basin", "runner"), "")
@@ -726,68 +807,10 @@ def basin_spec(raw: Any) -> BasinSpec:
     for axis, key in ((x, "basin.x"), (y, "basin.y")):
         if axis.name == sat and axis.start <= 0:
             raise ConfigError(f"{key}.start", model.saturation_message())
-    per = _mapping(bas["perturbation"], "basin.perturbation")
-    _check_keys(per, ("shape", "range", "tol", "duration") + (("direction",) if model.joints > 1
-                                                              else ()), "basin.perturbation")
-    shape = per.get("shape", "lean")
-    if not _known(shape, PERTURBATIONS):
-        raise ConfigError("basin.perturbation.shape", _choice_message(shape, PERTURBATIONS))
-    direction: tuple[float, ...] = ()
-    if model.joints > 1:
-        if shape == "pulse":
-            raise ConfigError("basin.perturbation.shape", f"must be lean or push for the "
-                                                          f"{model.name} model (got pulse)")
-        default = [1.0] + [0.0] * (model.joints - 1) if shape == "lean" else \
-            [1.0, -1.0] + [0.0] * (model.joints - 2)
-        direction = _joint_vectors(per.get("direction", default),
-                                   "basin.perturbation.direction", model.joints, 1e3, "",
-                                   one=True)[0]
-        if max(abs(d) for d in direction) != 1:
-            raise ConfigError("basin.perturbation.direction", f"must have largest entry +-1 "
-                                                              f"(the size is that joint's; got "
-                                                              f"{list(direction)})")
-    units = model.pulse.units if shape == "pulse" else PERTURBATIONS[shape]
-    rng = per.get("range")
-    if not isinstance(rng, list) or len(rng) != 2:
-        raise ConfigError("basin.perturbation.range", f"must be [smallest, largest] size to "
-                                                      f"try, in {units}")
-    lo, hi = (_number(v, "basin.perturbation.range") for v in rng)
-    if lo < 0 or hi <= lo:
-        raise ConfigError("basin.perturbation.range", f"needs 0 <= smallest < largest (got "
-                                                      f"[{lo:g}, {hi:g}] {units})")
-    tol = _number(per.get("tol", 1e-4 * (hi - lo) / 0.2), "basin.perturbation.tol")
-    if not (hi - lo) / 2**MAX_BISECTIONS <= tol < hi - lo:
-        raise ConfigError("basin.perturbation.tol", f"must be below the range width "
-                                                    f"{hi - lo:g} and at least width / 2^"
-                                                    f"{MAX_BISECTIONS} (got {tol:g})")
-    duration = 0.0
-    if shape == "pulse":
-        if "duration" not in per:
-            raise ConfigError("basin.perturbation.duration", "missing: the pulse length in s")
-        duration = _number(per["duration"], "basin.perturbation.duration")
-        if duration <= 0:
-            raise ConfigError("basin.perturbation.duration", f"must be positive (got "
-                                                             f"{duration:g})")
-    elif "duration" in per:
-        raise ConfigError("basin.perturbation.duration", "only a pulse has a duration")
     tau_max = max(x.stop if x.name == "tau" else 0, y.stop if y.name == "tau" else 0,
                   system.values.get("tau", 0))
-    horizon = Number(units="s", hi=MAX_HORIZON).parse(bas.get("horizon", DEFAULT_HORIZON),
-                                                       "basin.horizon")
-    if horizon < MIN_HORIZON_DELAYS * tau_max:
-        raise ConfigError("basin.horizon", f"must be at least {MIN_HORIZON_DELAYS} delays "
-                                           f"({MIN_HORIZON_DELAYS * tau_max:g} s here): a fall "
-                                           f"takes several sways (got {horizon:g} s)")
-    if horizon < duration:
-        raise ConfigError("basin.horizon", f"must exceed the pulse duration {duration:g} s")
-    fall = _number(bas.get("fall_angle", DEFAULT_FALL_ANGLE), "basin.fall_angle")
-    if not 0 < fall < np.pi / 2:
-        raise ConfigError("basin.fall_angle", f"must be between 0 and pi/2 rad (got {fall:g})")
-    if shape == "lean" and hi >= fall:
-        raise ConfigError("basin.perturbation.range", f"the largest lean must be below the "
-                                                      f"fall angle {fall:g} rad (got {hi:g})")
-    ints = {key: Integer(default, lo=lo_i, hi=hi_i).parse(bas.get(key, default), f"basin.{key}")
-            for key, default, lo_i, hi_i in (("steps_per_delay", 20, 4, 400), ("ladder", 4, 1, 64))}
+    per = perturbation_of(model, bas, tau_max)
+    shape, (lo, hi) = per["shape"], per["range"]
     marker = None
     if "marker" in bas:
         mk = _mapping(bas["marker"], "basin.marker")
@@ -811,6 +834,6 @@ def basin_spec(raw: Any) -> BasinSpec:
             raise ConfigError("basin.compare_orbits.y", f"must lie on the y axis "
                                                         f"[{y.start:g}, {y.stop:g}]")
     title = title_of(raw)
-    return BasinSpec(title, system, x, y, str(shape), (lo, hi), tol, duration, horizon,
-                     fall, ints["steps_per_delay"], ints["ladder"], marker, orbit_row,
-                     model=model.name, direction=direction)
+    return BasinSpec(title, system, x, y, shape, (lo, hi), per["tol"], per["duration"],
+                     per["horizon"], per["fall_angle"], per["steps_per_delay"], per["ladder"],
+                     marker, orbit_row, model=model.name, direction=per["direction"])
