@@ -7,6 +7,11 @@ registry: the linear ones in the 2018 physical-time parameters ``a`` [1/s^2], ``
 [1/s], ``P`` [1/s^2], ``D`` [1/s], ``A`` [1], ``tau`` [s] (Zhang, Stepan & Insperger
 2018, eqs. 3.2-3.5), the nonlinear ones in physical parameters; their signatures are
 kept.
+
+Every argument goes through the checks of the configs (:mod:`balancecli.config`, with
+the same bounds and messages; :mod:`balancecli.apicheck` turns keywords into config
+values): bad input raises :class:`balancecli.config.ConfigError`, a ``ValueError``
+whose message begins with the parameter or keyword and says what would be valid.
 """
 
 from __future__ import annotations
@@ -15,23 +20,74 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from . import apicheck as _check
 from . import models as _models
+from .config import ConfigError
+from .config import analysis as _spec
+from .config import fields as _fields
 from .models import forms
 from .numerics import roots
 
 
 class SimulationResult(NamedTuple):
-    """:meth:`BoundModel.simulate` output: arrays (n_t, *batch) except ``t`` (n_t,) [s];
-    ``torque``, the model's control output (N m for the single-link model);
-    ``fall_time`` [s] None (scalar input) or NaN where the body did not fall."""
+    """:meth:`BoundModel.simulate` output, one type for every model.
+
+    ``t`` (n_t,) [s]; ``theta``, ``dtheta``, ``ddtheta``: the angle [rad], its rate
+    [rad/s] and acceleration [rad/s^2]; ``torque``: the model's control output (the
+    single-link ankle torque [N m], the stick's fingertip acceleration [m/s^2], the
+    ankle-hip joint torques [N m]). Arrays (n_t, *batch) for a model of one joint,
+    (n_t, *batch, joints) for several (joints last). ``fall_time`` [s]: for one
+    trajectory None (no fall) or a float, else an array of the batch shape, NaN where
+    the body did not fall; ``status`` per trajectory (0 ok, 1 fell, 2 not finite). A
+    trajectory's samples are NaN after its fall, nowhere else. ``phi``, ``dphi``,
+    ``ddphi`` are the one-joint names of ``theta``, ``dtheta``, ``ddtheta``.
+    """
 
     t: np.ndarray
-    phi: np.ndarray
-    dphi: np.ndarray
-    ddphi: np.ndarray
+    theta: np.ndarray
+    dtheta: np.ndarray
+    ddtheta: np.ndarray
     torque: np.ndarray
-    fall_time: object
+    fall_time: Any
     status: np.ndarray
+
+    @property
+    def phi(self) -> np.ndarray:
+        """The angle phi [rad] of a model of one joint (``theta``)."""
+        return self.theta
+
+    @property
+    def dphi(self) -> np.ndarray:
+        """phi' [rad/s] (``dtheta``)."""
+        return self.dtheta
+
+    @property
+    def ddphi(self) -> np.ndarray:
+        """phi'' [rad/s^2] (``ddtheta``)."""
+        return self.ddtheta
+
+
+class CriticalPerturbation(NamedTuple):
+    """:meth:`BoundModel.critical_perturbation` output, named as in the file of
+    ``balance basin`` (arrays of the parameters' broadcast shape).
+
+    ``critical_size``: the smallest perturbation that makes the body fall within the
+    horizon (in the shape's units: rad, rad/s or the model's pulse units; 0 where it
+    falls from any, NaN where none was found); ``lower``, ``upper``: the final bracket
+    (no fall at lower, a fall at upper; inf: none); ``status``: 0 ok, 1
+    linearly_unstable, 2 no_fall_in_range, 3 falls_below_range, 4 non_monotone, 5
+    undefined, 6 bounded_sway; ``sway_amplitude`` [rad] of a bounded sway (NaN
+    elsewhere); ``n_unstable`` unstable roots of the upright position;
+    ``simulations`` trajectories run per point.
+    """
+
+    critical_size: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    status: np.ndarray
+    sway_amplitude: np.ndarray
+    n_unstable: np.ndarray
+    simulations: np.ndarray
 
 
 class BoundModel:
@@ -43,41 +99,40 @@ class BoundModel:
     """
 
     def __init__(self, model: _models.Model, form: str = "physical", **params: Any):
-        if form not in model.parameter_forms:
-            raise ValueError(f"form must be one of {', '.join(model.parameter_forms)} (got "
-                             f"{form!r})")
-        names = model.inputs() if form == "physical" else forms.parameters(model, form)
-        for key in params:
-            if key not in names:
-                raise ValueError(f"{model.name}: unknown parameter {key!r} (valid: "
-                                 f"{', '.join(names)})")
-            stem = model.stem(key)
-            if stem != key and stem in params:
-                raise ValueError(f"{model.name}: {key} is also set by {stem} (give the matrix "
-                                 f"or its entries, not both)")
+        form = _fields.Choice(model.parameter_forms).parse(form, "form")
         self.model, self.form = model, form
-        try:
-            self.params = model.resolve(params) if form == "physical" else dict(params)
-        except (TypeError, ValueError) as exc:  # a matrix that is not one
-            bad = next((k for k in params if k in model.matrices), "")
-            raise ValueError(f"{model.name}: {bad}: {exc}") from None
-        _check(model, self.params, nonlinear=False)
+        self.params = _check.parameters(model, form, params)
 
     def __repr__(self) -> str:
         return f"<{self.model.name} model at {self.params}>"
 
-    def _physical(self, job: str | None = None) -> dict[str, Any]:
-        if job is not None and job not in self.model.analyses:
-            raise ValueError(f"{self.model.name}: {job} does not analyse this model yet (it "
-                             f"has: {', '.join(self.model.analyses)})")
+    def _linear(self) -> dict[str, Any]:
+        """The parameters, with what the linear analyses need checked."""
+        _check.needs(self.model, self.form, self.params, "the linear analyses",
+                     _check.linear_needs(self.model, self.form))
+        return self.params
+
+    def _physical(self, job: str, *, delay: bool = True, scalar: bool = False
+                  ) -> dict[str, Any]:
+        """The physical parameters for ``job`` (a subcommand's name), checked as its
+        config would be: the body, the gains (and the delay) given, the nonlinear
+        checks (:meth:`Model.violation`), scalars where the analysis takes one point."""
+        if job not in self.model.analyses:
+            raise ConfigError("model", f"{job} does not analyse the {self.model.name} model "
+                                       f"yet (it has: {', '.join(self.model.analyses)})")
         if self.form != "physical":
-            raise ValueError("nonlinear analyses need the model's physical parameters "
-                             "(form='physical')")
-        _check(self.model, self.params, nonlinear=True)
+            raise ConfigError("form", "nonlinear analyses need the model's physical "
+                                      "parameters (form='physical')")
+        m = self.model
+        _check.needs(m, self.form, self.params, job,
+                     m.body + m.gains[:2] + (("tau",) if delay else ()))
+        _check.violation(m, self.params, nonlinear=True)
+        if scalar:
+            _check.scalars(m, self.params, job)
         return self.params
 
     def _spectrum(self):
-        return roots.rightmost_of(forms.to_scaled(self.model, self.form, self.params))
+        return roots.rightmost_of(forms.to_scaled(self.model, self.form, self._linear()))
 
     def rightmost_root(self):
         """The characteristic root of largest real part right of the neutral bound
@@ -102,91 +157,143 @@ class BoundModel:
 
     def neutral_bound(self):
         """ln|A| / tau: where the chain of neutral roots accumulates (-inf for A = 0)."""
-        sc = forms.to_scaled(self.model, self.form, self.params)
+        sc = forms.to_scaled(self.model, self.form, self._linear())
         if self.model.joints > 1:  # the chains of the eigenvalues kappa of ka
             rho = np.abs(np.linalg.eigvals(sc.ka)).max(axis=-1)
             return roots.neutral_bound(rho) / sc.tau
         return roots.neutral_bound(sc.ka) / sc.tau
 
     def critical_delays(self, tau_max: float):
-        """Every stability switch in the delay up to ``tau_max`` [s] (scalars)."""
+        """Every stability switch in the delay up to ``tau_max`` [s] (scalars; at most
+        ``balancecli.config.analysis.MAX_TAU_SCAN``, as ``switches.tau_max``)."""
         from .numerics import analyses
 
-        return analyses.critical_delays(self.model, self._physical("tau-crit"), tau_max)
+        tau_max = _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
+        return analyses.critical_delays(
+            self.model, self._physical("tau-crit", delay=False, scalar=True), tau_max)
 
     def hopf(self):
         """The first Hopf point and its normal form (:class:`HopfPoint`)."""
         from .numerics import analyses
 
-        return analyses.hopf(self.model, self._physical("hopf"))
+        return analyses.hopf(self.model, self._hopf_points())
 
     def hopf_generic(self):
         """The same by the generic route (numerical normal form), closed forms aside."""
         from .numerics import analyses
 
-        return analyses.hopf_generic(self.model, self._physical("hopf"))
+        return analyses.hopf_generic(self.model, self._hopf_points())
+
+    def _hopf_points(self) -> dict[str, Any]:
+        v = self._physical("hopf", delay=False)
+        _check.points(self.params, "hopf", _spec.MAX_SWEEP_POINTS)
+        return v
 
     def continue_orbits(self, *, parameter: str = "tau", p_range=(0.1, 0.3), tau=None,
                         amplitude_max: float = 0.12, points: int = 50):
-        """The branch of periodic orbits from the first Hopf point (:class:`Branch`)."""
+        """The branch of periodic orbits from the first Hopf point (:class:`Branch`):
+        ``parameter`` tau (``p_range`` in s, within 0 and MAX_TAU_SCAN) or another
+        parameter at the fixed delay ``tau`` [s]; up to ``amplitude_max`` [rad] or about
+        ``points`` points (5 to 1000, as ``hopf.branches.numerical.points``)."""
         from .numerics import analyses
 
-        if self.model.joints > 1 and parameter != "tau":
-            raise ValueError(f"{self.model.name}: orbits are continued in tau only")
-        return analyses.continue_orbits(self.model, self._physical("hopf"), parameter=parameter,
-                                        p_range=p_range, tau=tau, amplitude_max=amplitude_max,
-                                        points=points)
+        v = self._physical("hopf", delay=False, scalar=True)
+        opts = _check.orbit_keywords(self.model, parameter, p_range, tau, amplitude_max,
+                                     points)
+        return analyses.continue_orbits(self.model, v, **opts)
 
     def simulate(self, *, phi0=None, t_end, dt=None, deadzone=None, fall_angle=0.5,
-                 geometric=True, method="rk4", theta0=None, dtheta0=None):
-        """Time history from phi = phi0 on [-tau, 0]; ``dt`` [s] is rounded to divide tau
-        (default tau/50); ``deadzone`` = (phi_s, dphi_s, ddphi_s). A model of several
+                 geometric=True, method="rk4", theta0=None, dtheta0=None
+                 ) -> SimulationResult:
+        """Time history from phi = phi0 on [-tau, 0] (:class:`SimulationResult`).
+
+        ``dt`` [s] is rounded to divide tau (default tau/50); ``deadzone`` = (phi_s,
+        dphi_s, ddphi_s) thresholds [rad, rad/s, rad/s^2]; ``fall_angle`` [rad] > 0;
+        ``method`` one of ``balancecli.numerics.integrate.METHODS``. A model of several
         joints takes ``theta0`` (joints last; a batch along the leading axes) and
-        ``dtheta0`` instead and returns
-        :class:`balancecli.numerics.integrate_joints.JointSimulation`."""
+        ``dtheta0`` (a push) instead of ``phi0``, and runs the full equations by RK4
+        (``geometric``, ``method`` and ``deadzone`` are the one-joint models'). The
+        bounds are the configs': starts within +-pi/2 rad, at most 10^7 steps and 5e8
+        stored samples.
+        """
+        m = self.model
         v = self._physical("simulate")
+        _check.scalars(m, {"tau": v["tau"]}, "simulate")
         tau = float(v["tau"])
-        if tau <= 0 or t_end <= 0:
-            raise ValueError("tau and t_end must be positive")
-        steps = 50 if dt is None else max(1, round(tau / float(dt)))
-        if self.model.joints > 1:
-            if theta0 is None and dtheta0 is None:
-                raise ValueError(f"{self.model.name}: give theta0 and/or dtheta0 (one value "
-                                 f"per joint, joints last)")
-            start = np.asarray(theta0 if theta0 is not None else 0 * np.asarray(dtheta0),
-                               dtype=float)
-            return self.model.simulate(v, t_end=t_end, theta0=start, dtheta0=dtheta0,
-                                       fall_angle=fall_angle, steps_per_delay=steps)
-        if phi0 is None:
-            raise ValueError("simulate needs phi0")
+        starts = _check.starts(m, phi0=phi0, theta0=theta0, dtheta0=dtheta0,
+                               deadzone=deadzone, geometric=geometric, method=method)
+        batch = _check.batch(self.params, starts)
+        sim, steps = _check.steps(dict(t_end=t_end, dt=dt, fall_angle=fall_angle,
+                                       geometric=geometric, method=method), tau,
+                                  int(np.prod(batch)) * 4 * m.joints)
+        if m.joints > 1:
+            s = m.simulate(v, t_end=sim["t_end"], theta0=starts["theta0"],
+                           dtheta0=starts["dtheta0"], fall_angle=sim["fall_angle"],
+                           steps_per_delay=steps)
+            return _result(s.t, s.theta, s.dtheta, s.ddtheta, s.torque, s.fall_time, s.status)
         from .numerics import integrate
 
-        s = integrate.simulate(self.model, v, t_end=t_end, phi0=phi0, geometric=geometric,
-                              deadzone=deadzone, fall_angle=fall_angle,
-                              steps_per_delay=steps, method=method)
+        s = integrate.simulate(m, v, t_end=sim["t_end"], phi0=starts["phi0"],
+                               geometric=sim["geometric"], deadzone=starts["deadzone"],
+                               fall_angle=sim["fall_angle"], steps_per_delay=steps,
+                               method=sim["method"])
         t = s.t.reshape(s.t.shape[0], -1)[:, 0]
-        fall: Any = s.fall_time
-        if np.ndim(fall) == 0:
-            fall = None if np.isnan(fall) else float(fall)
         out = {k: np.broadcast_to(x, np.shape(s.phi)[1:]) for k, x in v.items()}
-        return SimulationResult(t, s.phi, s.dphi, s.ddphi,
-                                self.model.control_output(s.torque, out), fall, s.status)
+        return _result(t, s.phi, s.dphi, s.ddphi, m.control_output(s.torque, out),
+                       s.fall_time, s.status)
+
+    def critical_perturbation(self, shape: str = "lean", range=(0.0, 0.15), *, tol=None,
+                              horizon: float = _spec.DEFAULT_HORIZON,
+                              fall_angle: float = _spec.DEFAULT_FALL_ANGLE, duration=None,
+                              direction=None, steps_per_delay: int = 20, ladder: int = 4
+                              ) -> CriticalPerturbation:
+        """The smallest perturbation that makes the body fall, at every point: what
+        ``balance basin`` maps (:func:`balancecli.jobs.basin.critical_sizes`, the same
+        numbers), as :class:`CriticalPerturbation`.
+
+        ``shape``: ``lean`` (a constant lean on [-tau, 0], rad), ``push`` (an initial
+        angular velocity from upright, rad/s) or ``pulse`` (an external pulse of
+        ``duration`` s, in the model's pulse units; one joint only); ``range`` the
+        sizes to try [smallest, largest]; ``tol`` the bracket's width (default 1e-4 x
+        width / 0.2); ``horizon`` [s] (at least 10 delays, at most 3600 s) and
+        ``fall_angle`` [rad] (0 to pi/2) decide a fall; ``direction`` (several joints)
+        the perturbation's joint vector, largest entry +-1; ``steps_per_delay`` (4 to
+        400) and ``ladder`` (1 to 64) as in a basin config. Checks and defaults are
+        those of the basin config's keys of the same names.
+        """
+        from .jobs import basin
+
+        v = self._physical("basin")
+        n = _check.points(v, "critical_perturbation", _spec.MAX_SWEEP_POINTS)
+        per = _check.perturbation(self.model, v, dict(
+            shape=shape, range=range, tol=tol, duration=duration, direction=direction),
+            dict(horizon=horizon, fall_angle=fall_angle, steps_per_delay=steps_per_delay,
+                 ladder=ladder))
+        grid = np.broadcast_shapes(*(np.shape(x) for x in v.values()))
+        flat = {k: np.broadcast_to(np.asarray(x, dtype=float), grid).reshape(n)
+                for k, x in v.items()}
+        r = basin.critical_sizes(self.model, flat, per["shape"], per["range"], per["tol"],
+                                 ladder=per["ladder"], horizon=per["horizon"],
+                                 fall_angle=per["fall_angle"],
+                                 steps_per_delay=per["steps_per_delay"],
+                                 duration=per["duration"], direction=per["direction"])
+        return CriticalPerturbation(*(np.reshape(r[k], grid) for k in (
+            "critical", "lower", "upper", "status", "sway", "n_unstable", "simulations")))
 
 
-def _check(model: _models.Model, params, nonlinear: bool) -> None:
-    """The checks every config goes through (:meth:`Model.violation`), as a ConfigError
-    (a ValueError) naming the parameter."""
-    from .config import ConfigError
-
-    problem = model.violation(params, nonlinear=nonlinear)
-    if problem is not None:
-        raise ConfigError(f"{model.name}: {problem[0]}" if problem[0] else model.name,
-                          problem[1])
+def _result(t, theta, dtheta, ddtheta, torque, fall_time, status) -> SimulationResult:
+    """One trajectory's fall time as None or a float (arrays for a batch)."""
+    fall: Any = fall_time
+    if np.ndim(fall) == 0:
+        fall = None if np.isnan(fall) else float(fall)
+    return SimulationResult(t, theta, dtheta, ddtheta, torque, fall, status)
 
 
 def model(name: str = _models.DEFAULT, form: str = "physical", **params: Any) -> BoundModel:
     """The registered model ``name`` with parameters bound (``balancecli.models()``
     lists the names)."""
+    if not isinstance(name, str):  # (a name of the registry's; a list is not one)
+        _fields.Choice(_models.models()).parse(name, "model")
     return BoundModel(_models.get(name), form, **params)
 
 
@@ -198,7 +305,8 @@ def _linear(a, P, D, A, tau, b):
 
 def neutral_bound(A, tau):
     """ln|A| / tau [1/s]: where the chain of neutral roots accumulates (-inf for A = 0)."""
-    return roots.neutral_bound(A) / np.asarray(tau, dtype=float)
+    v = model(form="zhang2018", A=A, tau=tau).params
+    return roots.neutral_bound(v["A"]) / np.asarray(v["tau"], dtype=float)
 
 
 def rightmost_root(*, a, P, D, A=0.0, tau, b=0.0):
@@ -236,12 +344,17 @@ def critical_delays(*, a, P, D, A=0.0, b=0.0, tau_max):
     Scalars in the 2018 parameters. Returns :class:`balancecli.numerics.crossings.Switches`:
     the crossing delays ``tau`` [s], frequencies ``omega`` [rad/s], the ``direction``
     (+1: a pair crosses to the right as tau grows) and ``n_unstable`` just after each
-    switch (corrected 2018 eqs. 3.8-3.16, with damping).
+    switch (corrected 2018 eqs. 3.8-3.16, with damping). ``tau_max`` at most
+    MAX_TAU_SCAN, as ``switches.tau_max``.
     """
     from .numerics import crossings
 
-    return crossings.stability_switches(float(a), float(b), float(P), float(D), float(A),
-                                        float(tau_max))
+    bound = model(form="zhang2018", a=a, b=b, P=P, D=D, A=A)
+    _check.scalars(bound.model, bound.params, "critical_delays")
+    v = bound.params
+    return crossings.stability_switches(float(v["a"]), float(v["b"]), float(v["P"]),
+                                        float(v["D"]), float(v["A"]),
+                                        _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max"))
 
 
 def hopf(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka, alpha):
@@ -263,7 +376,8 @@ def simulate(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka=0.0, tau, alpha=np.inf, phi0, t
 
     Physical parameters; array-valued ``phi0`` or gains run a batch (all with the one
     delay ``tau``). ``dt`` [s] is rounded so that it divides tau (default tau/50).
-    ``deadzone`` = (phi_s, dphi_s, ddphi_s). See :mod:`balancecli.numerics.integrate`.
+    ``deadzone`` = (phi_s, dphi_s, ddphi_s). Returns :class:`SimulationResult`; see
+    :meth:`BoundModel.simulate` and :mod:`balancecli.numerics.integrate`.
     """
     return model(J=J, mgl=mgl, k_t=k_t, b_t=b_t, Kp=Kp, Kd=Kd, Ka=Ka, tau=tau,
                  alpha=alpha).simulate(phi0=phi0, t_end=t_end, dt=dt, deadzone=deadzone,

@@ -89,6 +89,9 @@ MAX_SWEEP_POINTS = 100000
 """More sweep values (or branch points) than this is almost certainly a typo."""
 MAX_TAU_SCAN = 100.0
 """s: the longest delay range a switch scan covers (100 s takes about 7 s)."""
+TAU_MAX = Number(positive=True, units="s", hi=MAX_TAU_SCAN,
+                 why=": delays of balance are below a few seconds")
+"""The end of a switch scan (``switches.tau_max``, the API's ``tau_max``)."""
 MAX_STEPS = 10_000_000
 """Steps per trajectory above which a simulation is refused (at dt = tau/50, 200000
 delays; hours of computing for a batch)."""
@@ -330,9 +333,7 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
         _check_gain_ranges(model, switches, sweep, "switches.sweep", "switches.")
         if "tau_max" not in sw:
             raise ConfigError("switches.tau_max", "missing (the largest delay to scan, in s)")
-        tau_max = Number(positive=True, units="s", hi=MAX_TAU_SCAN, why=": delays of "
-                         "balance are below a few seconds").parse(sw["tau_max"],
-                                                                   "switches.tau_max")
+        tau_max = TAU_MAX.parse(sw["tau_max"], "switches.tau_max")
     title = title_of(raw)
     return TauCritSpec(title, systems, ka, numeric, switches, tau_max, sweep, critical,
                        model.name)

@@ -298,8 +298,11 @@ class Model:
         for name, value in v.items():
             if name in self.matrices:
                 continue
-            x = np.asarray(value)
-            if x.dtype.kind not in "biuf":
+            try:
+                x = np.asarray(value)
+            except (TypeError, ValueError):  # a ragged list
+                return name, "must be a number or an array of numbers of one shape"
+            if x.dtype.kind not in "iuf":  # (a boolean is not a number, as in the configs)
                 return name, f"must be a number (got {value!r})"
             x = x.astype(float)
             if np.isnan(x).any() or (np.isinf(x).any() and name not in self.limits):

@@ -84,7 +84,8 @@ class SingleLink(Model):
         out = {**self.defaults, **v}
         if "mgl" not in out and {"m", "l"} <= set(out):
             out.setdefault("g", G_STANDARD)
-            out["mgl"] = float(mgl_of(out)) if np.ndim(out["m"]) == 0 else mgl_of(out)
+            mgl = mgl_of(out)
+            out["mgl"] = float(mgl) if mgl.ndim == 0 else mgl
         return out
 
     def merge(self, base: Values, given: Values) -> dict:
