@@ -186,7 +186,8 @@ class BoundModel:
 
     def _hopf_points(self) -> dict[str, Any]:
         v = self._physical("hopf", delay=False)
-        _check.points(self.params, "hopf", _spec.MAX_SWEEP_POINTS)
+        if self.model.joints > 1:  # point by point, as a config's sweep
+            _check.points(self.params, "hopf", _spec.MAX_SWEEP_POINTS)
         return v
 
     def continue_orbits(self, *, parameter: str = "tau", p_range=(0.1, 0.3), tau=None,

@@ -65,12 +65,15 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
         except (TypeError, ValueError) as exc:  # a matrix that is not one
             raise ConfigError(f"{model.name}: {key}", str(exc)) from None
     v = model.resolve(given) if form == "physical" else given
-    try:
-        np.broadcast_shapes(*(np.shape(x) for x in v.values()))
-    except ValueError:
-        shapes = ", ".join(f"{k} {np.shape(x)}" for k, x in params.items() if np.ndim(x))
-        raise ConfigError(model.name, f"the parameters' arrays must broadcast together "
-                                      f"(got {shapes})") from None
+    shape: tuple[int, ...] = ()
+    for key, x in v.items():
+        try:
+            shape = np.broadcast_shapes(shape, np.shape(x))
+        except ValueError:
+            raise ConfigError(f"{model.name}: {model.stem(key)}", f"must broadcast against the "
+                                                                  f"other parameters' arrays "
+                                                                  f"(shape {np.shape(x)} "
+                                                                  f"against {shape})") from None
     violation(model, v, False)
     return v
 

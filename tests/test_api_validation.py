@@ -1,0 +1,184 @@
+"""The bad-input matrix of the Python API (docs/reliability.md): every class of mistake
+an audit found (issue 21), for every model.
+
+Each case calls the API with one mistake and asserts a :class:`ConfigError` (the
+configs' error, a ``ValueError``) of one line that names the argument, raised within a
+time bound and before any computing. Before the API ran the configs' checks, every case
+failed: another exception (ZeroDivisionError, OverflowError, KeyError, IndexError), a
+ValueError naming nothing or the wrong parameter, a result computed from nonsense, or a
+run of hours.
+"""
+
+from __future__ import annotations
+
+import signal
+from contextlib import contextmanager
+
+import numpy as np
+import pytest
+
+import balancecli
+from balancecli.config import ConfigError
+from balancecli.models import ankle_hip as ah
+
+SL = dict(J=60.0, mgl=600.0, k_t=471.0, b_t=0.0, Kp=1200.0, Kd=200.0, Ka=36.0, alpha=15.0,
+          tau=0.21)
+ST = dict(l=0.5, kp=15.0, kd=3.0, ka=0.15, tau=0.15, u_max=10.0)
+AH = {**ah.winter(70.0, 1.75), "Kp": [[950.0, 213.0], [213.0, 213.0]],
+      "Kd": [[831.0, 226.0], [226.0, 85.0]], "alpha1": 150.0, "alpha2": 100.0, "tau": 0.1}
+MODELS = {"single-link": SL, "stick": ST, "ankle-hip": AH}
+START = {"single-link": {"phi0": 0.01}, "stick": {"phi0": 0.01},
+         "ankle-hip": {"theta0": [0.01, 0.0]}}
+BODY = {"single-link": "J", "stick": "l", "ankle-hip": "m1"}
+GAIN = {"single-link": "Kp", "stick": "kp", "ankle-hip": "m2"}
+DEADLINE = 20
+"""s: a refusal comes before any computing; on main some of these ran for hours."""
+
+
+@contextmanager
+def deadline(seconds: int):
+    def expire(*_):
+        raise TimeoutError(f"no answer within {seconds} s")
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def refused(call, arg: str) -> str:
+    """``call()`` raises one ConfigError line that names ``arg``; returns the line."""
+    with deadline(DEADLINE), pytest.raises(ConfigError) as err:
+        call()
+    text = str(err.value)
+    assert "\n" not in text
+    assert arg in err.value.path or f"'{arg}'" in err.value.message, text
+    return text
+
+
+def bound(name: str, **change):
+    params = {k: v for k, v in {**MODELS[name], **change}.items() if v is not None}
+    return balancecli.model(name, **params)
+
+
+def sim(name: str, **kw):
+    kw = {"t_end": 1.0, **START[name], **kw}
+    return lambda: bound(name).simulate(**{k: v for k, v in kw.items() if v is not None})
+
+
+def op(name: str, method: str, *args, params=None, **kw):
+    """A call of ``method`` on the model ``name`` (with ``params`` changed)."""
+    return lambda: getattr(bound(name, **(params or {})), method)(*args, **kw)
+
+
+def perturb(name: str, **kw):
+    kw = {"shape": "push", "range": (0.0, 1.0), "horizon": 5.0, **kw}
+    return lambda: bound(name).critical_perturbation(**kw)
+
+
+def cases():
+    """(model, class, call, the argument the error must name)."""
+    for name in MODELS:
+        other = "theta0" if name != "ankle-hip" else "phi0"
+        start = next(iter(START[name]))
+        yield from [
+            # -- wrong exception types ------------------------------------------------
+            (name, "type", sim(name, dt=0), "dt"),
+            (name, "type", sim(name, t_end=np.inf), "t_end"),
+            (name, "type", op(name, "critical_delays", np.inf), "tau_max"),
+            (name, "type", op(name, "critical_delays", [1.0]), "tau_max"),
+            (name, "type", op(name, "rightmost_root", params={BODY[name]: None}),
+             BODY[name]),
+            (name, "type", op(name, "simulate", params={"tau": None}, t_end=1.0,
+                                       **START[name]),
+             "tau"),
+            # -- ValueErrors that named nothing ---------------------------------------
+            (name, "nameless", sim(name, **{start: [[0.01], [0.01, 0.02]]}), start),
+            (name, "nameless", op(name, "status", params={BODY[name]: np.ones(2),
+                                                          GAIN[name]: np.ones(3)}), GAIN[name]),
+            # -- nonsense accepted silently -------------------------------------------
+            (name, "silent", sim(name, fall_angle=-1), "fall_angle"),
+            (name, "silent", sim(name, **{start: np.full(np.shape(START[name][start]),
+                                                         np.nan)}), start),
+            (name, "silent", sim(name, **{start: np.full(np.shape(START[name][start]), 2.0)}),
+             start),
+            (name, "silent", sim(name, dt=1.0), "dt"),
+            (name, "silent", sim(name, **{other: START["ankle-hip" if other == "theta0"
+                                                        else "stick"][other]}), other),
+            (name, "silent", op(name, "continue_orbits", amplitude_max=-1.0),
+             "amplitude_max"),
+            (name, "silent", op(name, "rightmost_root", params={BODY[name]: True}),
+             BODY[name]),
+            (name, "silent", perturb(name, fall_angle=-1), "fall_angle"),
+            (name, "silent", perturb(name, range=(0.1, 0.05)), "range"),
+            (name, "silent", perturb(name, tol=0.0), "tol"),
+            (name, "silent", perturb(name, shape="kick"), "shape"),
+            (name, "silent", perturb(name, horizon=0.5), "horizon"),
+            # -- runs of hours --------------------------------------------------------
+            (name, "hang", op(name, "continue_orbits", points=10**7), "points"),
+            (name, "hang", op(name, "critical_delays", 1e6), "tau_max"),
+            (name, "hang", sim(name, t_end=1e9), "t_end"),
+            (name, "hang", sim(name, dt=1e-12), "dt"),
+            (name, "hang", perturb(name, horizon=1e6), "horizon"),
+            (name, "hang", perturb(name, steps_per_delay=10**6), "steps_per_delay"),
+        ]
+    for name in ("single-link", "stick"):
+        yield from [
+            (name, "silent", sim(name, deadzone=(-0.01, 0.0, 0.0)), "deadzone"),
+            (name, "nameless", sim(name, deadzone=(0.01, 0.0)), "deadzone"),
+            (name, "silent", perturb(name, direction=[1.0]), "direction"),
+        ]
+    yield from [
+        ("ankle-hip", "type", sim("ankle-hip", theta0=0.01), "theta0"),
+        ("ankle-hip", "nameless", sim("ankle-hip", theta0=[0.01, 0.0, 0.0]), "theta0"),
+        ("ankle-hip", "nameless", sim("ankle-hip", theta0=np.zeros((2, 2)),
+                                      dtheta0=np.zeros((3, 2))), "dtheta0"),
+        ("ankle-hip", "silent", sim("ankle-hip", deadzone=(0.01, 0.0, 0.0)), "deadzone"),
+        ("ankle-hip", "silent", sim("ankle-hip", method="semi-discretisation"), "method"),
+        ("ankle-hip", "silent", sim("ankle-hip", geometric=False), "geometric"),
+        ("ankle-hip", "silent", perturb("ankle-hip", shape="pulse", duration=0.1), "shape"),
+        ("ankle-hip", "silent", perturb("ankle-hip", direction=[0.5, 0.5]), "direction"),
+        ("ankle-hip", "hang", op("ankle-hip", "hopf", params={"tau": np.full(10**6, 0.1)}), "tau"),
+        ("ankle-hip", "named", lambda: bound("ankle-hip", B=[[1.0, 2.0], [3.0]]), "B"),
+        ("ankle-hip", "named", lambda: bound("ankle-hip", Kd=[1.0, 2.0, 3.0]), "Kd"),
+    ]
+
+
+CASES = list(cases())
+
+
+@pytest.mark.parametrize("name, kind, call, arg", CASES,
+                         ids=[f"{c[0]}-{c[1]}-{c[3]}-{i}" for i, c in enumerate(CASES)])
+def test_bad_api_input_is_one_line_naming_the_argument(name, kind, call, arg):
+    refused(call, arg)
+
+
+def test_the_messages_are_the_configs():
+    """The same check, the same words: the API's error is the config key's, with the
+    keyword for the key path."""
+    assert refused(sim("single-link", dt=0), "dt") == "dt: must be positive (got 0)"
+    assert refused(lambda: bound("stick").critical_delays(1e6), "tau_max") == (
+        "tau_max: must be at most 100 s: delays of balance are below a few seconds (got 1e+06)")
+    assert refused(sim("ankle-hip", theta0=0.01), "theta0") == (
+        "theta0: must be a list of 2 values, one per joint, or a list of such lists (got 0.01)")
+    assert refused(perturb("single-link", shape="kick"), "shape") == (
+        "shape: must be one of lean, push, pulse (got 'kick')")
+    assert refused(lambda: bound("single-link", J=None).rightmost_root(), "J") == (
+        "single-link: missing a value for 'J' (needed by the linear analyses)")
+
+
+def test_valid_calls_keep_their_numbers():
+    """The checks change no valid call: the shortcuts and BoundModel agree with the
+    numerics called directly."""
+    from balancecli.numerics import crossings, integrate
+
+    sw = balancecli.critical_delays(a=2.15, P=20.0, D=3.3, A=0.4, tau_max=2.0)
+    ref = crossings.stability_switches(2.15, 0.0, 20.0, 3.3, 0.4, 2.0)
+    np.testing.assert_array_equal(sw.tau, ref.tau)
+    s = bound("single-link").simulate(phi0=np.array([0.015, 0.06]), t_end=20.0, dt=0.21 / 40)
+    r = integrate.simulate(balancecli.models.get("single-link"), SL, t_end=20.0,
+                           phi0=np.array([0.015, 0.06]), steps_per_delay=40, fall_angle=0.5)
+    np.testing.assert_array_equal(s.phi, r.phi)
+    assert s.phi is s.theta and s.status.tolist() == [0, 1]
