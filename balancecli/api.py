@@ -127,8 +127,9 @@ class BoundModel:
         _check.needs(m, self.form, self.params, job,
                      m.body + m.gains[:2] + (("tau",) if delay else ()))
         _check.violation(m, self.params, nonlinear=True)
-        if scalar:
+        if scalar:  # one point: a stable upright to lose, as its config requires
             _check.scalars(m, self.params, job)
+            _check.gain_ranges(m, self.params)
         return self.params
 
     def _spectrum(self):
@@ -169,8 +170,11 @@ class BoundModel:
         from .numerics import analyses
 
         tau_max = _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
-        return analyses.critical_delays(
-            self.model, self._physical("tau-crit", delay=False, scalar=True), tau_max)
+        v = self._physical("tau-crit", delay=False, scalar=True)
+        if self.model.joints == 1:
+            a, b, P, D, A, _ = analyses.linear(self.model, v)
+            _check.switch_count(a, b, P, D, A, tau_max)
+        return analyses.critical_delays(self.model, v, tau_max)
 
     def hopf(self):
         """The first Hopf point and its normal form (:class:`HopfPoint`)."""
@@ -352,10 +356,10 @@ def critical_delays(*, a, P, D, A=0.0, b=0.0, tau_max):
 
     bound = model(form="zhang2018", a=a, b=b, P=P, D=D, A=A)
     _check.scalars(bound.model, bound.params, "critical_delays")
-    v = bound.params
-    return crossings.stability_switches(float(v["a"]), float(v["b"]), float(v["P"]),
-                                        float(v["D"]), float(v["A"]),
-                                        _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max"))
+    a, b, P, D, A = (float(bound.params[k]) for k in ("a", "b", "P", "D", "A"))
+    tau_max = _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
+    _check.switch_count(a, b, P, D, A, tau_max)
+    return crossings.stability_switches(a, b, P, D, A, tau_max)
 
 
 def hopf(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka, alpha):

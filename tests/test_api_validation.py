@@ -32,20 +32,22 @@ START = {"single-link": {"phi0": 0.01}, "stick": {"phi0": 0.01},
 BODY = {"single-link": "J", "stick": "l", "ankle-hip": "m1"}
 GAIN = {"single-link": "Kp", "stick": "kp", "ankle-hip": "m2"}
 DEADLINE = 20
-"""s: a refusal comes before any computing; on main some of these ran for hours."""
+"""s of CPU time: a refusal comes before any computing; on main some of these ran for hours."""
 
 
 @contextmanager
-def deadline(seconds: int):
+def deadline(seconds: float):
+    """TimeoutError after ``seconds`` of this process's CPU time (not the wall clock,
+    which other work on the machine stretches)."""
     def expire(*_):
-        raise TimeoutError(f"no answer within {seconds} s")
-    old = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(seconds)
+        raise TimeoutError(f"no answer within {seconds:g} s of CPU time")
+    old = signal.signal(signal.SIGPROF, expire)
+    signal.setitimer(signal.ITIMER_PROF, seconds)
     try:
         yield
     finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGPROF, old)
 
 
 def refused(call, arg: str) -> str:
@@ -125,12 +127,19 @@ def cases():
             (name, "hang", perturb(name, steps_per_delay=10**6), "steps_per_delay"),
         ]
     for name in ("single-link", "stick"):
+        gain = GAIN[name]
         yield from [
+            (name, "hang", op(name, "critical_delays", 1.0, params={gain: 1e18}), "tau_max"),
+            (name, "silent", op(name, "critical_delays", 1.0, params={gain: 1.0}), gain),
+            (name, "silent", op(name, "status", params={BODY[name]: []}), BODY[name]),
             (name, "silent", sim(name, deadzone=(-0.01, 0.0, 0.0)), "deadzone"),
             (name, "nameless", sim(name, deadzone=(0.01, 0.0)), "deadzone"),
             (name, "silent", perturb(name, direction=[1.0]), "direction"),
         ]
     yield from [
+        ("ankle-hip", "type", op("ankle-hip", "critical_delays", 1.0, params={"c1": 1e300}),
+         "c1"),
+        ("ankle-hip", "silent", op("ankle-hip", "status", params={"c1": 1e300}), "c1"),
         ("ankle-hip", "type", sim("ankle-hip", theta0=0.01), "theta0"),
         ("ankle-hip", "nameless", sim("ankle-hip", theta0=[0.01, 0.0, 0.0]), "theta0"),
         ("ankle-hip", "nameless", sim("ankle-hip", theta0=np.zeros((2, 2)),

@@ -107,9 +107,10 @@ def segment_angles(theta) -> np.ndarray:
 
 def mass_matrix(theta2, v) -> np.ndarray:
     """M(theta) (..., 2, 2), which depends on the hip angle theta2 only."""
-    m2, l1, c2, I2 = (np.asarray(v[k], dtype=float) for k in ("m2", "l1", "c2", "I2"))
+    I1, m1, c1, m2, l1, c2, I2 = (np.asarray(v[k], dtype=float)
+                                  for k in ("I1", "m1", "c1", "m2", "l1", "c2", "I2"))
     cos = np.cos(theta2)
-    m11 = v["I1"] + v["m1"] * v["c1"] ** 2 + I2 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * cos)
+    m11 = I1 + m1 * c1**2 + I2 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * cos)
     m12 = I2 + m2 * (c2**2 + l1 * c2 * cos)
     m22 = I2 + m2 * c2**2 + 0 * cos
     m11, m12, m22 = np.broadcast_arrays(m11, m12, m22)
@@ -313,8 +314,9 @@ class AnkleHip(Model):
         return "rho(M0^-1 Ka)"
 
     def acceleration_gain(self, v: Values):
-        """The spectral radius of M0^-1 Ka: the neutral chains lie at ln|kappa| / tau."""
-        if not all(n in v for n in self.body):
+        """The spectral radius of M0^-1 Ka: the neutral chains lie at ln|kappa| / tau
+        (None where M0 is not a mass matrix: :meth:`check` says why)."""
+        if not all(n in v for n in self.body) or self.check(v) is not None:
             return None
         return np.abs(np.linalg.eigvals(linear_matrices(v).A)).max(axis=-1)
 
@@ -362,8 +364,30 @@ class AnkleHip(Model):
         """Time histories of the full equations (:func:`simulate`, the same keywords)."""
         return simulate(v, **options)
 
+    def _overflow(self, v: Values):
+        """(the body parameter out of scale, why) where M0 is not finite, else None."""
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                finite = np.isfinite(mass_matrix(0.0, v)).all()
+        except ValueError:  # arrays that do not broadcast: the caller names them
+            return None
+        if finite:
+            return None
+        big = max(self.body, key=lambda n: float(np.max(np.abs(v[n]))))
+        return big, (f"makes the body's mass matrix M0 overflow (got "
+                     f"{float(np.max(np.abs(v[big]))):g})")
+
+    def violation(self, v: Values, *, nonlinear: bool = True):
+        """As every model's, and for the linear analyses too a finite mass matrix."""
+        problem = super().violation(v, nonlinear=nonlinear)
+        if problem is None and not nonlinear and all(n in v for n in self.body):
+            return self._overflow(v)
+        return problem
+
     def check(self, v: Values):
-        if all(n in v for n in self.body) and not np.all(
-                np.linalg.eigvalsh(mass_matrix(0.0, v)) > 0):
+        if not all(n in v for n in self.body):
+            return None
+        problem = self._overflow(v)
+        if problem is None and not np.all(np.linalg.eigvalsh(mass_matrix(0.0, v)) > 0):
             return None, "the body's mass matrix M0 must be positive definite"
-        return None
+        return problem

@@ -304,6 +304,8 @@ class Model:
                 return name, "must be a number or an array of numbers of one shape"
             if x.dtype.kind not in "iuf":  # (a boolean is not a number, as in the configs)
                 return name, f"must be a number (got {value!r})"
+            if x.size == 0:
+                return name, "must be a number or a non-empty array of numbers"
             x = x.astype(float)
             if np.isnan(x).any() or (np.isinf(x).any() and name not in self.limits):
                 return name, f"must be a finite number (got {_first(x, ~np.isfinite(x))})"
