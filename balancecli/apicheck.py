@@ -60,6 +60,8 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
     violation(model, {k: x for k, x in params.items() if k not in model.matrices}, False)
     given: dict[str, Any] = {}
     for key, value in params.items():
+        if key not in model.matrices and isinstance(value, list | tuple):
+            value = np.asarray(value, dtype=float)  # the equations take numbers or arrays
         try:
             given.update(model.expand(key, value))
         except (TypeError, ValueError) as exc:  # a matrix that is not one

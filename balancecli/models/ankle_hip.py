@@ -148,6 +148,9 @@ def accelerations(theta, dtheta, torque, v) -> np.ndarray:
 
 
 ENTRIES = ((1, 1), (1, 2), (2, 1), (2, 2))
+MAX_CONDITION = 1e12
+"""Condition of M0 beyond which the equations per unit of M0 (M0^-1 ...) keep no digits:
+for positive masses, lengths and inertias only parameters of extreme scale reach it."""
 
 
 def entry(name: str, i: int, j: int) -> str:
@@ -364,30 +367,37 @@ class AnkleHip(Model):
         """Time histories of the full equations (:func:`simulate`, the same keywords)."""
         return simulate(v, **options)
 
-    def _overflow(self, v: Values):
-        """(the body parameter out of scale, why) where M0 is not finite, else None."""
+    def _mass_problem(self, v: Values):
+        """(the body parameter of the most extreme scale, why) where M0 overflows or is
+        not positive definite to rounding -- which for positive masses, lengths and
+        inertias only extreme scales cause -- else None."""
         try:
             with np.errstate(over="ignore", invalid="ignore"):
-                finite = np.isfinite(mass_matrix(0.0, v)).all()
+                M0 = mass_matrix(0.0, v)
         except ValueError:  # arrays that do not broadcast: the caller names them
             return None
+        finite = bool(np.isfinite(M0).all())
         if finite:
-            return None
-        big = max(self.body, key=lambda n: float(np.max(np.abs(v[n]))))
-        return big, (f"makes the body's mass matrix M0 overflow (got "
-                     f"{float(np.max(np.abs(v[big]))):g})")
+            w = np.linalg.eigvalsh(M0)
+            if np.all(w[..., 0] > w[..., -1] / MAX_CONDITION):
+                return None
+
+        def scale(n):
+            with np.errstate(divide="ignore"):
+                return float(np.max(np.abs(np.log10(np.abs(np.asarray(v[n], dtype=float))))))
+        odd = max(self.body, key=scale)
+        what = "singular to rounding" if finite else "overflow"
+        return odd, (f"makes the body's mass matrix M0 {what} (got "
+                     f"{float(np.max(np.abs(v[odd]))):g})")
 
     def violation(self, v: Values, *, nonlinear: bool = True):
         """As every model's, and for the linear analyses too a finite mass matrix."""
         problem = super().violation(v, nonlinear=nonlinear)
         if problem is None and not nonlinear and all(n in v for n in self.body):
-            return self._overflow(v)
+            return self._mass_problem(v)
         return problem
 
     def check(self, v: Values):
         if not all(n in v for n in self.body):
             return None
-        problem = self._overflow(v)
-        if problem is None and not np.all(np.linalg.eigvalsh(mass_matrix(0.0, v)) > 0):
-            return None, "the body's mass matrix M0 must be positive definite"
-        return problem
+        return self._mass_problem(v)
