@@ -79,7 +79,10 @@ def hopf_generic(model, v: Values, tau_c=None, omega_c=None) -> HopfPoint:
         tau_c, omega_c = np.broadcast_arrays(np.asarray(tau_c, dtype=float),
                                              np.asarray(omega_c, dtype=float))
         status = np.where(np.isfinite(tau_c), crossings.OK, crossings.NO_CROSSING)
-    shape = np.shape(tau_c)
+    # every parameter's shape, also of those the linearisation does not see (a limit)
+    shape = np.broadcast_shapes(np.shape(tau_c), *(np.shape(x) for x in v.values()))
+    a, b, P, D, A, tau_c, omega_c, status = (np.array(np.broadcast_to(x, shape)) for x in (
+        a, b, P, D, A, tau_c, omega_c, status))
     vv = {k: np.broadcast_to(np.asarray(x, dtype=float), shape)[..., None]
           for k, x in v.items()}
     geometric = {**vv, model.saturation_name: np.full(shape + (1,), np.inf)}
