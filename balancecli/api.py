@@ -231,10 +231,11 @@ class BoundModel:
         sim, steps = _check.steps(dict(t_end=t_end, dt=dt, fall_angle=fall_angle,
                                        geometric=geometric, method=method), tau,
                                   int(np.prod(batch)) * 4 * m.joints)
-        if m.joints > 1:
-            s = m.simulate(v, t_end=sim["t_end"], theta0=starts["theta0"],
-                           dtheta0=starts["dtheta0"], fall_angle=sim["fall_angle"],
-                           steps_per_delay=steps)
+        if m.joints > 1:  # the starts over the whole batch (parameters' arrays included)
+            th, dth = (np.broadcast_to(starts[k], (*batch, m.joints)).copy()
+                       for k in ("theta0", "dtheta0"))
+            s = m.simulate(v, t_end=sim["t_end"], theta0=th, dtheta0=dth,
+                           fall_angle=sim["fall_angle"], steps_per_delay=steps)
             return _result(s.t, s.theta, s.dtheta, s.ddtheta, s.torque, s.fall_time, s.status)
         from .numerics import integrate
 
