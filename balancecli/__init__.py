@@ -11,6 +11,8 @@ __version__ = "0.5.0"
 from . import models  # noqa: E402  (callable: balancecli.models() lists the model names)
 from .api import (
     BoundModel,
+    CriticalPerturbation,
+    SimulationResult,
     continue_orbits,
     count_unstable,
     critical_delays,
@@ -24,6 +26,6 @@ from .api import (
 )
 from .models import Model
 
-__all__ = ["BoundModel", "Model", "continue_orbits", "count_unstable", "critical_delays", "hopf",
-           "model", "models", "neutral_bound", "rightmost_root", "simulate", "spectral_abscissa",
-           "status", "__version__"]
+__all__ = ["BoundModel", "CriticalPerturbation", "Model", "SimulationResult", "continue_orbits",
+           "count_unstable", "critical_delays", "hopf", "model", "models", "neutral_bound",
+           "rightmost_root", "simulate", "spectral_abscissa", "status", "__version__"]

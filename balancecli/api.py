@@ -99,7 +99,7 @@ class BoundModel:
     """
 
     def __init__(self, model: _models.Model, form: str = "physical", **params: Any):
-        form = _fields.Choice(model.parameter_forms).parse(form, "form")
+        form = _fields.Choice(model.parameter_forms).parse(_check.plain(form), "form")
         self.model, self.form = model, form
         self.params = _check.parameters(model, form, params)
 
@@ -299,7 +299,7 @@ def model(name: str = _models.DEFAULT, form: str = "physical", **params: Any) ->
     """The registered model ``name`` with parameters bound (``balancecli.models()``
     lists the names)."""
     if not isinstance(name, str):  # (a name of the registry's; a list is not one)
-        _fields.Choice(_models.models()).parse(name, "model")
+        _fields.Choice(_models.models()).parse(_check.plain(name), "model")
     return BoundModel(_models.get(name), form, **params)
 
 

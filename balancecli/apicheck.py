@@ -189,7 +189,8 @@ def starts(model: Model, *, phi0, theta0, dtheta0, deadzone, geometric, method
     if deadzone is not None or plain(geometric) is not True:
         raise ConfigError("deadzone" if deadzone is not None else "geometric",
                           f"is not available for the {name} model (valid: {valid})")
-    if plain(method) != "rk4":
+    method = plain(method)
+    if method != "rk4":
         raise ConfigError("method", f"must be rk4 for the {name} model, whose full equations "
                                     f"run by the stage-aligned RK4 (got {_fields._show(method)})")
     if theta0 is None and dtheta0 is None:

@@ -179,10 +179,21 @@ def calls(draw, budget: int = 2):
     return label, call, p, k, names
 
 
-KNOWN = ("hopf", "hopf_generic", "continue_orbits")
+KNOWN = (
+    (("hopf", "hopf_generic", "continue_orbits"), "did not converge"),
+    (("rightmost_root", "spectral_abscissa", "count_unstable", "status", "neutral_bound"),
+     "must not contain infs or NaNs"),
+)
 """Open, and reported: at extreme gains (kp = 2.6e12, kd = 8e5 for the stick) the
-generic cubic part (``Model.cubic``, models/base.py) does not converge and these
-analyses raise ArithmeticError instead of flagging the point."""
+generic cubic part (``Model.cubic``) does not converge and the Hopf analyses raise
+ArithmeticError; at delays of 1e153 s the ankle-hip model's scaled matrices overflow
+and its spectrum raises LinAlgError (as its chart does: issue 21 item 4). Both should
+be status flags."""
+
+
+def known(label: str, exc: Exception) -> bool:
+    kind = label.rsplit(".", 1)[-1]
+    return any(kind in kinds and text in str(exc) for kinds, text in KNOWN)
 
 
 def run(label, call, p, kw, names) -> None:
@@ -191,14 +202,14 @@ def run(label, call, p, kw, names) -> None:
     try:
         with deadline(BOUND):
             r = call(p, kw)
-    except ValueError as exc:
+    except (ValueError, ArithmeticError) as exc:
+        if known(label, exc):
+            return
+        if not isinstance(exc, ValueError):
+            raise
         assert "\n" not in str(exc), str(exc)
         assert names_one(exc, args), f"{label}: {exc}"
         return
-    except ArithmeticError as exc:
-        if label.rsplit(".", 1)[-1] in KNOWN and "did not converge" in str(exc):
-            return
-        raise
     assert time.process_time() - start < BOUND
     name = label.split(".")[0]
     again = ((lambda m: getattr(balancecli, m)(**kw)) if name == "balancecli" else

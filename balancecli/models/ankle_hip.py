@@ -89,7 +89,7 @@ def matrix(x) -> np.ndarray:
     try:
         x = np.asarray(x, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"must be {forms} (got {x!r})") from None
+        raise ValueError(f"must be {forms} (got {' '.join(repr(x).split())})") from None
     if x.ndim == 0:
         return x * np.eye(2)
     if x.shape == (2,):

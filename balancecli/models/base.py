@@ -303,7 +303,7 @@ class Model:
             except (TypeError, ValueError):  # a ragged list
                 return name, "must be a number or an array of numbers of one shape"
             if x.dtype.kind not in "iuf":  # (a boolean is not a number, as in the configs)
-                return name, f"must be a number (got {value!r})"
+                return name, f"must be a number (got {' '.join(repr(value).split())})"
             if x.size == 0:
                 return name, "must be a number or a non-empty array of numbers"
             x = x.astype(float)
