@@ -89,7 +89,7 @@ def matrix(x) -> np.ndarray:
     try:
         x = np.asarray(x, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"must be {forms} (got {x!r})") from None
+        raise ValueError(f"must be {forms} (got {' '.join(repr(x).split())})") from None
     if x.ndim == 0:
         return x * np.eye(2)
     if x.shape == (2,):
@@ -107,9 +107,10 @@ def segment_angles(theta) -> np.ndarray:
 
 def mass_matrix(theta2, v) -> np.ndarray:
     """M(theta) (..., 2, 2), which depends on the hip angle theta2 only."""
-    m2, l1, c2, I2 = (np.asarray(v[k], dtype=float) for k in ("m2", "l1", "c2", "I2"))
+    I1, m1, c1, m2, l1, c2, I2 = (np.asarray(v[k], dtype=float)
+                                  for k in ("I1", "m1", "c1", "m2", "l1", "c2", "I2"))
     cos = np.cos(theta2)
-    m11 = v["I1"] + v["m1"] * v["c1"] ** 2 + I2 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * cos)
+    m11 = I1 + m1 * c1**2 + I2 + m2 * (l1**2 + c2**2 + 2 * l1 * c2 * cos)
     m12 = I2 + m2 * (c2**2 + l1 * c2 * cos)
     m22 = I2 + m2 * c2**2 + 0 * cos
     m11, m12, m22 = np.broadcast_arrays(m11, m12, m22)
@@ -147,6 +148,9 @@ def accelerations(theta, dtheta, torque, v) -> np.ndarray:
 
 
 ENTRIES = ((1, 1), (1, 2), (2, 1), (2, 2))
+MAX_CONDITION = 1e12
+"""Condition of M0 beyond which the equations per unit of M0 (M0^-1 ...) keep no digits:
+for positive masses, lengths and inertias only parameters of extreme scale reach it."""
 
 
 def entry(name: str, i: int, j: int) -> str:
@@ -313,8 +317,9 @@ class AnkleHip(Model):
         return "rho(M0^-1 Ka)"
 
     def acceleration_gain(self, v: Values):
-        """The spectral radius of M0^-1 Ka: the neutral chains lie at ln|kappa| / tau."""
-        if not all(n in v for n in self.body):
+        """The spectral radius of M0^-1 Ka: the neutral chains lie at ln|kappa| / tau
+        (None where M0 is not a mass matrix: :meth:`check` says why)."""
+        if not all(n in v for n in self.body) or self.check(v) is not None:
             return None
         return np.abs(np.linalg.eigvals(linear_matrices(v).A)).max(axis=-1)
 
@@ -362,8 +367,37 @@ class AnkleHip(Model):
         """Time histories of the full equations (:func:`simulate`, the same keywords)."""
         return simulate(v, **options)
 
+    def _mass_problem(self, v: Values):
+        """(the body parameter of the most extreme scale, why) where M0 overflows or is
+        not positive definite to rounding -- which for positive masses, lengths and
+        inertias only extreme scales cause -- else None."""
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                M0 = mass_matrix(0.0, v)
+        except ValueError:  # arrays that do not broadcast: the caller names them
+            return None
+        finite = bool(np.isfinite(M0).all())
+        if finite:
+            w = np.linalg.eigvalsh(M0)
+            if np.all(w[..., 0] > w[..., -1] / MAX_CONDITION):
+                return None
+
+        def scale(n):
+            with np.errstate(divide="ignore"):
+                return float(np.max(np.abs(np.log10(np.abs(np.asarray(v[n], dtype=float))))))
+        odd = max(self.body, key=scale)
+        what = "singular to rounding" if finite else "overflow"
+        return odd, (f"makes the body's mass matrix M0 {what} (got "
+                     f"{float(np.max(np.abs(v[odd]))):g})")
+
+    def violation(self, v: Values, *, nonlinear: bool = True):
+        """As every model's, and for the linear analyses too a finite mass matrix."""
+        problem = super().violation(v, nonlinear=nonlinear)
+        if problem is None and not nonlinear and all(n in v for n in self.body):
+            return self._mass_problem(v)
+        return problem
+
     def check(self, v: Values):
-        if all(n in v for n in self.body) and not np.all(
-                np.linalg.eigvalsh(mass_matrix(0.0, v)) > 0):
-            return None, "the body's mass matrix M0 must be positive definite"
-        return None
+        if not all(n in v for n in self.body):
+            return None
+        return self._mass_problem(v)

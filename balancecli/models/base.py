@@ -298,9 +298,14 @@ class Model:
         for name, value in v.items():
             if name in self.matrices:
                 continue
-            x = np.asarray(value)
-            if x.dtype.kind not in "biuf":
-                return name, f"must be a number (got {value!r})"
+            try:
+                x = np.asarray(value)
+            except (TypeError, ValueError):  # a ragged list
+                return name, "must be a number or an array of numbers of one shape"
+            if x.dtype.kind not in "iuf":  # (a boolean is not a number, as in the configs)
+                return name, f"must be a number (got {' '.join(repr(value).split())})"
+            if x.size == 0:
+                return name, "must be a number or a non-empty array of numbers"
             x = x.astype(float)
             if np.isnan(x).any() or (np.isinf(x).any() and name not in self.limits):
                 return name, f"must be a finite number (got {_first(x, ~np.isfinite(x))})"
