@@ -233,8 +233,7 @@ CASES += [
 # "Extreme values and odd files"): each failed on 0.5.0 (a traceback, or another key named).
 AH_CHART, AH_SW, AH_CD, AH_HOPF, AH_PUSH, AH_BASIN = (f"anklehip/{n}" for n in (
     "chart-ankle", "switches", "critical-delay", "hopf", "push", "basin-push"))
-M0 = "the body's mass matrix M0 must be positive definite"
-UNEVALUABLE = "the model cannot be evaluated at these values (LinAlgError: Singular matrix)"
+M0 = "makes the body's mass matrix M0 singular to rounding"
 WRONG_KEY = [
     ("chart", AH_CHART, ["parameters.Ka=[[0, 0], [0, 1e300]]"], "parameters.Ka: rho(M0^-1 Ka) "
      "must satisfy"),  # was blamed on the panel, which sets Ka[1,1] only
@@ -249,18 +248,18 @@ WRONG_KEY = [
      "simulate.vary: needs m g l > k_t"),
 ]
 NUMERICAL = [  # a singular mass matrix at extreme values: one line, in every subcommand
-    ("chart", AH_CHART, ["parameters.I2=1e300"], f"parameters: {M0}"),
-    ("tau-crit", AH_SW, ["switches.parameters.I2=1e300"], f"switches.parameters: {M0}"),
+    ("chart", AH_CHART, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),
+    ("tau-crit", AH_SW, ["switches.parameters.I2=1e300"], f"switches.parameters.I2: {M0}"),
     ("tau-crit", AH_CD, ["switches.sweep={name: I2, values: [1e300]}"],
-     f"switches.sweep: {UNEVALUABLE}"),
-    ("hopf", AH_HOPF, ["parameters.I2=1e300"], f"parameters: {M0}"),
-    ("hopf", AH_HOPF, ["hopf.sweep={name: I2, values: [1e300]}"], f"hopf.sweep: {UNEVALUABLE}"),
-    ("simulate", AH_PUSH, ["parameters.I2=1e300"], f"parameters: {M0}"),
-    ("simulate", AH_PUSH, ["parameters.c2=1e9"], f"parameters: {M0}"),
-    ("simulate", AH_PUSH, ["parameters.m2=1e20"], f"parameters: {UNEVALUABLE}"),
+     f"switches.sweep: {M0}"),
+    ("hopf", AH_HOPF, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),
+    ("hopf", AH_HOPF, ["hopf.sweep={name: I2, values: [1e300]}"], f"hopf.sweep: {M0}"),
+    ("simulate", AH_PUSH, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),
+    ("simulate", AH_PUSH, ["parameters.c2=1e9"], f"parameters.c2: {M0}"),
+    ("simulate", AH_PUSH, ["parameters.m2=1e20"], f"parameters.m2: {M0}"),
     ("simulate", AH_PUSH, ["parameters.tau=1e-300"],
      "simulate: would store 1.2e+304 samples (about 8.94e+295 GiB); raise simulate.every"),
-    ("basin", AH_BASIN, ["parameters.I2=1e300"], f"parameters: {M0}"),
+    ("basin", AH_BASIN, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),
 ]
 CASES += WRONG_KEY + NUMERICAL
 
@@ -568,5 +567,7 @@ def test_a_long_simulation_is_estimated_before_it_starts(tmp_path):
     with pytest.raises(runner.TooLarge):
         run(JOBS["simulate"], spec, tmp_path / "out.h5", config_text="", command="", jobs=1,
             executor=runner.SerialExecutor(), progress=False, on_estimate=refuse)
-    assert len(seen) == 1 and seen[0].tasks == 1 and seen[0].seconds > 60
+    # (its seconds depend on the machine and on whether the kernel was compiled before:
+    # not asserted)
+    assert len(seen) == 1 and seen[0].tasks == 1 and seen[0].seconds > 0
     assert not (tmp_path / "out.h5.partial").exists()
