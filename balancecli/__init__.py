@@ -6,7 +6,7 @@ family declared once (:mod:`balancecli.models`). See the README for the CLI and 
 notebook API below.
 """
 
-__version__ = "0.5.0"
+__version__ = "0.6.0"
 
 from . import models  # noqa: E402  (callable: balancecli.models() lists the model names)
 from .api import (

@@ -113,7 +113,8 @@ def test_the_history_is_in_the_changelog_newest_first():
     assert "What changed" not in README
     changelog = (ROOT / "CHANGELOG.md").read_text()
     headings = re.findall(r"^## (\S+)", changelog, re.M)
-    assert headings[0] == "Unreleased"
-    versions = [tuple(int(x) for x in h.split(".")) for h in headings[1:]]
+    if headings[0] == "Unreleased":  # what main has beyond the last version
+        headings = headings[1:]
+    versions = [tuple(int(x) for x in h.split(".")) for h in headings]
     assert versions == sorted(versions, reverse=True) and len(set(versions)) == len(versions)
     assert ".".join(map(str, versions[0])) == balancecli.__version__
