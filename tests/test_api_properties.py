@@ -179,16 +179,10 @@ def calls(draw, budget: int = 2):
     return label, call, p, k, names
 
 
-KNOWN = (
-    (("hopf", "hopf_generic", "continue_orbits"), "did not converge"),
-    (("rightmost_root", "spectral_abscissa", "count_unstable", "status", "neutral_bound"),
-     "must not contain infs or NaNs"),
-)
-"""Open, and reported: at extreme gains (kp = 2.6e12, kd = 8e5 for the stick) the
-generic cubic part (``Model.cubic``) does not converge and the Hopf analyses raise
-ArithmeticError; at delays of 1e153 s the ankle-hip model's scaled matrices overflow
-and its spectrum raises LinAlgError (as its chart does: issue 21 item 4). Both should
-be status flags."""
+KNOWN: tuple = ()
+"""Open gaps, to be reported (none now: the generic cubic part at extreme gains, kp =
+2.6e12 for the stick, is flagged DEGENERATE, and the ankle-hip spectrum at delays of
+1e153 s ``boundary``, as the one-joint engine flags such points)."""
 
 
 def known(label: str, exc: Exception) -> bool:

@@ -191,3 +191,33 @@ def test_valid_calls_keep_their_numbers():
                            phi0=np.array([0.015, 0.06]), steps_per_delay=40, fall_angle=0.5)
     np.testing.assert_array_equal(s.phi, r.phi)
     assert s.phi is s.theta and s.status.tolist() == [0, 1]
+
+
+def test_extreme_scales_are_status_flags_not_exceptions():
+    """Issue 21 item 4, the two gaps the property test found: at gains of 1e12 the
+    numerical cubic part cannot settle (no circle lies inside its radius of convergence
+    above rounding), so the Hopf point is flagged degenerate (3) and the continuation
+    reports that it did not converge; at delays of 1e153 s the ankle-hip coefficients
+    overflow and the point is flagged boundary (1) with no count, as for one joint.
+    Both raised (ArithmeticError, LinAlgError) before."""
+    import warnings
+
+    from balancecli.numerics import crossings, orbits
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        m = balancecli.model("stick", l=0.32, tau=0.23, kp=2.6e12, kd=8e5, ka=0.1493,
+                             u_max=10.0)
+        for h in (m.hopf(), m.hopf_generic()):
+            assert int(h.status) == crossings.DEGENERATE and np.isnan(h.amplitude_coefficient)
+        b = m.continue_orbits(p_range=(1e-8, 0.3), amplitude_max=0.3)
+        assert b.status == orbits.NOT_CONVERGED and len(b.p) == 0
+        body = balancecli.models.get("ankle-hip").presets["winter70"]
+        two = balancecli.model("ankle-hip", **body, tau=np.array([0.1, 1e153]),
+                              Kp=[[950, 213], [213, 213]], Kd=[[831, 226], [226, 85]],
+                              Ka=[[10, 0], [0, 1]])
+        assert list(two.status()) == [0, 1] and list(two.count_unstable()) == [0, -1]
+        kappa = np.linalg.eigvals(np.linalg.solve(ah.mass_matrix(0.0, body), np.diag([10, 1])))
+        sa = two.spectral_abscissa()  # the neutral chains' abscissa ln max|kappa| / tau
+        assert np.isfinite(sa).all() and sa[1] == pytest.approx(
+            np.log(np.abs(kappa).max()) / 1e153)

@@ -64,39 +64,15 @@ def scaled_grid(spec: ChartSpec, panel: int, rows: slice | None = None,
     return forms.to_scaled(spec.model_object(), spec.form, values)
 
 
-def spectrum(sc: Scaled) -> tuple[roots.Spectrum, np.ndarray, tuple]:
-    """:func:`roots.rightmost_of` at the points whose coefficients are finite; a point
-    where an extreme value overflows them (tau = 1e300) is flagged ``boundary`` with no
-    count, the verdict of the one-joint engine there (the engine of several joints
-    needs finite matrices)."""
-    shape = np.shape(sc.tau)
-    if np.ndim(sc.alpha) == len(shape):  # one joint: its engine flags such points itself
-        return roots.rightmost_of(sc)
-    mats = [np.broadcast_to(x, shape + np.shape(x)[-2:]) for x in sc[:5]]
-    finite = np.logical_and.reduce([np.isfinite(m).all(axis=(-2, -1)) for m in mats])
-    if finite.all():
-        return roots.rightmost_of(sc)
-    n = finite.size
-    out = roots.Spectrum(np.full(n, np.nan + 0j), np.full(n, np.nan), np.full(n, -1),
-                         np.full(n, roots.BOUNDARY, dtype=np.int8))
-    if finite.any():
-        tau = np.broadcast_to(sc.tau, shape)[finite]
-        alpha, beta, pp, dd, ka = (m[finite] for m in mats)
-        sp = roots.rightmost_of(Scaled(alpha, beta, pp, dd, ka, tau))[0]
-        for full, part in zip(out, sp):
-            full[finite.ravel()] = part
-    return out, np.ravel(np.broadcast_to(sc.tau, shape)), shape
-
-
 def prepare(spec: ChartSpec) -> None:
     """One grid row solved here, before the workers are forked: they inherit the loaded
     kernel (see :mod:`balancecli.jobs`)."""
-    spectrum(scaled_grid(spec, spec.view_panels(0)[0], slice(0, 1)))
+    roots.rightmost_of(scaled_grid(spec, spec.view_panels(0)[0], slice(0, 1)))
 
 
 def solve(spec: ChartSpec, task: Task) -> dict[str, np.ndarray]:
     """Spectrum at the points of one task: arrays of shape (rows, nx), chart units."""
-    sp, tau, shape = spectrum(scaled_grid(spec, task.panel,
+    sp, tau, shape = roots.rightmost_of(scaled_grid(spec, task.panel,
                                           slice(task.row_start, task.row_stop), task.view))
     root = sp.root / tau
     return {

@@ -397,7 +397,9 @@ class Model:
                 if np.all(close | ~given):
                     return np.where(given, cur, np.nan)
                 prev = cur
-            raise ArithmeticError(f"{self.name}: the cubic Taylor part did not converge")
+            # no circle fits at extreme scales (gains of 1e12): NaN where it did not
+            # settle, which the normal form flags DEGENERATE (see normal_form.cubic_part)
+            return np.where(given & close, cur, np.nan)
         return n3
 
     def simulate(self, v: Values, **options):

@@ -27,7 +27,8 @@ from . import roots
 OK = 0
 NO_CROSSING = 1  # no root ever reaches the imaginary axis: no Hopf point
 UNSTABLE_AT_ZERO_DELAY = 2  # P <= a, |A| >= 1, ...: no stable equilibrium to lose
-DEGENERATE = 3  # Re(Delta) = 0 (to rounding): the cubic term does not decide the sense
+DEGENERATE = 3  # Re(Delta) = 0 (to rounding), or not computable at extreme scales: the
+# cubic term does not decide the sense
 FLAG_MEANINGS = "ok no_crossing unstable_at_zero_delay degenerate"
 
 SCAN_POINTS = 4000

@@ -261,7 +261,22 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
     shape = np.broadcast_shapes(*(np.shape(x) for x in (alpha, beta, p, d, ka)))
     mats = [np.broadcast_to(np.asarray(x, dtype=float), shape).reshape(-1, 2, 2)
             for x in (alpha, beta, p, d, ka)]
-    coeffs = det_coefficients(*mats)
+    with np.errstate(over="ignore", invalid="ignore"):
+        coeffs = det_coefficients(*mats)
+    finite = np.logical_and.reduce([np.isfinite(c).all(axis=-1) for c in coeffs]
+                                   + [np.isfinite(m).all(axis=(-2, -1)) for m in mats])
+    if not finite.all():  # an extreme value (tau = 1e300) overflowed: no count, as for one joint
+        n = finite.size
+        ka_ok = np.isfinite(mats[4]).all(axis=(-2, -1))
+        chains = np.full(n, np.nan)
+        chains[ka_ok] = neutral_bound(mats[4][ka_ok])  # the abscissa of one joint there
+        out = roots.Spectrum(np.full(n, np.nan + 0j), chains, np.full(n, -1, dtype=np.int64),
+                             np.full(n, roots.BOUNDARY, dtype=np.int8))
+        if finite.any():
+            a, b, pp, dd, kk = (m[finite] for m in mats)
+            for full, part in zip(out, rightmost(a, b, pp, dd, kk, rounds)):
+                full[finite] = part
+        return out
     kappa = np.linalg.eigvals(mats[4])
     kabs = np.abs(kappa)
     npts = kabs.shape[0]

@@ -107,7 +107,9 @@ def _normal_form(tau_c, omega_c, gamma, Lam, Ng, Ns, status) -> HopfPoint:
         delta_g, delta_s = 8 * tau_c * Ng / Lam, 8 * tau_c * Ns / Lam
         x = (Ng + Ns) / Lam
         kappa = -gamma.real / (2 * x.real)
-    degenerate = (status == OK) & (np.abs(x.real) <= DEGENERATE_TOL * np.abs(x))
+    # Re x = 0 to rounding, or x not computable (the cubic part at extreme scales)
+    degenerate = (status == OK) & ((np.abs(x.real) <= DEGENERATE_TOL * np.abs(x))
+                                   | ~np.isfinite(x))
     status = np.where(degenerate, DEGENERATE, status).astype(np.int8)
     kappa = np.where(status == OK, kappa, np.nan)
     return HopfPoint(tau_c, omega_c, gamma, tau_c * gamma.real, delta_g, delta_s, kappa, status)
@@ -213,7 +215,10 @@ def cubic_part(F, *args):
         if np.all(np.abs(cur - prev) <= CUBIC_TOL * np.max(np.abs(cur), initial=0.0)):
             return cur
         prev = cur
-    raise ArithmeticError("the cubic Taylor part did not converge")
+    # At extreme scales (gains of 1e12) no circle both lies inside the radius of
+    # convergence and keeps the linear part's cancellation above rounding: NaN, which
+    # the normal form flags DEGENERATE (the cubic term cannot decide the sense).
+    return np.full_like(cur, np.nan)
 
 
 def matrix_characteristic(lam, tau, a, b, P, D, A):

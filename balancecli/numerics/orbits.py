@@ -392,7 +392,10 @@ def _newton(pt: Point, build, sc: _Scale, extra, max_iter: int = 10):
     for it in range(1, max_iter + 1):
         F, J = _system(_unpack(z, n, sc), build, sc)
         e, grad = extra(z)
-        dz = np.linalg.solve(np.vstack([J, grad]), -np.append(F, e))
+        try:
+            dz = np.linalg.solve(np.vstack([J, grad]), -np.append(F, e))
+        except np.linalg.LinAlgError:  # a singular step (extreme scales): a failure
+            return None, it
         z = z + dz
         if not np.all(np.isfinite(z)):
             return None, it
