@@ -121,6 +121,7 @@ def cases():
             # -- runs of hours --------------------------------------------------------
             (name, "hang", op(name, "continue_orbits", points=10**7), "points"),
             (name, "hang", op(name, "critical_delays", 1e6), "tau_max"),
+            (name, "hang", op(name, "critical_delays", 1e-300), "tau_max"),
             (name, "hang", sim(name, t_end=1e9), "t_end"),
             (name, "hang", sim(name, dt=1e-12), "dt"),
             (name, "hang", perturb(name, horizon=1e6), "horizon"),

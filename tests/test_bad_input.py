@@ -257,6 +257,8 @@ NUMERICAL = [  # a singular mass matrix at extreme values: one line, in every su
     ("simulate", AH_PUSH, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),
     ("simulate", AH_PUSH, ["parameters.c2=1e9"], f"parameters.c2: {M0}"),
     ("simulate", AH_PUSH, ["parameters.m2=1e20"], f"parameters.m2: {M0}"),
+    ("tau-crit", AH_SW, ["switches.tau_max=1e-300"],  # underflowed: minutes of scanning
+     "switches.tau_max: must be at least 0.001 s"),
     ("simulate", AH_PUSH, ["parameters.tau=1e-300"],
      "simulate: would store 1.2e+304 samples (about 8.94e+295 GiB); raise simulate.every"),
     ("basin", AH_BASIN, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),

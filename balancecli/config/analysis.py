@@ -91,7 +91,10 @@ MAX_SWEEP_POINTS = 100000
 """More sweep values (or branch points) than this is almost certainly a typo."""
 MAX_TAU_SCAN = 100.0
 """s: the longest delay range a switch scan covers (100 s takes about 7 s)."""
-TAU_MAX = Number(positive=True, units="s", hi=MAX_TAU_SCAN,
+MIN_TAU_SCAN = 1e-3
+"""s: the shortest delay range a switch scan covers (shorter than any reflex delay; a
+range of 1e-300 s underflowed the scan's coefficients and ran for minutes)."""
+TAU_MAX = Number(positive=True, units="s", hi=MAX_TAU_SCAN, lo=MIN_TAU_SCAN,
                  why=": delays of balance are below a few seconds")
 """The end of a switch scan (``switches.tau_max``, the API's ``tau_max``)."""
 MAX_STEPS = 10_000_000

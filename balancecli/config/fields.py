@@ -323,18 +323,21 @@ class Number(Field):
     """A finite number (YAML 1.1's 1e7 included), optionally positive."""
 
     def __init__(self, default: Any = Field.REQUIRED, *, positive: bool = False,
-                 units: str = "", missing: str = "", hi: float | None = None, why: str = ""):
+                 units: str = "", missing: str = "", hi: float | None = None, why: str = "",
+                 lo: float | None = None):
         super().__init__(default, missing)
-        self.positive, self.units, self.hi, self.why = positive, units, hi, why
+        self.positive, self.units, self.hi, self.why, self.lo = positive, units, hi, why, lo
 
     def parse(self, value, path: str) -> float:
         v = _number(value, path)
         if self.positive and v <= 0:
             raise ConfigError(path, f"must be positive ({self.units}; got {v:g})" if self.units
                               else f"must be positive (got {v:g})")
+        units = f" {self.units}" if self.units else ""
         if self.hi is not None and v > self.hi:
-            units = f" {self.units}" if self.units else ""
             raise ConfigError(path, f"must be at most {self.hi:g}{units}{self.why} (got {v:g})")
+        if self.lo is not None and v < self.lo:
+            raise ConfigError(path, f"must be at least {self.lo:g}{units} (got {v:g})")
         return v
 
 
