@@ -171,9 +171,8 @@ class BoundModel:
 
         tau_max = _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
         v = self._physical("tau-crit", delay=False, scalar=True)
-        if self.model.joints == 1:
-            a, b, P, D, A, _ = analyses.linear(self.model, v)
-            _check.switch_count(a, b, P, D, A, tau_max)
+        _spec.check_switch_count(analyses.crossing_frequencies(self.model, v), tau_max,
+                                 "tau_max")
         return analyses.critical_delays(self.model, v, tau_max)
 
     def hopf(self):
@@ -359,7 +358,7 @@ def critical_delays(*, a, P, D, A=0.0, b=0.0, tau_max):
     _check.scalars(bound.model, bound.params, "critical_delays")
     a, b, P, D, A = (float(bound.params[k]) for k in ("a", "b", "P", "D", "A"))
     tau_max = _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
-    _check.switch_count(a, b, P, D, A, tau_max)
+    _spec.check_switch_count(crossings.crossing_frequencies(a, b, P, D, A), tau_max, "tau_max")
     return crossings.stability_switches(a, b, P, D, A, tau_max)
 
 

@@ -114,20 +114,6 @@ def gain_ranges(model: Model, v: Mapping[str, Any]) -> None:
                           exc.message) from None
 
 
-def switch_count(a, b, P, D, A, tau_max: float) -> None:
-    """At most MAX_SWEEP_POINTS stability switches up to ``tau_max``: each crossing
-    frequency omega gives one every 2 pi / omega s of delay (corrected 2018 eq. 3.12),
-    so huge gains give millions (and gigabytes) of them."""
-    from .numerics import crossings
-
-    w = np.nan_to_num(crossings.crossing_frequencies(a, b, P, D, A), nan=0.0)
-    n = float(np.sum(tau_max * w / (2 * np.pi)))
-    if n > _spec.MAX_SWEEP_POINTS:
-        raise ConfigError("tau_max", f"would give about {n:.3g} stability switches (crossing "
-                                     f"frequencies up to {float(np.max(w)):.3g} rad/s), more "
-                                     f"than {_spec.MAX_SWEEP_POINTS}: shorten tau_max")
-
-
 def points(v: Mapping[str, Any], job: str, limit: int) -> int:
     """The number of points the parameters broadcast to, at most ``limit`` (the bound of
     a config's sweep: each point is computed on its own)."""

@@ -222,3 +222,34 @@ def test_extreme_scales_are_status_flags_not_exceptions():
         sa = two.spectral_abscissa()  # the neutral chains' abscissa ln max|kappa| / tau
         assert np.isfinite(sa).all() and sa[1] == pytest.approx(
             np.log(np.abs(kappa).max()) / 1e153)
+
+
+def test_huge_gains_are_flagged_or_refused():
+    """A second audit: at P = 1e42 the compiled one-joint engine's line of 2e21 samples
+    overflowed an integer and the point came out stable, status ok (and a = -1e300, roots
+    +-1e150 i on the axis, the same); huge ankle-hip gains overflowed the crossing
+    polynomial (LinAlgError) or gave 1e24 switches (a MemoryError)."""
+    import warnings
+
+    from balancecli.numerics import kernels
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for path in (contextmanager(lambda: (yield))(), kernels.numpy_path()):
+            with path:
+                for kw in ({"a": 2.15, "P": 1e42, "D": 3.33}, {"a": 2.15, "P": 1e50, "D": 3.33},
+                           {"a": -1e300, "P": 0.0, "D": 0.0}):
+                    assert balancecli.status(**kw, tau=0.2) != 0, kw
+                    assert balancecli.count_unstable(**kw, tau=0.2) == -1, kw
+        body = balancecli.models.get("ankle-hip").presets["winter70"]
+        for K in (1e50, 1e150):
+            m = balancecli.model("ankle-hip", **body, tau=0.1, Kp=np.diag([K, K]),
+                                 Kd=[[831, 226], [226, 85]])
+            with pytest.raises(ConfigError, match="^tau_max: would give about"):
+                m.critical_delays(1.0)
+        # a gain of 1e12 still has its switches (crossings at 7.2e5 rad/s), in units
+        # where nothing overflows
+        m = balancecli.model("ankle-hip", **body, tau=0.1, Kp=np.diag([1e12, 1e12]),
+                             Kd=[[831, 226], [226, 85]])
+        sw = m.critical_delays(1e-3)
+        assert sw.tau.size >= 2 and list(sw.n_unstable[:2]) == [2, 4]

@@ -257,6 +257,10 @@ NUMERICAL = [  # a singular mass matrix at extreme values: one line, in every su
     ("simulate", AH_PUSH, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),
     ("simulate", AH_PUSH, ["parameters.c2=1e9"], f"parameters.c2: {M0}"),
     ("simulate", AH_PUSH, ["parameters.m2=1e20"], f"parameters.m2: {M0}"),
+    ("tau-crit", AH_SW, ["switches.parameters.Kp=[[1e50, 0], [0, 1e50]]"],  # LinAlgError
+     "switches.tau_max: would give about 7.9e+23 stability switches"),
+    ("tau-crit", SW, ["switches.parameters.Kp=1e18"],  # ran for minutes, then MemoryError
+     "switches.tau_max: would give about 3.25e+07 stability switches"),
     ("tau-crit", AH_SW, ["switches.tau_max=1e-300"],  # underflowed: minutes of scanning
      "switches.tau_max: must be at least 0.001 s"),
     ("simulate", AH_PUSH, ["parameters.tau=1e-300"],

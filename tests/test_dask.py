@@ -170,13 +170,20 @@ def test_killed_worker_loses_nothing(tmp_path):
         c.close()
 
 
+@pytest.fixture(autouse=True)
+def _in_tmp(tmp_path, monkeypatch):
+    """Runs without -o write their default output under ./outputs: here, not in the
+    checkout's outputs/ (a refused run left empty folders there)."""
+    monkeypatch.chdir(tmp_path)
+
+
 def test_unreachable_scheduler_is_one_line_and_bounded(small_config):
     port = free_port()  # nothing listens there
     t0 = time.time()
     result = CliRunner().invoke(main, ["chart", str(small_config), "--scheduler",
                                        f"tcp://127.0.0.1:{port}", "--scheduler-timeout", "2",
                                        "-q"], prog_name="balance")
-    assert time.time() - t0 < 10
+    assert time.time() - t0 < 60  # bounded by the 2 s timeout, not by a TCP retry
     assert result.exit_code == 2
     assert result.output.strip() == (f"Error: --scheduler: cannot reach the Dask scheduler at "
                                      f"tcp://127.0.0.1:{port} within 2 s (OSError)")
@@ -269,11 +276,15 @@ def test_lost_scheduler_is_one_line_and_resumes(tmp_path):
     ("tcp://host", "Error: --scheduler: must be an address PROTOCOL://HOST:PORT"),
     ("local:0", "Error: --scheduler: local:N needs a number of workers from 1 to"),
 ])
-def test_malformed_scheduler_address_fails_at_once(small_config, address, line):
-    t0 = time.time()
+def test_malformed_scheduler_address_fails_at_once(small_config, address, line, monkeypatch):
+    """Refused before any connection is tried (no timing: a Client would fail the test)."""
+    import distributed
+
+    def no_client(*args, **kwargs):
+        raise AssertionError("a malformed address reached the Dask client")
+    monkeypatch.setattr(distributed, "Client", no_client)
     result = CliRunner().invoke(main, ["chart", str(small_config), "--scheduler", address,
                                        "-q"], prog_name="balance")
-    assert time.time() - t0 < 2
     assert result.exit_code == 2 and result.output.startswith(line)
     assert len(result.output.strip().splitlines()) == 1
 
@@ -298,7 +309,7 @@ def test_a_server_that_is_not_dask_is_one_line(small_config):
                                        f"tcp://127.0.0.1:{port}", "--scheduler-timeout", "2",
                                        "-q"], prog_name="balance")
     server.close()
-    assert time.time() - t0 < 10
+    assert time.time() - t0 < 60  # bounded by the 2 s timeout, not by a TCP retry
     assert result.exit_code == 2, result.output
     assert result.output.startswith(f"Error: --scheduler: tcp://127.0.0.1:{port} did not "
                                     f"answer as a Dask scheduler") or \

@@ -344,9 +344,28 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
         if "tau_max" not in sw:
             raise ConfigError("switches.tau_max", "missing (the largest delay to scan, in s)")
         tau_max = TAU_MAX.parse(sw["tau_max"], "switches.tau_max")
+        if sweep is None:
+            from ..numerics import analyses
+
+            with np.errstate(all="ignore"):
+                omega = analyses.crossing_frequencies(model, switches.values)
+            check_switch_count(omega, tau_max, "switches.tau_max")
     title = title_of(raw)
     return TauCritSpec(title, systems, ka, numeric, switches, tau_max, sweep, critical,
                        model.name)
+
+
+def check_switch_count(omega, tau_max: float, path: str) -> None:
+    """At most MAX_SWEEP_POINTS stability switches up to ``tau_max``, given the crossing
+    frequencies ``omega`` [rad/s]: each gives one every 2 pi / omega s of delay (2018
+    eq. 3.12), so that huge gains give millions (and gigabytes) of them."""
+    w = np.asarray(omega, dtype=float)
+    w = w[np.isfinite(w)]
+    n = float(np.sum(tau_max * w / (2 * np.pi)))
+    if not n <= MAX_SWEEP_POINTS:
+        raise ConfigError(path, f"would give about {n:.3g} stability switches (crossing "
+                                f"frequencies up to {float(np.max(w)):.3g} rad/s), more "
+                                f"than {MAX_SWEEP_POINTS}: shorten it or lower the gains")
 
 
 def load(path, overrides, builder):

@@ -108,6 +108,19 @@ def matrices(model, v: Values) -> tuple[Any, Any, Any, Any, Any, Any]:
     return np.eye(model.joints), b, -a, P, D, A
 
 
+def crossing_frequencies(model, v: Values) -> np.ndarray:
+    """Every frequency [rad/s] at which a root crosses the imaginary axis for some delay
+    (scalar parameters): the closed form of one joint (corrected 2018 eq. 3.10), the
+    crossing polynomial of several (:func:`.matrix_roots.crossing_frequencies`)."""
+    if model.joints > 1:
+        from . import matrix_roots
+
+        return matrix_roots.crossing_frequencies(*matrices(model, v))[0]
+    a, b, P, D, A, _ = linear(model, v)
+    w = crossings.crossing_frequencies(a, b, P, D, A)
+    return w[np.isfinite(w)]
+
+
 def critical_delays(model, v: Values, tau_max: float) -> crossings.Switches:
     """Every stability switch in the delay up to ``tau_max`` (scalar parameters)."""
     if model.joints > 1:

@@ -239,10 +239,11 @@ def count(sigma, c0, c1, c2, k0, k1, cos_tab, sin_tab, seeds, work):
     level = int(math.ceil(math.log2(0.1 / step)))
     h = 0.1 / 2.0 ** level
     W = line_length(sigma, c0, c1, c2, k0, k1)
-    ns = int(math.ceil(W / h / LENGTH_QUANTUM)) * LENGTH_QUANTUM
+    long = not W / h <= MAX_LINE_SAMPLES  # compared as floats: W / h may pass 2^63
+    ns = 0 if long else int(math.ceil(W / h / LENGTH_QUANTUM)) * LENGTH_QUANTUM
     re_D, mag, re_F, im_F = work[0], work[1], work[2], work[3]
     k = seeds.size
-    if ns > MAX_LINE_SAMPLES:
+    if long or ns > MAX_LINE_SAMPLES:
         for i in range(k):
             seeds[i] = NAN_C
         return 0, True

@@ -430,7 +430,7 @@ def crossing_frequencies(M, B, S, Kp, Kd, Ka) -> tuple[np.ndarray, np.ndarray]:
     No frequency cap: every root of R lies within the bound."""
     from scipy.optimize import brentq
 
-    mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
+    sigma, mats = _frequency_scale(M, B, S, Kp, Kd, Ka)
     r, size = crossing_polynomial(*mats)
     nz = np.nonzero(np.abs(r) > 1e-12 * size)[0]  # coefficients above their rounding
     if nz.size == 0 or nz[-1] == nz[0]:
@@ -469,7 +469,22 @@ def crossing_frequencies(M, B, S, Kp, Kd, Ka) -> tuple[np.ndarray, np.ndarray]:
                 abs(best[0] - w) <= 1e-9 * w and b == best[1] for w, b in found):
             found.append(best)
     found.sort()
-    return (np.array([w for w, _ in found]), np.array([b for _, b in found], dtype=int))
+    return (sigma * np.array([w for w, _ in found]),
+            np.array([b for _, b in found], dtype=int))
+
+
+def _frequency_scale(M, B, S, Kp, Kd, Ka):
+    """(sigma, the matrices in units of sigma): with omega = sigma nu, lambda = sigma l
+    and tau = t / sigma the equation keeps its form with B, Kd / sigma and S, Kp /
+    sigma^2 (the roots z = e^{-lambda tau} do not change), whose coefficients are of
+    order one however large the gains: the crossing polynomial has powers up to 16 of
+    them, which overflow from gains of about 1e38."""
+    mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
+    m = np.abs(mats[0]).max()
+    sigma = float(max(1.0, *(np.sqrt(np.abs(x).max() / m) for x in (mats[2], mats[3])),
+                      *(np.abs(x).max() / m for x in (mats[1], mats[4]))))
+    return sigma, [mats[0], mats[1] / sigma, mats[2] / sigma**2, mats[3] / sigma**2,
+                   mats[4] / sigma, mats[5]]
 
 
 def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float):
@@ -485,17 +500,19 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float):
     tau -> 0+, the roots of (M + Ka) lambda^2 + (B + Kd) lambda + S + Kp (the neutral
     chains stable when max|kappa(M^-1 Ka)| < 1), and changes by 2 at each crossing.
     """
-    mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
+    sigma, scaled = _frequency_scale(M, B, S, Kp, Kd, Ka)  # and so in units of sigma
     taus, omegas, dirs = [], [], []
-    for w, branch in zip(*crossing_frequencies(*mats)):
-        z = _z_on_axis(w, *mats)[branch]
+    for w, branch in zip(*crossing_frequencies(M, B, S, Kp, Kd, Ka)):
+        nu = w / sigma
+        z = _z_on_axis(nu, *scaled)[branch]
         theta = np.mod(-np.angle(z), 2 * np.pi)
         k = np.arange(int(np.floor((tau_max * w - theta) / (2 * np.pi))) + 1)
         t = (theta + 2 * np.pi * k) / w
         for tk in t[(t > 0) & (t <= tau_max)]:
             taus.append(tk)
             omegas.append(w)
-            dirs.append(int(np.sign(_tendency(w, tk, *mats).real)))
+            dirs.append(int(np.sign(_tendency(nu, tk * sigma, *scaled).real)))
+    mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
     order = np.argsort(taus)
     tau, om = np.array(taus)[order], np.array(omegas)[order]
     direction = np.array(dirs, dtype=int)[order]

@@ -245,10 +245,11 @@ def count(sigma, alpha, beta, p, d, ka, cos_tab, sin_tab, seeds, work):
     level = int(math.ceil(math.log2(0.1 / step)))
     h = 0.1 / 2.0 ** level
     W = line_length(sigma, alpha, beta, p, d, ka)
-    ns = int(math.ceil(W / h / LENGTH_QUANTUM)) * LENGTH_QUANTUM
+    long = not W / h <= MAX_LINE_SAMPLES  # compared as floats: W / h may pass 2^63
+    ns = 0 if long else int(math.ceil(W / h / LENGTH_QUANTUM)) * LENGTH_QUANTUM
     re_D, mag, re_F, im_F = work[0], work[1], work[2], work[3]
     k = seeds.size
-    if ns > MAX_LINE_SAMPLES:  # too close to the neutral chain to count: undecided
+    if long or ns > MAX_LINE_SAMPLES:  # too close to the chain (or too large) to count
         for i in range(k):
             seeds[i] = NAN_C
         return 0, True

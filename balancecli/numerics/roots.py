@@ -289,8 +289,9 @@ def line_blocks(sigma, W, ka):
     the mask of lines too long to sample (MAX_LINE_SAMPLES) and the blocks
     (points, step, samples)."""
     level = np.ceil(np.log2(0.1 / sample_step(sigma, ka))).astype(np.int64)
-    length = np.ceil(W / (0.1 / 2.0**level) / LENGTH_QUANTUM).astype(np.int64)
-    too_long = length * LENGTH_QUANTUM > MAX_LINE_SAMPLES
+    samples = W / (0.1 / 2.0**level)
+    too_long = ~(samples <= MAX_LINE_SAMPLES)  # as floats: beyond 2^63 an int wraps
+    length = np.ceil(np.where(too_long, 0.0, samples) / LENGTH_QUANTUM).astype(np.int64)
     groups = level * (1 << 32) + length
     blocks = []
     for g in np.unique(groups[~too_long]):
