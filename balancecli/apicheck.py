@@ -246,8 +246,7 @@ def orbit_keywords(model: Model, parameter, p_range, tau, amplitude_max, points
     elif parameter != "tau":
         raise ConfigError("tau", f"missing: continuation in {parameter} needs the fixed delay")
     return {"parameter": parameter, "p_range": (lo, hi), "tau": tau,
-            "amplitude_max": _fields.Number(positive=True, units="rad").parse(
-                plain(amplitude_max), "amplitude_max"),
+            "amplitude_max": _spec.AMPLITUDE_MAX.parse(plain(amplitude_max), "amplitude_max"),
             "points": _spec.ORBIT_FIELDS["points"].parse(plain(points), "points")}
 
 

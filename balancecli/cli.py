@@ -206,6 +206,7 @@ def _run(name: str, config_path: Path, output: Path | None, overrides, no_plot: 
     job = JOBS[name]
     text, spec, opts = _load(config_path, overrides, job.load_spec)
     out = output or default_output(config_path)
+    _check_writable(out)  # first: the names beside it need a name to replace
     png = out.with_suffix(".png")
     for path, suffix in ((out, ".h5"), (png, ".png"), (out.with_suffix(".txt"), ".txt")):
         if suffix != ".png" or not no_plot:

@@ -122,6 +122,7 @@ def cases():
             (name, "hang", op(name, "continue_orbits", points=10**7), "points"),
             (name, "hang", op(name, "critical_delays", 1e6), "tau_max"),
             (name, "hang", op(name, "critical_delays", 1e-300), "tau_max"),
+            (name, "type", op(name, "continue_orbits", amplitude_max=1e300), "amplitude_max"),
             (name, "hang", sim(name, t_end=1e9), "t_end"),
             (name, "hang", sim(name, dt=1e-12), "dt"),
             (name, "hang", perturb(name, horizon=1e6), "horizon"),
@@ -153,6 +154,8 @@ def cases():
         ("ankle-hip", "hang", op("ankle-hip", "hopf", params={"tau": np.full(10**6, 0.1)}), "tau"),
         ("ankle-hip", "named", lambda: bound("ankle-hip", B=[[1.0, 2.0], [3.0]]), "B"),
         ("ankle-hip", "named", lambda: bound("ankle-hip", Kd=[1.0, 2.0, 3.0]), "Kd"),
+        ("ankle-hip", "silent", op("ankle-hip", "spectral_abscissa",  # imaginary part dropped
+                                   params={"Kp": np.diag([950.0, 213.0]) * (1 + 5j)}), "Kp"),
     ]
 
 

@@ -138,6 +138,7 @@ CASES = [
     ("hopf", FIG5, ["hopf.branches.tau=[0.3, 0.1]"], "hopf.branches.tau: needs 0 < tau_min < tau_max"),
     ("hopf", FIG5, ["hopf.branches.tau=[0.1]"], "hopf.branches.tau: must be [tau_min, tau_max]"),
     ("hopf", FIG5, ["hopf.branches.amplitude_max=0"], "hopf.branches.amplitude_max: must be positive"),
+    ("hopf", FIG5, ["hopf.branches.amplitude_max=1e300"], "hopf.branches.amplitude_max: must be at most 3.14159 rad"),
     ("hopf", FIG5, ["hopf.branches.numerical.points=2"], "hopf.branches.numerical.points: must be an integer from 5 to 1000"),
     ("hopf", FIG5, ["hopf.branches.numerical.points=100000"], "hopf.branches.numerical.points: must be an integer from 5 to 1000"),
     ("hopf", FIG5, ["hopf.branches.numerical.floquet_degree=1000"], "hopf.branches.numerical.floquet_degree: must be an integer"),
@@ -362,6 +363,8 @@ FILES = [  # (arguments, with {t} the test's folder; start of the error line)
     (["tau-crit", f"{AH_SW}", "-o", "{t}/Y.h5"], f"output: {{t}}/Y.png {HDF5_HERE}"),
     (["basin", f"{STICK_BASIN}", "-o", "{t}/Y.h5"], f"output: {{t}}/Y.png {HDF5_HERE}"),
     (["hopf", f"{T2}", "-o", "{t}/r.txt.h5", "--no-plot"], "output: {t}/r.txt.h5 exists"),
+    (["chart", f"{FIG3}", "-o", ""], "output: . is a directory"),  # a traceback before
+    (["tau-crit", f"{AH_SW}", "-o", ""], "output: . is a directory"),
 ]
 
 

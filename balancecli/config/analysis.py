@@ -102,6 +102,9 @@ MAX_STEPS = 10_000_000
 delays; hours of computing for a batch)."""
 MAX_RATE = 100.0
 """rad/s: the largest initial angular velocity a simulation takes."""
+AMPLITUDE_MAX = Number(positive=True, units="rad", hi=np.pi, why=": an angle of the body")
+"""The top of the box the orbits are followed in (``hopf.branches.amplitude_max``, the
+API's ``amplitude_max``; 1e300 overflowed the continuation's first guess)."""
 MAX_LEAN = np.pi / 2
 """rad: the largest start or fall angle (a quarter turn from upright is lying down)."""
 MAX_HORIZON = 3600.0
@@ -247,9 +250,8 @@ def hopf_spec(raw: Any) -> HopfSpec:
                                                             "hopf.branches.num")
         branch_tau, branch_num = (t0, t1), num
         if "amplitude_max" in br:
-            amplitude_max = _number(br["amplitude_max"], "hopf.branches.amplitude_max")
-            if amplitude_max <= 0:
-                raise ConfigError("hopf.branches.amplitude_max", "must be positive (rad)")
+            amplitude_max = AMPLITUDE_MAX.parse(br["amplitude_max"],
+                                                "hopf.branches.amplitude_max")
         if orbits is not None and amplitude_max is None:
             raise ConfigError("hopf.branches.amplitude_max", "missing: the numerical branches "
                                                              "are followed up to it (rad)")

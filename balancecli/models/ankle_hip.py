@@ -86,6 +86,8 @@ def matrix(x) -> np.ndarray:
     """A gain given as a 2 x 2 nested list, a pair (its diagonal) or a scalar (times the
     identity), as an array (..., 2, 2)."""
     forms = "a 2 x 2 matrix [[.., ..], [.., ..]], a diagonal pair [.., ..] or a number"
+    if np.iscomplexobj(x):  # numpy would drop the imaginary part with a warning only
+        raise ValueError(f"must be real: {forms} (got a complex array)")
     try:
         x = np.asarray(x, dtype=float)
     except (TypeError, ValueError):
