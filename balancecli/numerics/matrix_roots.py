@@ -487,7 +487,12 @@ def _frequency_scale(M, B, S, Kp, Kd, Ka):
                    mats[4] / sigma, mats[5]]
 
 
-def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float):
+MAX_SWITCHES = 100000
+"""Switches per crossing frequency at most (the configs and the API refuse more in all,
+:func:`balancecli.config.analysis.check_switch_count`)."""
+
+
+def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, first: bool = False):
     """Every delay in (0, tau_max] at which a root pair of
     det(M lambda^2 + B lambda + S + (Kp + Kd lambda + Ka lambda^2) e^{-lambda tau})
     crosses the imaginary axis (physical time; S = K - G0 for the ankle-hip model), as
@@ -499,6 +504,8 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float):
     omega, and the direction is the sign of Re d lambda / d tau. The count starts from
     tau -> 0+, the roots of (M + Ka) lambda^2 + (B + Kd) lambda + S + Kp (the neutral
     chains stable when max|kappa(M^-1 Ka)| < 1), and changes by 2 at each crossing.
+    With ``first`` only each frequency's first switch is made (the first of all is
+    among them; the counts then hold up to it only).
     """
     sigma, scaled = _frequency_scale(M, B, S, Kp, Kd, Ka)  # and so in units of sigma
     taus, omegas, dirs = [], [], []
@@ -506,9 +513,10 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float):
         nu = w / sigma
         z = _z_on_axis(nu, *scaled)[branch]
         theta = np.mod(-np.angle(z), 2 * np.pi)
-        k = np.arange(int(np.floor((tau_max * w - theta) / (2 * np.pi))) + 1)
+        k = np.arange(min(int(np.floor((tau_max * w - theta) / (2 * np.pi))) + 1,
+                          2 if first else MAX_SWITCHES))
         t = (theta + 2 * np.pi * k) / w
-        for tk in t[(t > 0) & (t <= tau_max)]:
+        for tk in t[(t > 0) & (t <= tau_max)][:1 if first else None]:
             taus.append(tk)
             omegas.append(w)
             dirs.append(int(np.sign(_tendency(nu, tk * sigma, *scaled).real)))
@@ -543,7 +551,7 @@ def critical_delay(M, B, S, Kp, Kd, Ka, tau_max: float):
     kappa = np.abs(np.linalg.eigvals(np.linalg.solve(M, Ka)))
     if unstable_at_zero_delay(M, B, S, Kp, Kd, Ka) or kappa.max() >= 1:
         return np.nan, np.nan, roots_crossings.UNSTABLE_AT_ZERO_DELAY
-    sw = stability_switches(M, B, S, Kp, Kd, Ka, tau_max)
+    sw = stability_switches(M, B, S, Kp, Kd, Ka, tau_max, first=True)
     if sw.tau.size == 0:
         return np.nan, np.nan, roots_crossings.NO_CROSSING
     return float(sw.tau[0]), float(sw.omega[0]), roots_crossings.OK
