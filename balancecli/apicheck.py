@@ -43,6 +43,11 @@ def violation(model: Model, v: Mapping[str, Any], nonlinear: bool) -> None:
                           problem[1])
 
 
+MAX_POINTS = 10**7
+"""Points one call may ask for (a chart of 10^7 points takes about a minute here; larger
+grids belong to ``balance chart``, which estimates them first)."""
+
+
 def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, Any]:
     """``balancecli.model``'s parameters, resolved: known names (the closest one
     suggested), a matrix whole or by its entries (not both), each value a number or an
@@ -57,6 +62,17 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
         if stem != key and stem in params:
             raise ConfigError(f"{model.name}: {key}", f"is also set by {stem} (give the "
                                                       f"matrix or its entries, not both)")
+    try:  # before any check evaluates the points (a (1e6, 1e6) view asked for 7 TiB)
+        n = int(np.prod(np.broadcast_shapes(*(np.shape(x) for x in params.values()))))
+    except ValueError:
+        n = 0  # arrays that do not broadcast: named below
+    if n > MAX_POINTS:
+        key = max(params, key=lambda k: np.size(params[k]))
+        raise ConfigError(f"{model.name}: {key}", f"the parameters broadcast to {n:.3g} "
+                                                  f"points, more than {MAX_POINTS:.0e} (about "
+                                                  f"a minute of the chart engine): use "
+                                                  f"balance chart, which estimates and "
+                                                  f"checkpoints a large grid")
     violation(model, {k: x for k, x in params.items() if k not in model.matrices}, False)
     given: dict[str, Any] = {}
     for key, value in params.items():

@@ -154,6 +154,8 @@ def cases():
         ("ankle-hip", "hang", op("ankle-hip", "hopf", params={"tau": np.full(10**6, 0.1)}), "tau"),
         ("ankle-hip", "named", lambda: bound("ankle-hip", B=[[1.0, 2.0], [3.0]]), "B"),
         ("ankle-hip", "named", lambda: bound("ankle-hip", Kd=[1.0, 2.0, 3.0]), "Kd"),
+        ("single-link", "hang", lambda: balancecli.spectral_abscissa(  # asked for 7 TiB
+            a=2.15, P=np.broadcast_to(20.0, (10**6, 10**6)), D=3.3, tau=0.2), "P"),
         ("ankle-hip", "silent", op("ankle-hip", "spectral_abscissa",  # imaginary part dropped
                                    params={"Kp": np.diag([950.0, 213.0]) * (1 + 5j)}), "Kp"),
     ]
