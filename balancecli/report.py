@@ -130,8 +130,12 @@ def _item(config: Path, root: Path, out_dir: Path) -> tuple[str, bool]:
         table = _published_table(h5) if attrs and "published" in attrs["groups"] else ""
     except (OSError, KeyError, ValueError, TypeError, IndexError) as exc:  # damaged, foreign
         attrs, table = None, f"{type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
+    job = _job_of(config)
+    made_by = _text(attrs.get("job", "")) if attrs is not None else ""
+    if made_by and job != "JOB" and made_by != job:  # another config's result at its name
+        attrs, table = None, f"it holds a balance {made_by} result, not this {job} config's"
     if attrs is None:  # the command, from the project folder (the checkout or examples)
-        command = f"balance {_job_of(config)} configs/{name}.yaml"
+        command = f"balance {job} configs/{name}.yaml"
         why = (f"its result {html.escape(h5.name)} cannot be read ({html.escape(table)}), "
                f"so it is made again by" if table else "not made yet:")
         return (f'<h3 id="{html.escape(target)}">{html.escape(str(name))}</h3>'

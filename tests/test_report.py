@@ -116,3 +116,18 @@ def test_the_page_in_a_headless_browser(project):
     assert result["images"] == 2 and result["broken"] == []
     assert result["links"] >= len(list((project / "configs").rglob("*.yaml")))
     assert result["dead"] == []
+
+
+def test_another_configs_result_at_its_name_is_not_shown_as_its_own(project, tmp_path):
+    """A hopf result copied to a chart config's output name was shown as that config's
+    result (a second audit of issue 21): it is listed as to be made again, with why."""
+    root = tmp_path / "p"
+    shutil.copytree(project, root)
+    shutil.copy(root / "outputs" / "zhang2018" / "table2.h5",
+                root / "outputs" / "zhang2018" / "fig3.h5")
+    result = CliRunner().invoke(main, ["report", "--root", str(root), "-o",
+                                       str(root / "r.html")], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    item = (root / "r.html").read_text().split('id="zhang2018-fig3"')[1].split("<h3")[0]
+    assert "it holds a balance hopf result, not this chart config&#x27;s" in item
+    assert "Made by" not in item and "balance chart configs/zhang2018/fig3.yaml" in item
