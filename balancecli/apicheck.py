@@ -48,6 +48,19 @@ MAX_POINTS = 10**7
 grids belong to ``balance chart``, which estimates them first)."""
 
 
+def _size(v: Mapping[str, Any]) -> int:
+    """The number of points the values broadcast to (0 if they do not: named later)."""
+    try:
+        return int(np.prod(np.broadcast_shapes(*(np.shape(x) for x in v.values()))))
+    except ValueError:
+        return 0
+
+
+def _largest(v: Mapping[str, Any]) -> str:
+    """The parameter with the most points, to name when there are too many."""
+    return max(v, key=lambda k: np.size(v[k]))
+
+
 def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, Any]:
     """``balancecli.model``'s parameters, resolved: known names (the closest one
     suggested), a matrix whole or by its entries (not both), each value a number or an
@@ -62,17 +75,12 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
         if stem != key and stem in params:
             raise ConfigError(f"{model.name}: {key}", f"is also set by {stem} (give the "
                                                       f"matrix or its entries, not both)")
-    try:  # before any check evaluates the points (a (1e6, 1e6) view asked for 7 TiB)
-        n = int(np.prod(np.broadcast_shapes(*(np.shape(x) for x in params.values()))))
-    except ValueError:
-        n = 0  # arrays that do not broadcast: named below
+    n = _size(params)  # before any check evaluates the points (a (1e6, 1e6) view: 7 TiB)
     if n > MAX_POINTS:
-        key = max(params, key=lambda k: np.size(params[k]))
-        raise ConfigError(f"{model.name}: {key}", f"the parameters broadcast to {n:.3g} "
-                                                  f"points, more than {MAX_POINTS:.0e} (about "
-                                                  f"a minute of the chart engine): use "
-                                                  f"balance chart, which estimates and "
-                                                  f"checkpoints a large grid")
+        raise ConfigError(f"{model.name}: {_largest(params)}",
+                          f"the parameters broadcast to {n:.3g} points, more than "
+                          f"{MAX_POINTS:.0e} (about a minute of the chart engine): use balance "
+                          f"chart, which estimates and checkpoints a large grid")
     violation(model, {k: x for k, x in params.items() if k not in model.matrices}, False)
     given: dict[str, Any] = {}
     for key, value in params.items():
@@ -133,10 +141,9 @@ def gain_ranges(model: Model, v: Mapping[str, Any]) -> None:
 def points(v: Mapping[str, Any], job: str, limit: int) -> int:
     """The number of points the parameters broadcast to, at most ``limit`` (the bound of
     a config's sweep: each point is computed on its own)."""
-    n = int(np.prod(np.broadcast_shapes(*(np.shape(x) for x in v.values()))))
+    n = _size(v)
     if n > limit:
-        key = max(v, key=lambda k: np.size(v[k]))
-        raise ConfigError(key, f"{job} takes at most {limit} points, as a config's sweep "
+        raise ConfigError(_largest(v), f"{job} takes at most {limit} points, as a config's sweep "
                                f"(the parameters broadcast to {n})")
     return n
 

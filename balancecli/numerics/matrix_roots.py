@@ -507,9 +507,10 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, first: bool = False)
     With ``first`` only each frequency's first switch is made (the first of all is
     among them; the counts then hold up to it only).
     """
-    sigma, scaled = _frequency_scale(M, B, S, Kp, Kd, Ka)  # and so in units of sigma
+    mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
+    sigma, scaled = _frequency_scale(*mats)  # z and the tendency in units of sigma
     taus, omegas, dirs = [], [], []
-    for w, branch in zip(*crossing_frequencies(M, B, S, Kp, Kd, Ka)):
+    for w, branch in zip(*crossing_frequencies(*mats)):
         nu = w / sigma
         z = _z_on_axis(nu, *scaled)[branch]
         theta = np.mod(-np.angle(z), 2 * np.pi)
@@ -520,7 +521,6 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, first: bool = False)
             taus.append(tk)
             omegas.append(w)
             dirs.append(int(np.sign(_tendency(nu, tk * sigma, *scaled).real)))
-    mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
     order = np.argsort(taus)
     tau, om = np.array(taus)[order], np.array(omegas)[order]
     direction = np.array(dirs, dtype=int)[order]
