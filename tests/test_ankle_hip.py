@@ -337,13 +337,15 @@ def test_switches_at_extreme_gains_hold_against_the_certified_count(Kp, Kd):
     ok = sp.status == roots.OK
     assert ok.sum() >= 6 and expect[pick][ok].max() >= 20
     np.testing.assert_array_equal(sp.n_unstable[ok], expect[pick][ok])
-    # every crossing frequency is a root of the crossing polynomial, with |z| = 1
-    r, size = matrix_roots.crossing_polynomial(*physical(v))
+    # every crossing frequency makes the crossing matrix K(omega) singular, with |z| = 1
     w = np.unique(sw.omega)
     assert w.max() > 400
-    x = w**2
-    assert np.all(np.abs(np.polynomial.polynomial.polyval(x, r))
-                  <= 1e-9 * np.polynomial.polynomial.polyval(x, size))
+    sigma, mats = matrix_roots._frequency_scale(*physical(v))
+    K = matrix_roots.crossing_matrix_coefficients(*mats)
+    for nu in w / sigma:
+        sv = np.linalg.svd(np.polynomial.polynomial.polyval(nu, K),
+                           compute_uv=False)
+        assert sv[-1] <= 1e-9 * sv[0]
     z = np.abs(matrix_roots._z_on_axis(w, *physical(v)))
     assert np.all(np.min(np.abs(z - 1), axis=-1) < 1e-9)
 

@@ -168,16 +168,17 @@ def model_of(raw: Mapping, job: str) -> models.Model:
     return model
 
 
-def matrix_value(value, path: str) -> list | float:
-    """A matrix parameter as a config gives it: a 2 x 2 nested list of numbers, a pair
-    (the diagonal) or one number (times the identity)."""
-    what = "a 2 x 2 matrix [[.., ..], [.., ..]], a diagonal pair [.., ..] or a number"
+def matrix_value(value, path: str, m: int = 2) -> list | float:
+    """A matrix parameter as a config gives it: an m x m nested list of numbers, m
+    numbers (the diagonal) or one number (times the identity)."""
+    what = (f"a {m} x {m} matrix [[{', '.join(['..'] * m)}], ...], a diagonal of {m} "
+            f"numbers [{', '.join(['..'] * m)}] or a number")
     if isinstance(value, list):
-        if len(value) != 2:
+        if len(value) != m:
             raise ConfigError(path, f"must be {what} (got a list of {len(value)})")
         if all(isinstance(row, list) for row in value):
-            if any(len(row) != 2 for row in value):
-                raise ConfigError(path, f"must be {what} (a row has not 2 entries)")
+            if any(len(row) != m for row in value):
+                raise ConfigError(path, f"must be {what} (a row has not {m} entries)")
             return [[_number(x, f"{path}[{i + 1},{j + 1}]") for j, x in enumerate(row)]
                     for i, row in enumerate(value)]  # an entry is named as its parameter
         return [_number(x, f"{path}[{i + 1},{i + 1}]") for i, x in enumerate(value)]
@@ -202,7 +203,7 @@ def given_parameters(model: models.Model, params: Mapping, names, path: str) -> 
         if key not in valid:
             raise ConfigError(where, _suggest(key, valid))
         if key in model.matrices:
-            given.update(model.expand(key, matrix_value(value, where)))
+            given.update(model.expand(key, matrix_value(value, where, model.joints)))
         else:
             given[str(key)] = _param_value(key, value, where)
     return {k: float(v) for k, v in given.items()}

@@ -24,6 +24,7 @@ from typing import Any
 
 from . import forms
 from .base import G_STANDARD, Linear, Model, Parameter, Scaled
+from .joints import Body, joint_model
 from .single_link import SingleLink, mgl_of
 
 DEFAULT = "single-link"
@@ -33,8 +34,12 @@ ENTRY_POINT_GROUP = "balancecli.models"
 _REGISTRY: dict[str, Model] = {}
 
 
-def register(model: Model | type[Model]) -> Model:
-    """Add a model (class or instance) to the registry under its ``name``."""
+def register(model: Model | type[Model] | type[Body]) -> Model:
+    """Add a model (class or instance) to the registry under its ``name``; a body of
+    several joints (a :class:`.joints.Body` subclass) is registered as its model
+    (:func:`.joints.joint_model`), after the check of its members."""
+    if isinstance(model, type) and issubclass(model, Body):
+        model = joint_model(model)
     obj = model() if isinstance(model, type) else model
     if not isinstance(obj, Model) or not obj.name:
         raise TypeError(f"a model must be a balancecli.models.base.Model with a name (got "
@@ -77,11 +82,11 @@ def _register_builtin() -> None:
     import pkgutil
 
     for info in pkgutil.iter_modules(__path__):
-        if info.name in ("base", "forms"):
+        if info.name in ("base", "forms", "joints"):
             continue
         module = importlib.import_module(f"{__name__}.{info.name}")
         for obj in vars(module).values():
-            if (isinstance(obj, type) and issubclass(obj, Model) and obj.name
+            if (isinstance(obj, type) and issubclass(obj, (Model, Body)) and obj.name
                     and obj.__module__ == module.__name__):
                 register(obj)
 

@@ -197,7 +197,8 @@ def critical_delay_numeric(a, b, P, D, A, tau_max, n_grid: int = 64):
 
 
 def unstable_counts(a, b, P, D, A, tau, joints: int = 1):
-    """The certified number of unstable roots (and the rightmost root, physical time) at
+    """The certified number of unstable roots (-1 where the engine flags the point) and
+    the rightmost root (physical time) at
     the delays ``tau`` of the linearisation (a, b, P, D, A), the chart engine's verdict:
     scalars broadcasting with ``tau``, or for a model of m > 1 joints m x m matrices
     broadcasting with tau[..., None, None] (:mod:`balancecli.numerics.matrix_roots`)."""
@@ -210,7 +211,8 @@ def unstable_counts(a, b, P, D, A, tau, joints: int = 1):
         sp = matrix_rightmost(alpha, beta, p, d, ka)
     else:
         sp = roots.rightmost(alpha, beta, p, d, ka)
-    return sp.n_unstable.reshape(tau.shape), (sp.root / tau.ravel()).reshape(tau.shape)
+    n = np.where(sp.status == roots.OK, sp.n_unstable, -1)  # a flagged count is unknown
+    return n.reshape(tau.shape), (sp.root / tau.ravel()).reshape(tau.shape)
 
 
 def switches_numeric(a, b, P, D, A, tau_max: float, joints: int = 1,

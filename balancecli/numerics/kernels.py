@@ -275,7 +275,10 @@ def matrix_rightmost(coeffs, kappa, free, rounds: int):
     """The compiled :func:`balancecli.numerics.matrix_roots.rightmost` over points (rows):
     ``coeffs`` the (c0, c1, c2) of det Delta (npts, 5), ``kappa`` the eigenvalues of ka
     (npts, 2), ``free`` the delay-free seeds (npts, 4). Returns (root, abscissa,
-    n_unstable, status, needs_generator), or None if it cannot run here."""
+    n_unstable, status, needs_generator), or None if it cannot run here (numba missing,
+    or not two joints: the kernel is written for quartic c0, c1, c2)."""
+    if len(coeffs) != 3:
+        return None
     kernel = _engine("matrix_kernel")
     if kernel is None:
         return None

@@ -1,26 +1,29 @@
-"""Characteristic roots of the matrix form of the linearised PDA model (two joints).
+"""Characteristic roots of the matrix form of the linearised PDA model (m joints).
 
-The scaled, M-normalised characteristic matrix (:mod:`balancecli.models.ankle_hip`)
+The scaled, M-normalised characteristic matrix (:mod:`balancecli.models.joints`)
 
     Delta(s) = I s^2 + beta s - alpha + (p + d s + ka s^2) exp(-s),
 
-2 x 2 matrices per point, has its roots where the quasi-polynomial
+m x m matrices per point, has its roots where the quasi-polynomial
 
-    det Delta(s) = c0(s) + c1(s) e^{-s} + c2(s) e^{-2s}
+    det Delta(s) = c0(s) + c1(s) e^{-s} + ... + cm(s) e^{-ms}
 
-vanishes, with c0 = det(I s^2 + beta s - alpha), c2 = det(ka s^2 + d s + p) and
-c1 = tr(adj(I s^2 + beta s - alpha) (ka s^2 + d s + p)) (for 2 x 2 matrices
-det(X + Y z) = det X + z tr(adj(X) Y) + z^2 det Y), all polynomials of degree 4
-(:func:`det_coefficients`). The neutral chains lie at Re s = ln|kappa| for the
-eigenvalues kappa of ka (det(I + ka e^{-s}) = 0 far out).
+vanishes: with X(s) = I s^2 + beta s - alpha and Y(s) = ka s^2 + d s + p,
+det(X + Y z) = sum_k ck(s) z^k, each ck a polynomial of degree 2m
+(:func:`det_coefficients`, by Leibniz's formula). For m = 1 this is the single-link
+D(s) = s^2 + beta s - alpha + (p + d s + ka s^2) e^{-s} (2013 eq. A1), whose certified
+engine (:mod:`.roots`) is the fast path of this general one. The neutral chains lie at
+Re s = ln|kappa| for the eigenvalues kappa of ka (det(I + ka e^{-s}) = 0 far out).
 
 Here: the quasi-polynomial, Newton's method on it, and the spectrum from a Chebyshev
 discretisation of the infinitesimal generator of the matrix equation
 (:func:`balancecli.numerics.generator.system_generator_matrix`) polished by that Newton
-iteration. Arguments are arrays of matrices (..., 2, 2) and broadcast.
+iteration. Arguments are arrays of matrices (..., m, m) and broadcast.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 
@@ -31,34 +34,54 @@ from .roots import NEWTON_MAXITER, NEWTON_TOL, RESIDUAL_TOL
 
 
 def _mul(a, b):
-    """Product of polynomials of degree 2 (coefficients ascending, last axis)."""
-    return np.stack([a[..., 0] * b[..., 0],
-                     a[..., 0] * b[..., 1] + a[..., 1] * b[..., 0],
-                     a[..., 0] * b[..., 2] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 0],
-                     a[..., 1] * b[..., 2] + a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 2]], -1)
+    """Product of polynomials in (s, z), coefficients ascending on the last two axes."""
+    shape = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
+    (p1, q1), (p2, q2) = a.shape[-2:], b.shape[-2:]
+    out = np.zeros(shape + (p1 + p2 - 1, q1 + q2 - 1), dtype=np.result_type(a, b))
+    for i in range(p1):
+        for j in range(q1):
+            out[..., i:i + p2, j:j + q2] += a[..., i, j, None, None] * b
+    return out
+
+
+def _signed_permutations(m: int):
+    """(sign, permutation) of range(m): the terms of Leibniz's formula."""
+    for perm in itertools.permutations(range(m)):
+        inversions = sum(perm[i] > perm[j] for i in range(m) for j in range(i + 1, m))
+        yield (-1) ** inversions, perm
+
+
+def polynomial_det(E):
+    """det of a matrix of polynomials, by Leibniz's formula: ``E`` (..., m, m, p, q) holds
+    each entry's coefficients in (s, z), ascending; the result (..., m (p - 1) + 1,
+    m (q - 1) + 1) those of the determinant."""
+    m = E.shape[-3]
+    total = None
+    for sign, perm in _signed_permutations(m):
+        term = E[..., 0, perm[0], :, :]
+        for i in range(1, m):
+            term = _mul(term, E[..., i, perm[i], :, :])
+        total = sign * term if total is None else total + sign * term
+    return total
 
 
 def det_coefficients(alpha, beta, p, d, ka):
-    """(c0, c1, c2): the coefficients (..., 5), ascending powers of s, of det Delta(s)
-    = c0(s) + c1(s) e^{-s} + c2(s) e^{-2s} (module doc)."""
+    """(c0, ..., cm): the coefficients (..., 2m + 1), ascending powers of s, of
+    det Delta(s) = sum_k ck(s) e^{-ks} (module doc)."""
     alpha, beta, p, d, ka = np.broadcast_arrays(*(np.asarray(x, dtype=float)
                                                   for x in (alpha, beta, p, d, ka)))
-    eye = np.eye(2)
-    X = np.stack([-alpha, beta, np.broadcast_to(eye, alpha.shape)], -1)  # (..., 2, 2, 3)
+    eye = np.broadcast_to(np.eye(alpha.shape[-1]), alpha.shape)
+    X = np.stack([-alpha, beta, eye], -1)  # (..., m, m, 3): in s
     Y = np.stack([p, d, ka], -1)
-    c0 = _mul(X[..., 0, 0, :], X[..., 1, 1, :]) - _mul(X[..., 0, 1, :], X[..., 1, 0, :])
-    c2 = _mul(Y[..., 0, 0, :], Y[..., 1, 1, :]) - _mul(Y[..., 0, 1, :], Y[..., 1, 0, :])
-    c1 = (_mul(X[..., 1, 1, :], Y[..., 0, 0, :]) - _mul(X[..., 0, 1, :], Y[..., 1, 0, :])
-          - _mul(X[..., 1, 0, :], Y[..., 0, 1, :]) + _mul(X[..., 0, 0, :], Y[..., 1, 1, :]))
-    return c0, c1, c2
+    c = polynomial_det(np.stack([X, Y], -1))  # (..., 2m + 1, m + 1): in s, z
+    return tuple(c[..., k] for k in range(c.shape[-1]))
 
 
 def _poly(c, s):
-    """c(s) and c'(s) for coefficients c (..., 5) ascending; s broadcasts with c[..., 0]."""
-    value = c[..., 4]
+    """c(s) and c'(s) for coefficients c (..., n + 1) ascending; s broadcasts with c[..., 0]."""
+    value = c[..., -1]
     slope = np.zeros_like(value)
-    for k in range(3, -1, -1):
+    for k in range(c.shape[-1] - 2, -1, -1):
         slope = slope * s + value
         value = value * s + c[..., k]
     return value, slope
@@ -66,15 +89,22 @@ def _poly(c, s):
 
 def characteristic(s, coeffs, with_scale: bool = True):
     """det Delta(s), its derivative, and the sum of the moduli of its terms (the scale of
-    a relative residual; None without ``with_scale``), from :func:`det_coefficients`."""
-    (v0, s0), (v1, s1), (v2, s2) = (_poly(c, s) for c in coeffs)
+    a relative residual; None without ``with_scale``), from :func:`det_coefficients`:
+    Horner's scheme in z = e^{-s} over the ck(s), with d/ds (ck z^k) = (ck' - k ck) z^k."""
+    vs = [_poly(c, s) for c in coeffs]
     e = np.exp(-s)
-    value = v0 + (v1 + v2 * e) * e
-    slope = s0 + (s1 - v1 + (s2 - 2 * v2) * e) * e
+    m = len(coeffs) - 1
+    value, slope = vs[m][0], vs[m][1] - m * vs[m][0]
+    for k in range(m - 1, -1, -1):
+        value = vs[k][0] + value * e
+        slope = (vs[k][1] - k * vs[k][0] if k else vs[k][1]) + slope * e
     if not with_scale:
         return value, slope, None
-    m0, m1, m2 = (_poly(np.abs(c), np.abs(s))[0] for c in coeffs)
-    return value, slope, m0 + (m1 + m2 * np.abs(e)) * np.abs(e)
+    ms = [_poly(np.abs(c), np.abs(s))[0] for c in coeffs]
+    scale = ms[m]
+    for k in range(m - 1, -1, -1):
+        scale = ms[k] + scale * np.abs(e)
+    return value, slope, scale
 
 
 def newton(s0, coeffs, maxiter: int = NEWTON_MAXITER):
@@ -85,7 +115,8 @@ def newton(s0, coeffs, maxiter: int = NEWTON_MAXITER):
     s0 = np.asarray(s0, dtype=complex)
     shape = np.broadcast_shapes(s0.shape, coeffs[0].shape[:-1])
     s = np.array(np.broadcast_to(s0, shape)).ravel()
-    c = tuple(np.broadcast_to(x, shape + (5,)).reshape(-1, 5) for x in coeffs)
+    n = coeffs[0].shape[-1]
+    c = tuple(np.broadcast_to(x, shape + (n,)).reshape(-1, n) for x in coeffs)
     done = np.zeros(s.size, dtype=bool)
     idx = np.nonzero(np.isfinite(s))[0]
     s[~np.isfinite(s)] = np.nan
@@ -141,9 +172,9 @@ def line_length(sigma, coeffs, kappa_abs):
 
     The count follows F(s) = det Delta(s) / Q(e^-s), Q(z) = det(I + ka z), which has
     the roots of det Delta right of the neutral chains and no poles there. Write
-    det Delta = s^4 Q + r with r = sum_j z^j (c_j minus its s^4 term), of degree 3 in s.
-    On the half circle |s - sigma| = W, Re s >= sigma, with u = s - sigma + 1:
-    |F/u^4 - 1| <= (1 + |sigma - 1|/(W - 1))^4 - 1 + R(W + |sigma|) / (q (W - 1)^4),
+    det Delta = s^2m Q + r with r = sum_j z^j (c_j minus its s^2m term), of degree 2m - 1
+    in s. On the half circle |s - sigma| = W, Re s >= sigma, with u = s - sigma + 1:
+    |F/u^2m - 1| <= (1 + |sigma - 1|/(W - 1))^2m - 1 + R(W + |sigma|) / (q (W - 1)^2m),
     where R bounds |r| (the moduli of its coefficients, |z| <= e^-sigma) and
     q = prod(1 - |kappa_i| e^-sigma) bounds |Q| from below. W is taken where that is
     below 1 (no winding on the arc). Requires max|kappa| e^-sigma < 1.
@@ -151,12 +182,13 @@ def line_length(sigma, coeffs, kappa_abs):
     E = np.exp(-sigma)
     q = np.prod(1 - kappa_abs * E[:, None], axis=1)
     a = np.abs(sigma - 1)
+    degree = coeffs[0].shape[-1] - 1
 
     def excess(W):
         x = W + np.abs(sigma)
-        R = sum(E**j * sum(np.abs(c[:, k]) * x**k for k in range(4))
+        R = sum(E**j * sum(np.abs(c[:, k]) * x**k for k in range(degree))
                 for j, c in enumerate(coeffs))
-        return (1 + a / (W - 1)) ** 4 - 1 + R / (q * (W - 1) ** 4)
+        return (1 + a / (W - 1)) ** degree - 1 + R / (q * (W - 1) ** degree)
 
     hi = np.full(sigma.shape, 2.0)
     for _ in range(60):  # doubling, then bisection: the bound falls with W
@@ -172,10 +204,10 @@ def line_length(sigma, coeffs, kappa_abs):
 def count_right_of(sigma, coeffs, kappa_abs, n_seeds: int = 3) -> roots.LineCount:
     """Number of roots of det Delta with Re s > sigma, by the argument principle, as
     :func:`balancecli.numerics.roots.count_right_of` does for one joint: the winding of
-    F(sigma + i w) / (i w + 1)^4 (:func:`line_length`) followed by the quadrant of each
+    F(sigma + i w) / (i w + 1)^2m (:func:`line_length`) followed by the quadrant of each
     sample, fixed from the last one; a turn of more than a right angle between
     neighbours is settled by placing that root with Newton, else the point is
-    ambiguous. Points are flat; ``coeffs`` (npts, 5) each, ``kappa_abs`` (npts, 2)."""
+    ambiguous. Points are flat; ``coeffs`` (npts, 2m + 1) each, ``kappa_abs`` (npts, m)."""
     sigma = np.asarray(sigma, dtype=float)
     npts = sigma.size
     too_long, blocks = roots.line_blocks(sigma, line_length(sigma, coeffs, kappa_abs),
@@ -187,7 +219,8 @@ def count_right_of(sigma, coeffs, kappa_abs, n_seeds: int = 3) -> roots.LineCoun
     for m, h, ns in blocks:
         (quarters[m], theta0[m], end[m], w_end[m], ambiguous[m],
          seeds[m]) = _count_block(sigma[m], _flat(coeffs, m), h, ns, n_seeds)
-    n, undecided = roots.winding_count(theta0, quarters, end, w_end, degree=4)
+    n, undecided = roots.winding_count(theta0, quarters, end, w_end,
+                                       degree=coeffs[0].shape[-1] - 1)
     return roots.LineCount(n, ambiguous | undecided, seeds)
 
 
@@ -196,9 +229,10 @@ def _count_block(sigma, coeffs, h, ns, n_seeds):
     w = h * np.arange(ns + 1)
     s = sigma[:, None] + 1j * w
     z = np.exp(-s)
-    c0, c1, c2 = (c[:, None, :] for c in coeffs)
-    D = _poly(c0, s)[0] + (_poly(c1, s)[0] + _poly(c2, s)[0] * z) * z
-    Q = 1 + (c1[..., 4] + c2[..., 4] * z) * z  # det(I + ka z): tr ka, det ka
+    c = [x[:, None, :] for x in coeffs]
+    D, Q = _poly(c[-1], s)[0], c[-1][..., -1]  # Q = det(I + ka z): the s^2m terms
+    for ck in c[-2::-1]:
+        D, Q = _poly(ck, s)[0] + D * z, ck[..., -1] + Q * z
     F = D * np.conj(Q)  # the argument of D / Q
     re, im = F.real, F.imag
     quarters, rows, cols, step_dq = roots.quarter_turns(re, im)
@@ -215,15 +249,16 @@ def _count_block(sigma, coeffs, h, ns, n_seeds):
     theta0 = np.where(D[:, 0].real < 0, np.pi, 0.0)
     end = np.arctan2(im[:, -1], re[:, -1])
     seeds = np.full((sigma.size, n_seeds), np.nan + 0j)
-    if n_seeds:  # the deepest local minima of |D| / |s - sigma + 1|^4 along the line
-        seeds = roots.deepest_minima(np.abs(D) ** 2 / (1 + w * w) ** 4, sigma, w, n_seeds)
+    if n_seeds:  # the deepest local minima of |D| / |s - sigma + 1|^2m along the line
+        seeds = roots.deepest_minima(np.abs(D) ** 2 / (1 + w * w) ** (len(c) - 1), sigma, w,
+                                     n_seeds)
     return quarters, theta0, end, np.full(sigma.size, w[-1]), ambiguous, seeds
 
 
 def _delay_free_seeds(alpha, beta, p, d, ka):
     """The roots of (I + ka) s^2 + (beta + d) s + p - alpha = 0, Delta with e^-s = 1:
     where the roots are small against 1 (a short delay) they lie close by."""
-    eye = np.broadcast_to(np.eye(2), alpha.shape)
+    eye = np.broadcast_to(np.eye(alpha.shape[-1]), alpha.shape)
     inv = np.linalg.inv(eye + ka)
     top = np.concatenate([np.zeros_like(alpha), eye], axis=-1)
     bottom = np.concatenate([-inv @ (p - alpha), -inv @ (beta + d)], axis=-1)
@@ -256,10 +291,11 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
     principle on a line left of the rightmost root found must count exactly the roots
     found there (else reseeding, up to ``rounds`` times, the last from the eigenvalues
     of the discretised generator); the axis count cross-checks
-    the unstable count. Matrices (..., 2, 2); results flat, statuses of
+    the unstable count. Matrices (..., m, m); results flat, statuses of
     :data:`balancecli.numerics.roots.FLAG_MEANINGS` (|A| read as max|kappa|)."""
     shape = np.broadcast_shapes(*(np.shape(x) for x in (alpha, beta, p, d, ka)))
-    mats = [np.broadcast_to(np.asarray(x, dtype=float), shape).reshape(-1, 2, 2)
+    m = shape[-1]
+    mats = [np.broadcast_to(np.asarray(x, dtype=float), shape).reshape(-1, m, m)
             for x in (alpha, beta, p, d, ka)]
     with np.errstate(over="ignore", invalid="ignore"):
         coeffs = det_coefficients(*mats)
@@ -344,74 +380,91 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
 
 # -- stability switches in the delay ----------------------------------------------------
 
-def _det2(X):
-    return X[..., 0, 0] * X[..., 1, 1] - X[..., 0, 1] * X[..., 1, 0]
-
-
-def _adj2(X):
-    return np.stack([np.stack([X[..., 1, 1], -X[..., 0, 1]], -1),
-                     np.stack([-X[..., 1, 0], X[..., 0, 0]], -1)], -2)
+def _pencil(omega, M, B, S, Kp, Kd, Ka):
+    """(A, C) at lambda = i omega: A = -omega^2 M + i omega B + S, C = Kp + i omega Kd -
+    omega^2 Ka, so that Delta(i omega) = A + C z with z = exp(-i omega tau)."""
+    w = np.asarray(omega, dtype=float)[..., None, None]
+    return -w**2 * M + 1j * w * B + S, Kp + 1j * w * Kd - w**2 * Ka
 
 
 def _z_on_axis(omega, M, B, S, Kp, Kd, Ka):
-    """The two roots z of det(A + C z) = 0, A = -omega^2 M + i omega B + S, C = Kp +
-    i omega Kd - omega^2 Ka, sorted by modulus (..., 2): lambda = i omega is a root at
-    the delays with exp(-i omega tau) = z."""
-    w = np.asarray(omega, dtype=float)[..., None, None]
-    A = -w**2 * M + 1j * w * B + S
-    C = Kp + 1j * w * Kd - w**2 * Ka
-    a2, a1, a0 = _det2(C), np.trace(_adj2(A) @ C, axis1=-2, axis2=-1), _det2(A)
-    disc = np.sqrt(a1 * a1 - 4 * a2 * a0 + 0j)
-    z = np.stack([(-a1 + disc) / (2 * a2), (-a1 - disc) / (2 * a2)], -1)
+    """The m roots z of q(z) = det(A + C z) = 0 (:func:`_pencil`), sorted by modulus
+    (..., m): lambda = i omega is a root at the delays with exp(-i omega tau) = z. q's
+    coefficients come from Leibniz's formula (:func:`polynomial_det`); its roots by the
+    quadratic formula for m <= 2, else as the eigenvalues of its companion matrix (a
+    zero leading coefficient, det C = 0, puts a root at infinity)."""
+    A, C = _pencil(omega, M, B, S, Kp, Kd, Ka)
+    q = polynomial_det(np.stack([A, C], -1)[..., None, :])[..., 0, :]  # (..., m + 1)
+    m = q.shape[-1] - 1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if m == 1:
+            z = -q[..., :1] / q[..., 1:]
+        elif m == 2:
+            a0, a1, a2 = q[..., 0], q[..., 1], q[..., 2]
+            disc = np.sqrt(a1 * a1 - 4 * a2 * a0 + 0j)
+            z = np.stack([(-a1 + disc) / (2 * a2), (-a1 - disc) / (2 * a2)], -1)
+        else:
+            lead = q[..., -1:]
+            ok = np.isfinite(q).all(axis=-1) & (lead[..., 0] != 0)
+            comp = np.zeros(q.shape[:-1] + (m, m), dtype=complex)
+            comp[..., 1:, :-1] = np.eye(m - 1)
+            comp[..., :, -1] = np.where(ok[..., None], -q[..., :-1] / lead, 0)
+            z = np.where(ok[..., None], np.linalg.eigvals(comp), np.inf)
     return np.take_along_axis(z, np.argsort(np.abs(z), axis=-1), -1)
+
+
+def _det_in_lambda(lam, tau, M, B, S, Kp, Kd, Ka):
+    """det Delta(lambda, tau) and its partial derivatives in lambda and tau, from the
+    coefficients of det(X(lambda) + Y(lambda) z) = sum_k ck(lambda) z^k, z = e^{-lambda
+    tau}: d/dtau = sum_k -k lambda ck z^k, d/dlambda = sum_k (ck' - k tau ck) z^k."""
+    X = np.stack([S, B, M], -1)
+    Y = np.stack([Kp, Kd, Ka], -1)
+    c = polynomial_det(np.stack([X, Y], -1).astype(complex))  # (2m + 1, m + 1)
+    value = d_lam = d_tau = 0j
+    z = np.exp(-lam * tau)
+    for k in range(c.shape[-1]):
+        ck, dck = np.polynomial.polynomial.polyval(lam, c[:, k]), \
+            np.polynomial.polynomial.polyval(lam, np.polynomial.polynomial.polyder(c[:, k]))
+        value += ck * z**k
+        d_lam += (dck - k * tau * ck) * z**k
+        d_tau += -k * lam * ck * z**k
+    return value, d_lam, d_tau
 
 
 def _tendency(omega, tau, M, B, S, Kp, Kd, Ka):
     """d lambda / d tau at the root lambda = i omega (implicit function theorem on
     det Delta(lambda, tau) = 0)."""
-    lam = 1j * omega
-    e = np.exp(-lam * tau)
-    C = Kp + Kd * lam + Ka * lam**2
-    delta = M * lam**2 + B * lam + S + C * e
-    adj = _adj2(delta)
-    d_tau = np.trace(adj @ (-lam * C * e))
-    d_lam = np.trace(adj @ (2 * lam * M + B + (Kd + 2 * lam * Ka) * e - tau * C * e))
+    _, d_lam, d_tau = _det_in_lambda(1j * omega, tau, M, B, S, Kp, Kd, Ka)
     return -d_tau / d_lam
 
 
-def crossing_polynomial(M, B, S, Kp, Kd, Ka) -> tuple[np.ndarray, np.ndarray]:
-    """The real polynomial R(x), x = omega^2 (coefficients ascending, degree <= 8), that
-    vanishes at every crossing frequency omega of the imaginary axis, and the size of
-    the terms each coefficient sums (its rounding error is ~1e-16 of that).
+def crossing_matrix_coefficients(M, B, S, Kp, Kd, Ka) -> np.ndarray:
+    """(K0, ..., K4) (5, m^2, m^2) of K(omega) = sum_j Kj omega^j = A kron conj(A) -
+    C kron conj(C) (:func:`_pencil`, omega real).
 
-    lambda = i omega is a root for some delay iff q(z) = det(A + C z) = a2 z^2 + a1 z + a0
-    (:func:`_z_on_axis`) has a root on |z| = 1. Then z is also a root of the reflected
-    q*(z) = z^2 conj(q(1/conj z)) = conj(a0) z^2 + conj(a1) z + conj(a2), so the
-    resultant of q and q* (Sylvester's 4 x 4 determinant),
-
-        R = (|a2|^2 - |a0|^2)^2 - |a2 conj(a1) - a1 conj(a0)|^2,
-
-    vanishes there (and also where two roots satisfy z1 conj(z2) = 1 off the circle,
-    which :func:`crossing_frequencies` discards). The a_j are the coefficients of
-    :func:`det_coefficients` (of M^-1 A, M^-1 C) at s = i omega: polynomials of degree 4
-    in omega with real matrices, so R(-omega) = R(omega) is a polynomial in omega^2. It
-    is the matrix counterpart of the one-joint F(omega) (corrected 2018 eq. 3.10)."""
-    inv = np.linalg.inv(M)
-    c = det_coefficients(-inv @ S, inv @ B, inv @ Kp, inv @ Kd, inv @ Ka)
-    a0, a1, a2 = (x * 1j ** np.arange(5) for x in c)
-    mul, sub = np.polynomial.polynomial.polymul, np.polynomial.polynomial.polysub
-
-    def resultant(a0, a1, a2, sub):
-        u = sub(mul(a2, np.conj(a2)), mul(a0, np.conj(a0)))
-        v = sub(mul(a2, np.conj(a1)), mul(a1, np.conj(a0)))
-        return sub(mul(u, u), mul(v, np.conj(v))).real
-
-    r = resultant(a0, a1, a2, sub)
-    size = resultant(np.abs(a0), np.abs(a1), np.abs(a2), np.polynomial.polynomial.polyadd)
-    r, size = (np.pad(x, (0, 17 - x.size))[::2] for x in (r, size))
-    return r, size
+    lambda = i omega is a root for some delay iff q(z) = det(A + C z) has a root on
+    |z| = 1. Such a z is also a root of the reflected pencil conj(C) + conj(A) z (for
+    |z| = 1, conj(A + C z) = conj(z) (conj(C) + conj(A) z)), and two pencils
+    X1 + z Y1, X2 + z Y2 share an eigenvalue z iff det(X1 kron Y2 - Y1 kron X2) = 0
+    (the Kronecker form of their resultant: (v kron w) is in the kernel). So the
+    crossing frequencies are among the real roots of det K(omega), a polynomial of
+    degree 4 m^2 in omega, even and real (K(-omega) = conj K(omega), a permutation of
+    K(omega)); it also vanishes where two roots satisfy z1 conj(z2) = 1 off the circle,
+    which :func:`crossing_frequencies` discards. For m = 1 det K is the one-joint
+    F(omega) (corrected 2018 eq. 3.10)."""
+    A = [S + 0j, 1j * B, -M + 0j]
+    C = [Kp + 0j, 1j * Kd, -Ka + 0j]
+    N = M.shape[-1] ** 2
+    K = np.zeros((5, N, N), dtype=complex)
+    for j in range(3):
+        for k in range(3):
+            K[j + k] += np.kron(A[j], np.conj(A[k])) - np.kron(C[j], np.conj(C[k]))
+    return K
 
 
+NEWTON_REACH = 1e-3
+"""Relative step beyond which Newton's method does not move a crossing candidate (the
+widest bracket of the bisection that follows)."""
 CROSSING_TOL = 1e-7
 """| |z| - 1 | at a polished root of R within which it is a crossing (the rest pair
 z1 conj(z2) = 1 off the circle, | |z| - 1 | of order one)."""
@@ -419,51 +472,62 @@ z1 conj(z2) = 1 off the circle, | |z| - 1 | of order one)."""
 
 def crossing_frequencies(M, B, S, Kp, Kd, Ka) -> tuple[np.ndarray, np.ndarray]:
     """(omega, branch): every frequency > 0 at which a root z of det(A + C z) lies on the
-    unit circle, and which of the two (sorted by modulus) it is.
+    unit circle, and which of the m (sorted by modulus) it is.
 
-    The candidates are the positive real roots x = omega^2 of
-    :func:`crossing_polynomial`, found as the eigenvalues of its companion matrix after
-    scaling x by Fujiwara's bound on its roots (so every coefficient is of order one,
-    however large the gains), polished by Newton's method on R and then by bisection of
-    | z | - 1 where it changes sign, and kept if the polished | z | is 1 (a tangency,
-    where | z | touches 1 without crossing, is kept too: its switch has direction 0).
-    No frequency cap: every root of R lies within the bound."""
+    The candidates are the positive real roots of det K(omega)
+    (:func:`crossing_matrix_coefficients`), in units of a frequency scale of the
+    equation (:func:`_frequency_scale`, so every coefficient is of order one however
+    large the gains): the finite eigenvalues of the companion pencil of the matrix
+    polynomial K, polished by Newton's method on det K (step 1 / tr(K^-1 K')) and then by
+    bisection of | z | - 1 where it changes sign, and kept if the polished | z | is 1 (a
+    tangency, where | z | touches 1 without crossing, is kept too: its switch has
+    direction 0). No frequency cap: the eigenvalues are all the roots."""
+    from scipy import linalg
     from scipy.optimize import brentq
 
     sigma, mats = _frequency_scale(M, B, S, Kp, Kd, Ka)
-    r, size = crossing_polynomial(*mats)
-    nz = np.nonzero(np.abs(r) > 1e-12 * size)[0]  # coefficients above their rounding
-    if nz.size == 0 or nz[-1] == nz[0]:
-        return np.zeros(0), np.zeros(0, dtype=int)
-    r = r[:nz[-1] + 1]
-    n = r.size - 1
-    # Fujiwara: every root |x| <= 2 max_k |r_{n-k} / r_n|^(1/k)
-    bound = 2 * max(abs(r[n - k] / r[n]) ** (1.0 / k) for k in range(1, n + 1))
-    xs = np.polynomial.polynomial.polyroots(r * bound ** np.arange(n + 1)) * bound
-    xs = xs[(np.abs(xs.imag) <= 1e-6 * np.abs(xs)) & (xs.real > 0)].real
-    slope = np.polynomial.polynomial.polyder(r)
-    for _ in range(4):  # Newton on R itself: small roots are relative to the bound only
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = (np.polynomial.polynomial.polyval(xs, r)
-                    / np.polynomial.polynomial.polyval(xs, slope))
-        xs = np.where(np.isfinite(step) & (np.abs(step) < 0.5 * xs), xs - step, xs)
+    K = crossing_matrix_coefficients(*mats)
+    N = K.shape[-1]
+    # the companion pencil: x = (v, omega v, omega^2 v, omega^3 v), K(omega) v = 0
+    lin_a, lin_b = np.eye(4 * N, k=N, dtype=complex), np.eye(4 * N, dtype=complex)
+    lin_a[3 * N:] = -np.concatenate(list(K[:4]), axis=1)
+    lin_b[3 * N:, 3 * N:] = K[4]
+    with np.errstate(all="ignore"):
+        ev = linalg.eigvals(lin_a, lin_b)
+    ev = ev[np.isfinite(ev)]
+    xs = ev[(np.abs(ev.imag) <= 1e-6 * np.abs(ev)) & (ev.real > 0)].real
+    dK = K[1:] * np.arange(1, 5)[:, None, None]
+    for _ in range(4):  # Newton on det K (the eigenvalues are accurate relative to |K|
+        # only), within the brackets below: near a root K^-1 K' may be rounding alone
+        new = []
+        for x in xs:
+            Kx = np.polynomial.polynomial.polyval(x, K)
+            dKx = np.polynomial.polynomial.polyval(x, dK)
+            try:
+                trace = np.trace(np.linalg.solve(Kx, dKx)).real
+            except np.linalg.LinAlgError:  # exactly singular: x is a root
+                trace = np.inf
+            step = 1 / trace if np.isfinite(trace) and trace != 0 else 0.0
+            new.append(x - step if abs(step) <= NEWTON_REACH * x else x)
+        xs = np.array(new)
     found: list[tuple[float, int]] = []
+    m = M.shape[-1]
 
     def g(w, b):
         return abs(_z_on_axis(w, *mats)[b]) - 1
 
-    for w0 in np.sqrt(np.unique(xs)):
+    for w0 in np.unique(xs):
         best = None
         for h in (1e-10, 1e-8, 1e-6, 1e-4, 1e-3):
             lo, hi = w0 * (1 - h), w0 * (1 + h)
-            for b in range(2):
+            for b in range(m):
                 if g(lo, b) * g(hi, b) < 0:
                     best = (brentq(g, lo, hi, args=(b,), xtol=1e-14, rtol=1e-15), b)
                     break
             if best:
                 break
         if best is None:  # no sign change: a tangency, or a pair off the circle
-            gs = [abs(g(w0, b)) for b in range(2)]
+            gs = [abs(g(w0, b)) for b in range(m)]
             best = (w0, int(np.argmin(gs)))
         if abs(g(*best)) <= CROSSING_TOL and not any(
                 abs(best[0] - w) <= 1e-9 * w and b == best[1] for w, b in found):
@@ -498,8 +562,8 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, first: bool = False)
     crosses the imaginary axis (physical time; S = K - G0 for the ankle-hip model), as
     :func:`balancecli.numerics.crossings.stability_switches` gives them for one joint.
 
-    lambda = i omega is a root iff a root z of the quadratic det(A + C z) (module doc of
-    :func:`_z_on_axis`) has |z| = 1; the crossing frequencies are the roots of a
+    lambda = i omega is a root iff a root z of det(A + C z) (:func:`_z_on_axis`) has
+    |z| = 1; the crossing frequencies are the roots of a
     polynomial (:func:`crossing_frequencies`), the delays are tau = (-arg z + 2 pi k) /
     omega, and the direction is the sign of Re d lambda / d tau. The count starts from
     tau -> 0+, the roots of (M + Ka) lambda^2 + (B + Kd) lambda + S + Kp (the neutral
@@ -534,8 +598,8 @@ def unstable_at_zero_delay(M, B, S, Kp, Kd, Ka) -> int:
     :func:`balancecli.numerics.crossings.unstable_at_zero_delay` counts them (a pair on
     the axis by its tendency at tau = 0)."""
     M2, M1, M0 = M + Ka, B + Kd, S + Kp
-    inv = np.linalg.inv(M2)
-    comp = np.block([[np.zeros((2, 2)), np.eye(2)], [-inv @ M0, -inv @ M1]])
+    inv, m = np.linalg.inv(M2), M.shape[-1]
+    comp = np.block([[np.zeros((m, m)), np.eye(m)], [-inv @ M0, -inv @ M1]])
     r = np.linalg.eigvals(comp)
     on = np.abs(r.real) <= roots_crossings.ON_AXIS_TOL * (1 + np.abs(r))
     # a pair on the imaginary axis (an undamped mode) goes where a small delay moves it
