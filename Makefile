@@ -8,16 +8,19 @@ JOBS   ?= 2
 
 # One target per config: zhang2018-basin-tau-A runs configs/zhang2018/basin-tau-A.yaml.
 # The stick-* targets are the stick on the fingertip (model: stick), the anklehip-* ones
-# the ankle-hip double pendulum (model: ankle-hip).
+# the ankle-hip double pendulum (model: ankle-hip), the anklekneehip-* ones the triple
+# pendulum (model: ankle-knee-hip).
 CHARTS := zhang2018-fig3 insperger2013-fig3 insperger2013-fig4 insperger2013-fig5 \
           insperger2013-fig7 insperger2013-fig8 stick-chart-kp-kd stick-chart-l-tau \
-          anklehip-chart-ankle
+          anklehip-chart-ankle anklekneehip-chart-ankle
 HOPF   := zhang2018-table2 zhang2018-fig4 zhang2018-fig5 zhang2018-fig6 stick-hopf \
-          anklehip-hopf
+          anklehip-hopf anklekneehip-hopf
 TAUCRIT := insperger2013-critical zhang2018-switches stick-critical stick-switches \
-           anklehip-critical-delay anklehip-switches
-SIMS   := zhang2018-fig7 insperger2013-fig6 stick-simulate anklehip-push
-BASINS := zhang2018-basin-tau-A zhang2018-basin-tau-alpha stick-basin-l-tau anklehip-basin-push
+           anklehip-critical-delay anklehip-switches anklekneehip-critical-delay \
+           anklekneehip-switches
+SIMS   := zhang2018-fig7 insperger2013-fig6 stick-simulate anklehip-push anklekneehip-push
+BASINS := zhang2018-basin-tau-A zhang2018-basin-tau-alpha stick-basin-l-tau anklehip-basin-push \
+          anklekneehip-basin-push
 
 .PHONY: demo test test-slow lint figures report bench clean $(CHARTS) $(HOPF) $(TAUCRIT) $(SIMS) $(BASINS)
 
