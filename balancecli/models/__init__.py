@@ -39,7 +39,7 @@ def register(model: Model | type[Model] | type[Body]) -> Model:
     several joints (a :class:`.joints.Body` subclass) is registered as its model
     (:func:`.joints.joint_model`), after the check of its members."""
     if isinstance(model, type) and issubclass(model, Body):
-        model = joint_model(model)
+        model = joint_model(model)  # type: ignore[arg-type]
     obj = model() if isinstance(model, type) else model
     if not isinstance(obj, Model) or not obj.name:
         raise TypeError(f"a model must be a balancecli.models.base.Model with a name (got "

@@ -68,10 +68,10 @@ def levers(v):
     def lever(i, j):  # segment i's centre of mass on angle j
         return length[j] if j < i else (c[i] if j == i else 0.0)
 
-    mu = [[sum(m[i] * lever(i, j) * lever(i, k) for i in range(3))
-           + (v[f"I{j + 1}"] if j == k else 0.0) for k in range(3)] for j in range(3)]
+    couplings = [sum(m[i] * lever(i, j) * lever(i, k) for i in range(3))
+                 + (v[f"I{j + 1}"] if j == k else 0.0) for j in range(3) for k in range(3)]
     s = [sum(m[i] * lever(i, j) for i in range(3)) for j in range(3)]
-    mu = np.broadcast_arrays(*(np.asarray(x, dtype=float) for row in mu for x in row))
+    mu = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in couplings))
     return (np.stack(mu, -1).reshape(mu[0].shape + (3, 3)),
             np.stack(np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in s)), -1))
 
