@@ -228,3 +228,26 @@ def test_the_model_has_every_analysis_and_the_preset():
     assert {"Kp[3,3]", "l2", "I3"} <= set(MODEL.parameters)
     w = BODY
     assert w["m1"] + w["m2"] + w["m3"] == pytest.approx(70 * (2 * 0.0465 + 2 * 0.100 + 0.678))
+
+
+def test_the_compiled_engine_is_the_numpy_one_for_three_joints():
+    """The compiled matrix kernel serves any m: identical verdicts to the numpy engine
+    on points around the configs' controller (stable and unstable, several delays)."""
+    from balancecli.numerics import kernels
+
+    if kernels._numba() is None:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(5)
+    base = MODEL.resolve({**BODY, **GENERAL[0]})
+    n = 60
+    v = {**base, "tau": rng.uniform(0.02, 0.08, n), "Kp[1,1]": rng.uniform(700, 1400, n),
+         "Kd[1,1]": rng.uniform(2200, 2400, n)}
+    sc = MODEL.scaled(v)
+    fast = matrix_roots.rightmost(*sc[:5])
+    with kernels.numpy_path():
+        slow = matrix_roots.rightmost(*sc[:5])
+    np.testing.assert_array_equal(fast.status, slow.status)
+    np.testing.assert_array_equal(fast.n_unstable, slow.n_unstable)
+    ok = fast.status == roots.OK
+    assert ok.sum() > n // 2 and len(set(fast.n_unstable[ok])) > 1
+    np.testing.assert_allclose(fast.root[ok], slow.root[ok], rtol=1e-9)

@@ -273,19 +273,16 @@ def _tables():
 
 def matrix_rightmost(coeffs, kappa, free, rounds: int):
     """The compiled :func:`balancecli.numerics.matrix_roots.rightmost` over points (rows):
-    ``coeffs`` the (c0, c1, c2) of det Delta (npts, 5), ``kappa`` the eigenvalues of ka
-    (npts, 2), ``free`` the delay-free seeds (npts, 4). Returns (root, abscissa,
-    n_unstable, status, needs_generator), or None if it cannot run here (numba missing,
-    or not two joints: the kernel is written for quartic c0, c1, c2)."""
-    if len(coeffs) != 3:
-        return None
+    ``coeffs`` the (c0, ..., cm) of det Delta (npts, 2m + 1) each, ``kappa`` the
+    eigenvalues of ka (npts, m), ``free`` the delay-free seeds (npts, 2m). Returns (root,
+    abscissa, n_unstable, status, needs_generator), or None if it cannot run here."""
     kernel = _engine("matrix_kernel")
     if kernel is None:
         return None
     n = kappa.shape[0]
     out = (np.empty(n, dtype=complex), np.empty(n), np.empty(n, dtype=np.int64),
            np.empty(n, dtype=np.int8), np.empty(n, dtype=np.bool_))
-    c0, c1, c2 = (np.ascontiguousarray(c, dtype=float) for c in coeffs)
-    kernel(c0, c1, c2, np.ascontiguousarray(kappa, dtype=complex),
+    C = np.ascontiguousarray(np.stack(coeffs, axis=1), dtype=float)  # (npts, m + 1, 2m + 1)
+    kernel(C, np.ascontiguousarray(kappa, dtype=complex),
            np.ascontiguousarray(free, dtype=complex), rounds, *_tables(), *out)
     return out

@@ -2,7 +2,8 @@
 compiled.
 
 Point by point, the algorithm of :func:`matrix_roots.rightmost` (whose docstrings give
-the mathematics): det Delta(s) = c0(s) + c1(s) e^-s + c2(s) e^-2s with quartic c_j, the
+the mathematics): det Delta(s) = sum_k c_k(s) e^-ks, k = 0..m, each c_k of degree 2m
+(the rows of one array C (m + 1, 2m + 1) per point), the
 argument principle on det Delta / det(I + ka e^-s) along lines sampled on the grids of
 the numpy path, Newton from the same seeds (fixed ones, the neutral chains, the roots of
 the delay-free equation, the minima of |det Delta| on the axis and on the line
@@ -51,65 +52,77 @@ LENGTH_QUANTUM, MAX_LINE_SAMPLES = R.LENGTH_QUANTUM, R.MAX_LINE_SAMPLES
 SEED_LINE = MR.SEED_LINE
 SHIFTS = np.array([0.0, 0.4, 1.0])  # the reseeding lines, right of the certifying one
 RESEED = np.array([0.5, 1.5, 3.0, 6.0])
-FIRST_SEEDS = 19  # 5 fixed, 4 on the chains, 4 delay-free, 3 axis and 3 line minima
 RESEEDS = 3 * 8 + 4
+# The first round has 11 + 4m seeds: 5 fixed, 2 per chain, 2m delay-free, 3 minima on the
+# axis and 3 on the line Re s = SEED_LINE.
 
 
 @jit
 def horner(c, s):
-    """c(s) and c'(s), c the 5 coefficients (ascending) of a quartic."""
-    value = c[4] + 0.0 * s
+    """c(s) and c'(s), c the coefficients (ascending) of a polynomial."""
+    value = c[c.size - 1] + 0.0 * s
     slope = 0.0 * s
-    for k in range(3, -1, -1):
+    for k in range(c.size - 2, -1, -1):
         slope = slope * s + value
         value = value * s + c[k]
     return value, slope
 
 
 @jit
-def terms(s, c0, c1, c2):
+def terms(s, C):
     """The sum of the moduli of the terms of det Delta at s (the residual's scale)."""
     a = mod(s)
     e = math.exp(-s.real)
-    m0, m1, m2 = abs(c0[4]), abs(c1[4]), abs(c2[4])
-    for k in range(3, -1, -1):
-        m0 = m0 * a + abs(c0[k])
-        m1 = m1 * a + abs(c1[k])
-        m2 = m2 * a + abs(c2[k])
-    return m0 + (m1 + m2 * e) * e
+    top = C.shape[1] - 1
+    total = 0.0
+    for kk in range(C.shape[0] - 1, -1, -1):
+        m = abs(C[kk, top])
+        for k in range(top - 1, -1, -1):
+            m = m * a + abs(C[kk, k])
+        total = m if kk == C.shape[0] - 1 else m + total * e
+    return total
 
 
 @jit
-def characteristic(s, c0, c1, c2):
+def characteristic(s, C):
     """det Delta(s) and its derivative: with z = e^-s, det Delta = sum_k s^k b_k,
-    b_k = c0_k + c1_k z + c2_k z^2, and d b_k/ds = -g_k, g_k = c1_k z + 2 c2_k z^2, so
-    one Horner scheme with its derivative and one for g give both (a real s stays
-    real)."""
+    b_k = sum_j C[j, k] z^j, and d b_k/ds = -g_k, g_k = sum_j j C[j, k] z^j, so one
+    Horner scheme with its derivative and one for g give both (a real s stays real)."""
     z = np.exp(-s)
-    z2 = z * z
-    u, v = c1[4] * z, c2[4] * z2
-    value, slope, g = c0[4] + u + v, 0.0 * z, u + 2 * v
-    for k in range(3, -1, -1):
-        u, v = c1[k] * z, c2[k] * z2
+    top = C.shape[1] - 1
+    value, slope, g = C[0, top] + 0.0 * z, 0.0 * z, 0.0 * z
+    zj = z
+    for j in range(1, C.shape[0]):
+        u = C[j, top] * zj
+        value = value + u
+        g = g + j * u
+        zj = zj * z
+    for k in range(top - 1, -1, -1):
+        b, gk, zj = C[0, k] + 0.0 * z, 0.0 * z, z
+        for j in range(1, C.shape[0]):
+            u = C[j, k] * zj
+            b = b + u
+            gk = gk + j * u
+            zj = zj * z
         slope = slope * s + value
-        value = value * s + (c0[k] + u + v)
-        g = g * s + (u + 2 * v)
+        value = value * s + b
+        g = g * s + gk
     return value, slope - g
 
 
 @jit
-def newton_step(s, c0, c1, c2):
+def newton_step(s, C):
     """One Newton step on det Delta: the new iterate and the step's size (NaN where the
     derivative vanishes). A real iterate is stepped in real arithmetic (det Delta is
     real there), which gives the numbers of the complex iteration."""
     if s.imag == 0:
-        f, fp = characteristic(s.real, c0, c1, c2)
+        f, fp = characteristic(s.real, C)
         x = s.real
         if fp == 0:
             return NAN_C, np.nan
         step = f / fp
         return complex(x - step, 0.0), abs(step)
-    f, fp = characteristic(s, c0, c1, c2)
+    f, fp = characteristic(s, C)
     if fp == 0:
         return NAN_C, np.nan
     step = f / fp
@@ -117,32 +130,32 @@ def newton_step(s, c0, c1, c2):
 
 
 @jit
-def settle(s, size, c0, c1, c2):
+def settle(s, size, C):
     """After a Newton step to ``s``: (finished, value), as the single-link kernel's."""
     a = mod(s)
     if not (math.isfinite(s.real) and math.isfinite(s.imag)) or a > 1e4 or s.real < -50:
         return True, NAN_C
     if size <= NEWTON_TOL * (1 + a):
-        res = mod(characteristic(s, c0, c1, c2)[0])
-        return True, (s if res <= RESIDUAL_TOL * terms(s, c0, c1, c2) else NAN_C)
+        res = mod(characteristic(s, C)[0])
+        return True, (s if res <= RESIDUAL_TOL * terms(s, C) else NAN_C)
     return False, s
 
 
 @jit
-def newton(s, c0, c1, c2):
+def newton(s, C):
     """:func:`matrix_roots.newton` from one seed: its root, or NaN."""
     if not (math.isfinite(s.real) and math.isfinite(s.imag)):
         return NAN_C
     for _ in range(NEWTON_MAXITER):
-        step = newton_step(s, c0, c1, c2)
-        finished, s = settle(step[0], step[1], c0, c1, c2)
+        step = newton_step(s, C)
+        finished, s = settle(step[0], step[1], C)
         if finished:
             return s
     return NAN_C
 
 
 @jit
-def polish(z, start, stop, c0, c1, c2, live):
+def polish(z, start, stop, C, live):
     """:func:`newton` from each seed of ``z[start:stop]``, in place, interleaved."""
     remaining = 0
     for i in range(start, stop):
@@ -156,8 +169,8 @@ def polish(z, start, stop, c0, c1, c2, live):
         for i in range(start, stop):
             if not live[i]:
                 continue
-            step = newton_step(z[i], c0, c1, c2)
-            finished, z[i] = settle(step[0], step[1], c0, c1, c2)
+            step = newton_step(z[i], C)
+            finished, z[i] = settle(step[0], step[1], C)
             if finished:
                 live[i] = False
                 remaining -= 1
@@ -167,23 +180,26 @@ def polish(z, start, stop, c0, c1, c2, live):
 
 
 @jit
-def line_length(sigma, c0, c1, c2, k0, k1):
-    """:func:`matrix_roots.line_length` at one point (k0, k1 the |kappa|)."""
+def line_length(sigma, C, kabs):
+    """:func:`matrix_roots.line_length` at one point (kabs the |kappa|)."""
     E = math.exp(-sigma)
-    q = (1 - k0 * E) * (1 - k1 * E)
+    q = 1.0
+    for k in kabs:
+        q = q * (1 - k * E)
     a = abs(sigma - 1)
+    degree = C.shape[1] - 1
 
     def excess(W):
         x = W + abs(sigma)
-        R0 = R1 = R2 = 0.0
-        xk = 1.0
-        for k in range(4):
-            R0 += abs(c0[k]) * xk
-            R1 += abs(c1[k]) * xk
-            R2 += abs(c2[k]) * xk
-            xk *= x
-        Rs = R0 + E * R1 + E * E * R2
-        return (1 + a / (W - 1)) ** 4 - 1 + Rs / (q * (W - 1) ** 4)
+        Rs, Ej = 0.0, 1.0
+        for j in range(C.shape[0]):
+            R, xk = 0.0, 1.0
+            for k in range(degree):
+                R += abs(C[j, k]) * xk
+                xk *= x
+            Rs = R if j == 0 else Rs + Ej * R
+            Ej = Ej * E if j else E
+        return (1 + a / (W - 1)) ** degree - 1 + Rs / (q * (W - 1) ** degree)
 
     hi = 2.0
     for _ in range(60):
@@ -201,11 +217,11 @@ def line_length(sigma, c0, c1, c2, k0, k1):
 
 
 @jit
-def line_samples(sigma, c0, c1, c2, h, level, j0, j1, cos_tab, sin_tab, work):
+def line_samples(sigma, C, h, level, j0, j1, cos_tab, sin_tab, work):
     """det Delta and F = det Delta conj(det(I + ka e^-s)) at s = sigma + i j h,
     j = j0..j1: rows re D, im D, re F, im F of ``work`` from column 0."""
     E = math.exp(-sigma)
-    t1, t2 = c1[4], c2[4]  # tr ka and det ka
+    top = C.shape[1] - 1
     re_D, im_D, re_F, im_F = work[0], work[1], work[2], work[3]
     tabled = level < cos_tab.shape[0] and j1 < cos_tab.shape[1]
     for j in range(j0, j1 + 1):
@@ -216,12 +232,19 @@ def line_samples(sigma, c0, c1, c2, h, level, j0, j1, cos_tab, sin_tab, work):
             c, sn = math.cos(w), math.sin(w)
         s = complex(sigma, w)
         z = complex(E * c, -E * sn)
-        z2 = z * z
-        # det Delta = sum_k s^k (c0_k + c1_k z + c2_k z^2): one Horner scheme in s
-        D = c0[4] + c1[4] * z + c2[4] * z2
-        for k in range(3, -1, -1):
-            D = D * s + (c0[k] + c1[k] * z + c2[k] * z2)
-        Q = 1 + t1 * z + t2 * z2
+        # det Delta = sum_k s^k (sum_i C[i, k] z^i): one Horner scheme in s; the
+        # s^2m terms are Q = det(I + ka z)
+        D, zi = C[0, top] + 0j, z
+        for i in range(1, C.shape[0]):
+            D = D + C[i, top] * zi
+            zi = zi * z
+        Q = D
+        for k in range(top - 1, -1, -1):
+            b, zi = C[0, k] + 0j, z
+            for i in range(1, C.shape[0]):
+                b = b + C[i, k] * zi
+                zi = zi * z
+            D = D * s + b
         F = D * Q.conjugate()
         i = j - j0
         re_D[i] = D.real
@@ -231,14 +254,15 @@ def line_samples(sigma, c0, c1, c2, h, level, j0, j1, cos_tab, sin_tab, work):
 
 
 @jit
-def count(sigma, c0, c1, c2, k0, k1, cos_tab, sin_tab, seeds, work):
+def count(sigma, C, kabs, cos_tab, sin_tab, seeds, work):
     """:func:`matrix_roots.count_right_of` at one point: (n, ambiguous), the deepest
-    minima of |det Delta| / |s - sigma + 1|^4 into ``seeds``; in chunks of ``work``."""
-    rho = min(max(k0, k1) * math.exp(-sigma), 1 - 1e-3)
+    minima of |det Delta| / |s - sigma + 1|^2m into ``seeds``; in chunks of ``work``."""
+    rho = min(kabs.max() * math.exp(-sigma), 1 - 1e-3)
+    m = C.shape[0] - 1
     step = min(0.1, 0.5 * (1 - rho) / max(rho, 1e-300))
     level = int(math.ceil(math.log2(0.1 / step)))
     h = 0.1 / 2.0 ** level
-    W = line_length(sigma, c0, c1, c2, k0, k1)
+    W = line_length(sigma, C, kabs)
     long = not W / h <= MAX_LINE_SAMPLES  # compared as floats: W / h may pass 2^63
     ns = 0 if long else int(math.ceil(W / h / LENGTH_QUANTUM)) * LENGTH_QUANTUM
     re_D, mag, re_F, im_F = work[0], work[1], work[2], work[3]
@@ -255,7 +279,7 @@ def count(sigma, c0, c1, c2, k0, k1, cos_tab, sin_tab, seeds, work):
     j0 = 0
     while True:
         j1 = min(j0 + work.shape[1] - 1, ns)
-        line_samples(sigma, c0, c1, c2, h, level, j0, j1, cos_tab, sin_tab, work)
+        line_samples(sigma, C, h, level, j0, j1, cos_tab, sin_tab, work)
         if j0 == 0:
             D0 = complex(re_D[0], mag[0])
         for j in range(j0 + 1 if j0 == 0 else j0 + 2, j1 + 1):
@@ -265,7 +289,7 @@ def count(sigma, c0, c1, c2, k0, k1, cos_tab, sin_tab, seeds, work):
                 quarters += ((dq + 1) & 3) - 1
                 continue
             z0 = complex(sigma, (j - 1) * h + h / 2)
-            r = newton(z0, c0, c1, c2)
+            r = newton(z0, C)
             side = r.real - sigma
             if abs(r - z0) <= 4 * h and abs(side) > BOUNDARY_TOL * (1 + abs(r)) and dq != 0:
                 quarters += dq - 4 if side > 0 else dq
@@ -274,7 +298,9 @@ def count(sigma, c0, c1, c2, k0, k1, cos_tab, sin_tab, seeds, work):
         if k > 0:
             for i in range(j1 - j0 + 1):
                 w2 = ((j0 + i) * h) ** 2
-                g = (1 + w2) * (1 + w2)
+                g = 1.0
+                for _ in range(m):
+                    g = g * (1 + w2)
                 mag[i] = (re_D[i] * re_D[i] + mag[i] * mag[i]) / (g * g)
             track_minima(mag, j0, j1, best, at)
         if j1 == ns:
@@ -284,9 +310,9 @@ def count(sigma, c0, c1, c2, k0, k1, cos_tab, sin_tab, seeds, work):
         seeds[i] = complex(sigma, at[i] * h) if math.isfinite(best[i]) else NAN_C
     end = math.atan2(im_F[ns - j0], re_F[ns - j0])
     theta0 = math.pi if D0.real < 0 else 0.0
-    if mod(D0) <= 1e-12 * terms(complex(sigma, 0.0), c0, c1, c2):
+    if mod(D0) <= 1e-12 * terms(complex(sigma, 0.0), C):
         ambiguous = True
-    return winding(theta0, quarters, end, ns * h, 4, ambiguous)
+    return winding(theta0, quarters, end, ns * h, 2 * m, ambiguous)
 
 
 @jit
@@ -301,32 +327,34 @@ def chain_seed(kappa, k):
 
 
 @jit
-def rightmost_point(c0, c1, c2, kappa, free, rounds, cos_tab, sin_tab, found, live, none,
-                    work):
+def rightmost_point(C, kappa, free, rounds, cos_tab, sin_tab, found, live, none, work):
     """:func:`matrix_roots.rightmost` at one point: (root, abscissa, n_unstable, status,
     needs_generator)."""
-    k0, k1 = abs(kappa[0]), abs(kappa[1])
-    rho = max(k0, k1)
+    m = kappa.size
+    kabs = np.abs(kappa)
+    rho = kabs.max()
     if abs(rho - 1) <= NEUTRAL_TOL:
         return NAN_C, np.nan, -1, R.NEUTRAL_DEGENERATE, False
     if rho > 1:
         return NAN_C, np.nan, -1, R.NEUTRAL_UNSTABLE, False
     bound = math.log(rho) if rho > 0 else -np.inf
-    n_axis, axis_ambiguous = count(0.0, c0, c1, c2, k0, k1, cos_tab, sin_tab,
-                                   found[13:16], work)
-    count(SEED_LINE, c0, c1, c2, k0, k1, cos_tab, sin_tab, found[16:19], work)
+    first = 11 + 4 * m
+    axis = 5 + 4 * m  # where the axis minima go, then the line's
+    n_axis, axis_ambiguous = count(0.0, C, kabs, cos_tab, sin_tab, found[axis:axis + 3],
+                                   work)
+    count(SEED_LINE, C, kabs, cos_tab, sin_tab, found[axis + 3:axis + 6], work)
     found[:5] = FIXED
-    for e in range(2):  # the chains: per eigenvalue, then the second seed of each
+    for e in range(m):  # the chains: per eigenvalue, then the second seed of each
         found[5 + e] = chain_seed(kappa[e], 0)
-        found[7 + e] = chain_seed(kappa[e], 1)
-    found[9:13] = free
-    polish(found, 0, FIRST_SEEDS, c0, c1, c2, live)
-    nfound = merge(found, FIRST_SEEDS)
+        found[5 + m + e] = chain_seed(kappa[e], 1)
+    found[5 + 2 * m:axis] = free
+    polish(found, 0, first, C, live)
+    nfound = merge(found, first)
     certified = False
     line = 0.0
     for attempt in range(rounds + 1):
         line = certifying_line(found, nfound, bound)
-        n, ambiguous = count(line, c0, c1, c2, k0, k1, cos_tab, sin_tab, none, work)
+        n, ambiguous = count(line, C, kabs, cos_tab, sin_tab, none, work)
         if n == right_of(found, nfound, line) and not ambiguous:
             certified = True
             break
@@ -334,26 +362,27 @@ def rightmost_point(c0, c1, c2, kappa, free, rounds, cos_tab, sin_tab, found, li
             break
         if attempt == rounds - 1:  # the numpy path's last round: the generator
             return NAN_C, np.nan, -1, R.DISAGREE, True
-        for m, shift in enumerate(SHIFTS):
-            count(line + shift, c0, c1, c2, k0, k1, cos_tab, sin_tab,
-                  found[nfound + 8 * m:nfound + 8 * m + 8], work)
+        for i, shift in enumerate(SHIFTS):
+            count(line + shift, C, kabs, cos_tab, sin_tab,
+                  found[nfound + 8 * i:nfound + 8 * i + 8], work)
         for i, x in enumerate(RESEED):
             found[nfound + 24 + i] = line + x
-        polish(found, nfound, nfound + RESEEDS, c0, c1, c2, live)
+        polish(found, nfound, nfound + RESEEDS, C, live)
         nfound = merge(found, nfound + RESEEDS)
     return verdict(found, nfound, bound, certified, line, n_axis, axis_ambiguous) + (False,)
 
 
 @jit
-def rightmost(c0, c1, c2, kappa, free, rounds, cos_tab, sin_tab, root, abscissa,
-              n_unstable, status, fallback):
-    """:func:`rightmost_point` over the points (rows of the arrays), into the outputs."""
-    capacity = FIRST_SEEDS + RESEEDS * max(rounds, 0)
+def rightmost(C, kappa, free, rounds, cos_tab, sin_tab, root, abscissa, n_unstable, status,
+              fallback):
+    """:func:`rightmost_point` over the points (leading axis of the arrays), into the
+    outputs: ``C`` (npts, m + 1, 2m + 1), ``kappa`` (npts, m), ``free`` (npts, 2m)."""
+    capacity = 11 + 4 * kappa.shape[1] + RESEEDS * max(rounds, 0)
     found = np.empty(capacity, dtype=np.complex128)
     live = np.empty(capacity, dtype=np.bool_)
     none = np.empty(0, dtype=np.complex128)
     work = np.empty((4, LINE_SAMPLES))
-    for i in range(c0.shape[0]):
+    for i in range(C.shape[0]):
         (root[i], abscissa[i], n_unstable[i], status[i],
-         fallback[i]) = rightmost_point(c0[i], c1[i], c2[i], kappa[i], free[i], rounds,
-                                        cos_tab, sin_tab, found, live, none, work)
+         fallback[i]) = rightmost_point(C[i], kappa[i], free[i], rounds, cos_tab, sin_tab,
+                                        found, live, none, work)
