@@ -254,7 +254,7 @@ def test_plot_of_a_model_that_is_not_installed(runner, small_config, tmp_path):
     code, text = run(runner, "plot", str(out))
     assert (code, text.strip()) == (2, f"Error: RESULT.h5: {out} is a result of the model "
                                        "'gone', which is not installed (installed: "
-                                       "single-link, ankle-hip, stick)")
+                                       "single-link, ankle-hip, ankle-knee-hip, stick)")
 
 
 @pytest.mark.parametrize("override, line", [

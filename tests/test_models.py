@@ -50,9 +50,10 @@ def test_three_forms_agree():
 def test_registry_lists_the_models_and_names_the_valid_ones():
     import balancecli
 
-    assert balancecli.models()[:3] == ["single-link", "ankle-hip", "stick"]
+    assert balancecli.models()[:4] == ["single-link", "ankle-hip", "ankle-knee-hip", "stick"]
     assert balancecli.models() == models.models()
-    with pytest.raises(ValueError, match="model must be one of single-link, ankle-hip, stick"):
+    with pytest.raises(ValueError, match="model must be one of single-link, ankle-hip, "
+                                         "ankle-knee-hip, stick"):
         balancecli.model("stik")
     with pytest.raises(ValueError, match="unknown parameter 'Kp'"):
         balancecli.model("stick", Kp=1.0)
@@ -67,8 +68,8 @@ def test_config_model_key(tmp_path):
     cfg.write_text("model: stik\nform: physical\nchart: {}\n")
     r = CliRunner().invoke(main, ["chart", str(cfg)], prog_name="balance")
     assert (r.exit_code, r.output.strip()) == (
-        2, "Error: model: must be one of single-link, ankle-hip, stick (got 'stik'); did you "
-           "mean 'stick'?")
+        2, "Error: model: must be one of single-link, ankle-hip, ankle-knee-hip, stick (got "
+           "'stik'); did you mean 'stick'?")
     cfg.write_text("model: stick\nform: physical\npreset: milton2016\nparameters: {Kp: 3}\n"
                    "chart: {x: {name: kp, start: 9, stop: 11, num: 5}, "
                    "y: {name: kd, start: 2, stop: 3, num: 5}}\n")
@@ -104,8 +105,11 @@ def test_a_model_registered_through_an_entry_point(monkeypatch, tmp_path):
 
     ep = metadata.EntryPoint("damped-stick", "tests:DampedStick", models.ENTRY_POINT_GROUP)
     monkeypatch.setattr(ep.__class__, "load", lambda self: DampedStick)
-    monkeypatch.setattr(models.metadata, "entry_points",
-                        lambda group: [ep] if group == models.ENTRY_POINT_GROUP else [])
+    original = models.metadata.entry_points
+
+    def entry_points(**select):  # ours for the group; numba's and others' as they are
+        return [ep] if select.get("group") == models.ENTRY_POINT_GROUP else original(**select)
+    monkeypatch.setattr(models.metadata, "entry_points", entry_points)
     monkeypatch.delitem(models._REGISTRY, "damped-stick", raising=False)
     assert "damped-stick" in models.models()
     cfg = tmp_path / "c.yaml"

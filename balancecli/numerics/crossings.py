@@ -196,9 +196,9 @@ def critical_delay_numeric(a, b, P, D, A, tau_max, n_grid: int = 64):
     return np.where(ok, t, np.nan), np.where(ok, w, np.nan)
 
 
-def unstable_counts(a, b, P, D, A, tau, joints: int = 1):
-    """The certified number of unstable roots (-1 where the engine flags the point) and
-    the rightmost root (physical time) at
+def unstable_counts(a, b, P, D, A, tau, joints: int = 1, known: bool = False):
+    """The certified number of unstable roots (with ``known``, -1 where the engine flags
+    the point) and the rightmost root (physical time) at
     the delays ``tau`` of the linearisation (a, b, P, D, A), the chart engine's verdict:
     scalars broadcasting with ``tau``, or for a model of m > 1 joints m x m matrices
     broadcasting with tau[..., None, None] (:mod:`balancecli.numerics.matrix_roots`)."""
@@ -211,7 +211,7 @@ def unstable_counts(a, b, P, D, A, tau, joints: int = 1):
         sp = matrix_rightmost(alpha, beta, p, d, ka)
     else:
         sp = roots.rightmost(alpha, beta, p, d, ka)
-    n = np.where(sp.status == roots.OK, sp.n_unstable, -1)  # a flagged count is unknown
+    n = np.where(sp.status == roots.OK, sp.n_unstable, -1) if known else sp.n_unstable
     return n.reshape(tau.shape), (sp.root / tau.ravel()).reshape(tau.shape)
 
 
@@ -224,15 +224,17 @@ def switches_numeric(a, b, P, D, A, tau_max: float, joints: int = 1,
     switches, concatenated in order, are those of the whole scan."""
     start, stop, _ = part.indices(SCAN_POINTS)
     tau = np.linspace(tau_max / SCAN_POINTS, tau_max, SCAN_POINTS)[max(start - 1, 0):stop]
-    n = unstable_counts(a, b, P, D, A, tau, joints)[0]
-    idx = np.nonzero((n[1:] != n[:-1]) & (n[1:] >= 0) & (n[:-1] >= 0))[0]
+    n = unstable_counts(a, b, P, D, A, tau, joints, known=True)[0]
+    keep = n >= 0  # a count the engine flags is unknown: the neighbours bracket the switch
+    tau, n = tau[keep], n[keep]
+    idx = np.nonzero(n[1:] != n[:-1])[0]
     out = []
     for i in idx:
         lo, hi = tau[i], tau[i + 1]
         n_lo = n[i]
         for _ in range(50):
             mid = 0.5 * (lo + hi)
-            if unstable_counts(a, b, P, D, A, np.array([mid]), joints)[0][0] == n_lo:
+            if unstable_counts(a, b, P, D, A, np.array([mid]), joints, known=True)[0][0] == n_lo:
                 lo = mid
             else:
                 hi = mid
