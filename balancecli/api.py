@@ -212,7 +212,7 @@ class BoundModel:
         """Time history from phi = phi0 on [-tau, 0] (:class:`SimulationResult`).
 
         ``dt`` [s] is rounded to divide tau (default tau/50); ``deadzone`` = (phi_s,
-        dphi_s, ddphi_s) thresholds [rad, rad/s, rad/s^2]; ``fall_angle`` [rad] > 0;
+        dphi_s, ddphi_s) thresholds [rad, rad/s, rad/s^2]; ``fall_angle`` [rad] in (0, pi/2];
         ``method`` one of ``balancecli.numerics.integrate.METHODS``. A model of several
         joints takes ``theta0`` (joints last; a batch along the leading axes) and
         ``dtheta0`` (a push) instead of ``phi0``, and runs the full equations by RK4

@@ -233,13 +233,16 @@ def batch(params: Mapping[str, Any], start: Mapping[str, Any]) -> tuple[int, ...
 
 
 SIMULATE_KEYWORDS = ("t_end", "dt", "steps_per_delay", "fall_angle", "geometric", "method")
+DEFAULT_NONE = ("dt", "steps_per_delay")
+"""The simulate keywords whose default is None (the config's default then): any other
+None is a value, checked as a config's ``null`` is (``method=None`` is no method)."""
 
 
 def steps(given: Mapping[str, Any], tau: float, series: int) -> tuple[dict[str, Any], int]:
     """The simulate keywords by the fields of a simulate config, and the steps per delay
     (``dt`` rounded to divide tau); refused beyond the configs' 10^7 steps or 5e8 stored
     samples of ``series`` series."""
-    raw = {k: plain(x) for k, x in given.items() if x is not None}
+    raw = {k: plain(x) for k, x in given.items() if x is not None or k not in DEFAULT_NONE}
     sim = _fields.section(raw, "", {k: _spec.SIMULATE_FIELDS[k] for k in SIMULATE_KEYWORDS})
     _, n = _spec._step(raw, sim, tau, path="")
     _spec._check_size(sim["t_end"], tau / n, 1, series, path="")
@@ -273,10 +276,16 @@ def orbit_keywords(model: Model, parameter, p_range, tau, amplitude_max, points
             "points": _spec.ORBIT_FIELDS["points"].parse(plain(points), "points")}
 
 
+PERTURBATION_DEFAULT_NONE = ("tol", "duration", "direction")
+"""The keywords of :meth:`BoundModel.critical_perturbation` whose default is None (as
+:data:`DEFAULT_NONE`: any other None is checked as a value)."""
+
+
 def perturbation(model: Model, v: Mapping[str, Any], per: Mapping[str, Any],
                  keywords: Mapping[str, Any]) -> dict[str, Any]:
     """The keywords of :meth:`BoundModel.critical_perturbation` by the checks of a basin
     config's ``perturbation`` and ``basin`` keys of the same names."""
-    bas = {"perturbation": {k: plain(x) for k, x in per.items() if x is not None},
-           **{k: plain(x) for k, x in keywords.items() if x is not None}}
+    bas = {"perturbation": {k: plain(x) for k, x in per.items()
+                            if x is not None or k not in PERTURBATION_DEFAULT_NONE},
+           **{k: plain(x) for k, x in keywords.items()}}
     return _spec.perturbation_of(model, bas, float(np.max(v["tau"])), top="", inner="")

@@ -70,6 +70,12 @@ def sim(name: str, **kw):
     return lambda: bound(name).simulate(**{k: v for k, v in kw.items() if v is not None})
 
 
+def sim_none(name: str, **kw):
+    """A simulation with the keywords as given, None included (sim() leaves None out)."""
+    kw = {"t_end": 1.0, **START[name], **kw}
+    return lambda: bound(name).simulate(**kw)
+
+
 def op(name: str, method: str, *args, params=None, **kw):
     """A call of ``method`` on the model ``name`` (with ``params`` changed)."""
     return lambda: getattr(bound(name, **(params or {})), method)(*args, **kw)
@@ -102,6 +108,7 @@ def cases():
                                                           GAIN[name]: np.ones(3)}), GAIN[name]),
             # -- nonsense accepted silently -------------------------------------------
             (name, "silent", sim(name, fall_angle=-1), "fall_angle"),
+            (name, "silent", sim(name, fall_angle=100), "fall_angle"),  # 100 rad
             (name, "silent", sim(name, **{start: np.full(np.shape(START[name][start]),
                                                          np.nan)}), start),
             (name, "silent", sim(name, **{start: np.full(np.shape(START[name][start]), 2.0)}),
@@ -137,6 +144,9 @@ def cases():
             (name, "silent", sim(name, deadzone=(-0.01, 0.0, 0.0)), "deadzone"),
             (name, "nameless", sim(name, deadzone=(0.01, 0.0)), "deadzone"),
             (name, "silent", perturb(name, direction=[1.0]), "direction"),
+            (name, "silent", sim_none(name, method=None), "method"),  # was rk4
+            (name, "silent", sim_none(name, geometric=None), "geometric"),
+            (name, "silent", perturb(name, shape=None), "shape"),  # was a lean
         ]
     yield from [
         ("ankle-hip", "type", op("ankle-hip", "critical_delays", 1.0, params={"c1": 1e300}),
@@ -182,6 +192,11 @@ def test_the_messages_are_the_configs():
         "shape: must be one of lean, push, pulse (got 'kick')")
     assert refused(lambda: bound("single-link", J=None).rightmost_root(), "J") == (
         "single-link: missing a value for 'J' (needed by the linear analyses)")
+    assert refused(sim("stick", fall_angle=100), "fall_angle") == (  # simulate.fall_angle's
+        "fall_angle: must be at most 1.5708 rad: a quarter turn (pi/2) from upright is lying "
+        "down (got 100)")
+    assert refused(sim_none("single-link", method=None), "method") == (
+        "method: must be one of rk4, semi-discretisation, rk4-steps (got None)")
 
 
 def test_valid_calls_keep_their_numbers():

@@ -188,7 +188,7 @@ CASES = [
     ("basin", BASIN, ["basin.perturbation.shape=pulse"], "basin.perturbation.duration: missing"),
     ("basin", BASIN, ["basin.horizon=1"], "basin.horizon: must be at least 10 delays"),
     ("basin", BASIN, ["basin.horizon=1e9"], "basin.horizon: must be at most 3600 s"),
-    ("basin", BASIN, ["basin.fall_angle=2"], "basin.fall_angle: must be between 0 and pi/2"),
+    ("basin", BASIN, ["basin.fall_angle=2"], "basin.fall_angle: must be at most 1.5708 rad: a quarter turn (pi/2) from upright"),
     ("basin", BASIN, ["basin.steps_per_delay=2"], "basin.steps_per_delay: must be an integer from 4 to 400"),
     ("basin", BASIN, ["basin.ladder=0"], "basin.ladder: must be an integer from 1 to 64"),
     ("basin", BASIN, ["basin.compare_orbits.y=2"], "basin.compare_orbits.y: must lie on the y axis"),
@@ -269,6 +269,13 @@ NUMERICAL = [  # a singular mass matrix at extreme values: one line, in every su
     ("basin", AH_BASIN, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),
 ]
 CASES += WRONG_KEY + NUMERICAL
+# Issue 21, the newest surfaces (h21): bounds a config lacked where its neighbour had one.
+BOUNDS = [
+    ("simulate", FIG7, ["simulate.fall_angle=100"],  # 100 rad: basin.fall_angle's bound
+     "simulate.fall_angle: must be at most 1.5708 rad: a quarter turn (pi/2) from upright"),
+    ("simulate", AH_PUSH, ["simulate.fall_angle=4"], "simulate.fall_angle: must be at most 1.5708"),
+]
+CASES += BOUNDS
 
 # Raw config texts: structure and YAML (the key, or the file, named in the line).
 TEXTS = [
@@ -317,7 +324,8 @@ def _check(tmp_path, monkeypatch, command, config: Path, overrides, expected):
 
 
 FAST = {0, 6, 10, 29, 52, 58, 66, 82, 96, 110, 122, 125, 131, 146} | {
-    CASES.index(WRONG_KEY[0]), CASES.index(NUMERICAL[0]), CASES.index(NUMERICAL[5])}
+    CASES.index(WRONG_KEY[0]), CASES.index(NUMERICAL[0]), CASES.index(NUMERICAL[5]),
+    CASES.index(BOUNDS[0])}
 """The sample of CASES that ``make test`` runs (one per subcommand and class)."""
 
 

@@ -383,6 +383,10 @@ DEFAULT_FALL_ANGLE = 0.5
 before the spurious equilibrium near 1.15 rad where the passive spring k_t phi balances
 m g l sin(phi) for the presets; growth past it is a fall."""
 
+FALL_ANGLE = Number(DEFAULT_FALL_ANGLE, positive=True, units="rad", hi=MAX_LEAN,
+                    why=": a quarter turn (pi/2) from upright is lying down")
+"""A fall angle [rad], of ``simulate`` and of ``basin`` alike (and of the API's keyword)."""
+
 MAX_SAMPLES = 5e8
 """Samples (times x trajectories x 4 variables) above which a run is refused (~4 GB)."""
 
@@ -459,7 +463,7 @@ SIMULATE_FIELDS = {
     "t_end": Number(positive=True, missing="the end time, in s"),
     "dt": Number(None, positive=True), "steps_per_delay": Integer(50, hi=100000),
     "phi0": Field([0.01]), "dphi0": Number(0.0), "geometric": Boolean(True),
-    "deadzone": Field(None), "fall_angle": Number(DEFAULT_FALL_ANGLE, positive=True, units="rad"),
+    "deadzone": Field(None), "fall_angle": FALL_ANGLE,
     "method": Choice(METHODS, "rk4"), "every": Integer(1), "vary": Field(None)}
 
 
@@ -833,9 +837,7 @@ def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
                                            f"takes several sways (got {horizon:g} s)")
     if horizon < duration:
         raise ConfigError(f"{top}horizon", f"must exceed the pulse duration {duration:g} s")
-    fall = _number(bas.get("fall_angle", DEFAULT_FALL_ANGLE), f"{top}fall_angle")
-    if not 0 < fall < MAX_LEAN:
-        raise ConfigError(f"{top}fall_angle", f"must be between 0 and pi/2 rad (got {fall:g})")
+    fall = FALL_ANGLE.parse(bas.get("fall_angle", DEFAULT_FALL_ANGLE), f"{top}fall_angle")
     if shape == "lean" and hi >= fall:
         raise ConfigError(f"{inner}range", f"the largest lean must be below the fall angle "
                                            f"{fall:g} rad (got {hi:g})")
