@@ -460,9 +460,9 @@ def report(output: Path, root: Path) -> None:
 
 
 @main.command()
-@click.argument("folder", metavar="DIR", type=click.Path(path_type=Path))
+@click.argument("folder", metavar="DIR", type=click.Path())
 @click.option("--force", is_flag=True, help="Replace example files that exist already.")
-def examples(folder: Path, force: bool) -> None:
+def examples(folder: str, force: bool) -> None:
     """Write the example configs (DIR/configs/, one per figure) and the docs with the
     errata (DIR/docs/) that ship with the package: run the configs and ``balance
     report`` there.
@@ -482,14 +482,14 @@ def examples(folder: Path, force: bool) -> None:
         raise BadInput(f"DIR: cannot write to {exc.filename or folder}: "
                        f"{exc.strerror or exc}") from None
     click.echo(f"wrote {len(written)} files into {folder} (configs/, docs/); run e.g. "
-               f"balance chart {folder / 'configs' / 'zhang2018' / 'fig3.yaml'}")
+               f"balance chart {Path(folder) / 'configs' / 'zhang2018' / 'fig3.yaml'}")
 
 
 @main.command()
-@click.argument("h5_path", metavar="RESULT.h5", type=click.Path(path_type=Path))
+@click.argument("result", metavar="RESULT.h5", type=click.Path())
 @click.option("-o", "--output", type=click.Path(path_type=Path),
               help="PNG file to write [default: beside the result, .png].")
-def plot(h5_path: Path, output: Path | None) -> None:
+def plot(result: str, output: Path | None) -> None:
     """Redraw the figure of a stored result, without recomputing.
 
     \b
@@ -498,7 +498,14 @@ def plot(h5_path: Path, output: Path | None) -> None:
     """
     from . import h5io, models, plotting
 
+    if not result.strip():  # (a Path of "" is ".")
+        raise BadInput(f"RESULT.h5: is {'blank' if result else 'empty'}; give an HDF5 result "
+                       f"file (the .h5 a balance subcommand wrote)")
+    h5_path = Path(result)
     try:
+        if h5_path.is_dir():
+            raise BadInput(f"RESULT.h5: {_short(h5_path)} is a directory; give an HDF5 "
+                           f"result file (the .h5 a balance subcommand wrote)")
         if not h5_path.is_file():
             raise BadInput(f"RESULT.h5: no such file: {_short(h5_path)}")
         if not h5io.is_hdf5(h5_path):

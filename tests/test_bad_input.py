@@ -17,7 +17,7 @@ from click.testing import CliRunner
 
 from balancecli.cli import main
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, ROOT
 
 BIG = "9" * 400
 FIG3, SW, CRIT, T2, FIG5 = "zhang2018/fig3", "zhang2018/switches", "insperger2013/critical", \
@@ -362,7 +362,7 @@ FILES = [  # (arguments, with {t} the test's folder; start of the error line)
     (["plot", "{t}/r.h5", "-o", "{t}/X.png"], f"output: {{t}}/X.png {HDF5_HERE}"),
     (["plot", f"{{t}}/{LONG}.h5"], "RESULT.h5: cannot read"),
     (["plot", "{t}/r.h5", "-o", f"{{t}}/{LONG}.png"], "output: cannot write"),
-    (["report", "-o", f"{{t}}/{LONG}.html"], "output: cannot write"),
+    (["report", "--root", str(ROOT), "-o", f"{{t}}/{LONG}.html"], "output: cannot write"),
     (["chart", f"{FIG3}", "-o", f"{{t}}/{LONG}.h5"], "output: cannot write"),
     (["chart", f"{AH_CHART}", "-o", "{t}/foreign.h5"],
      "output: {t}/foreign.h5 exists and is not a balance result"),
@@ -373,6 +373,11 @@ FILES = [  # (arguments, with {t} the test's folder; start of the error line)
     (["hopf", f"{T2}", "-o", "{t}/r.txt.h5", "--no-plot"], "output: {t}/r.txt.h5 exists"),
     (["chart", f"{FIG3}", "-o", ""], "output: . is a directory"),  # a traceback before
     (["tau-crit", f"{AH_SW}", "-o", ""], "output: . is a directory"),
+    # issue 21, h21: a folder was "no such file", an empty DIR wrote into the current one
+    (["plot", "{t}"], "RESULT.h5: {t} is a directory; give an HDF5 result file"),
+    (["plot", ""], "RESULT.h5: is empty; give an HDF5 result file"),
+    (["examples", ""], "DIR: is empty; give the folder to write the examples into"),
+    (["examples", "  "], "DIR: is blank; give the folder"),
 ]
 
 
@@ -388,11 +393,13 @@ def _hdf5(path: Path, **attrs) -> Path:
 @pytest.mark.parametrize("args, expected", FILES, ids=[f"{a[0]}-{i}" for i, (a, _) in
                                                         enumerate(FILES)])
 def test_odd_files(tmp_path, monkeypatch, args, expected):
-    """A file of another kind at an output's name, a name too long: one line, exit 2,
-    every file unchanged, nothing computed (the job is a stub that fails the test)."""
+    """A file of another kind at an output's name, a name too long, a folder or an empty
+    name: one line, exit 2, every file unchanged (in the test's folder, also the current
+    one), nothing computed (the job is a stub that fails the test)."""
     import balancecli.jobs
 
     monkeypatch.setattr(balancecli.jobs, "run", lambda *a, **k: pytest.fail("computed"))
+    monkeypatch.chdir(tmp_path)
     _hdf5(tmp_path / "r.h5", job="chart")
     (tmp_path / "X.png").write_bytes((tmp_path / "r.h5").read_bytes())
     (tmp_path / "Y.png").write_bytes((tmp_path / "r.h5").read_bytes())
@@ -401,7 +408,7 @@ def test_odd_files(tmp_path, monkeypatch, args, expected):
     (tmp_path / "r.txt.h5").write_bytes(b"\x89HDF\r\n\x1a\n cut short")
     before = {p: _digest(p) for p in tmp_path.iterdir()}
     argv = [a.format(t=tmp_path) for a in args]
-    if argv[0] != "plot" and argv[0] != "report":
+    if argv[0] not in ("plot", "report", "examples"):
         argv[1] = str(CONFIGS / f"{argv[1]}.yaml")
     result = CliRunner().invoke(main, argv, prog_name="balance")
     assert result.exit_code == 2, result.output

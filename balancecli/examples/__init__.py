@@ -48,7 +48,14 @@ def example_files() -> dict[str, Traversable]:
 def write_examples(folder: str | os.PathLike, force: bool = False) -> list[Path]:
     """Write every example config and doc into ``folder`` (made if missing) and return
     the paths written. Nothing is written if a file would be replaced and ``force`` is
-    false (``ConfigError`` naming DIR); an unwritable folder raises ``OSError``."""
+    false (``ConfigError`` naming DIR), nor into an empty name (which a ``Path`` reads as
+    the current folder: a variable left unset, not a choice); an unwritable folder raises
+    ``OSError``."""
+    name = os.fspath(folder)
+    if not name.strip():
+        raise ConfigError("DIR", f"is {'blank' if name else 'empty'}; give the folder to "
+                                 f"write the examples into (e.g. balance-examples, or . for "
+                                 f"the current one)")
     root = Path(folder)
     sources = example_files()
     targets = {rel: root / rel for rel in sources}
