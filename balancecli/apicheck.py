@@ -288,4 +288,4 @@ def perturbation(model: Model, v: Mapping[str, Any], per: Mapping[str, Any],
     bas = {"perturbation": {k: plain(x) for k, x in per.items()
                             if x is not None or k not in PERTURBATION_DEFAULT_NONE},
            **{k: plain(x) for k, x in keywords.items()}}
-    return _spec.perturbation_of(model, bas, float(np.max(v["tau"])), top="", inner="")
+    return _spec.perturbation_of(model, bas, float(np.max(v["tau"])), [v], top="", inner="")

@@ -125,6 +125,7 @@ def cases():
             (name, "silent", perturb(name, tol=0.0), "tol"),
             (name, "silent", perturb(name, shape="kick"), "shape"),
             (name, "silent", perturb(name, horizon=0.5), "horizon"),
+            (name, "silent", perturb(name, range=(0.0, 1e300)), "range"),  # a push [rad/s]
             # -- runs of hours --------------------------------------------------------
             (name, "hang", op(name, "continue_orbits", points=10**7), "points"),
             (name, "hang", op(name, "critical_delays", 1e6), "tau_max"),
@@ -147,6 +148,8 @@ def cases():
             (name, "silent", sim_none(name, method=None), "method"),  # was rk4
             (name, "silent", sim_none(name, geometric=None), "geometric"),
             (name, "silent", perturb(name, shape=None), "shape"),  # was a lean
+            (name, "silent", perturb(name, shape="pulse", duration=0.1, range=(0.0, 1e300)),
+             "range"),
         ]
     yield from [
         ("ankle-hip", "type", op("ankle-hip", "critical_delays", 1.0, params={"c1": 1e300}),

@@ -274,6 +274,15 @@ BOUNDS = [
     ("simulate", FIG7, ["simulate.fall_angle=100"],  # 100 rad: basin.fall_angle's bound
      "simulate.fall_angle: must be at most 1.5708 rad: a quarter turn (pi/2) from upright"),
     ("simulate", AH_PUSH, ["simulate.fall_angle=4"], "simulate.fall_angle: must be at most 1.5708"),
+    # a push of 1e300 rad/s "fell" in the first step: a map of overflow, not of balance
+    ("basin", STICK_BASIN, ["basin.perturbation.range=[0, 1e300]"],
+     "basin.perturbation.range: the largest push must be at most 100 rad/s"),
+    ("basin", AH_BASIN, ["basin.perturbation.range=[0, 101]"],
+     "basin.perturbation.range: the largest push must be at most 100 rad/s"),
+    ("basin", BASIN, ["basin.perturbation={shape: pulse, duration: 0.1, range: [0, 1e300]}"],
+     "basin.perturbation.range: the largest pulse must be at most 6e+04 N m: over 0.1 s it gives"),
+    ("basin", STICK_BASIN, ["basin.perturbation={shape: pulse, duration: 0.2, range: [0, 501]}"],
+     "basin.perturbation.range: the largest pulse must be at most 500 rad s-2"),
 ]
 CASES += BOUNDS
 
@@ -325,7 +334,7 @@ def _check(tmp_path, monkeypatch, command, config: Path, overrides, expected):
 
 FAST = {0, 6, 10, 29, 52, 58, 66, 82, 96, 110, 122, 125, 131, 146} | {
     CASES.index(WRONG_KEY[0]), CASES.index(NUMERICAL[0]), CASES.index(NUMERICAL[5]),
-    CASES.index(BOUNDS[0])}
+    CASES.index(BOUNDS[0]), CASES.index(BOUNDS[2])}
 """The sample of CASES that ``make test`` runs (one per subcommand and class)."""
 
 

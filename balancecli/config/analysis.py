@@ -782,13 +782,55 @@ def _largest_gain(model, values: Mapping, movers, part) -> float:
     return float(np.max(model.acceleration_gain(p)))
 
 
-def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
+def _corners(model, values: Mapping, axes) -> list[dict]:
+    """The parameters at the four corners of a map's grid of two axes."""
+    out = []
+    for xv in (axes[0].start, axes[0].stop):
+        for yv in (axes[1].start, axes[1].stop):
+            p = dict(values)
+            model.set_parameter(p, axes[0].name, xv)
+            model.set_parameter(p, axes[1].name, yv)
+            out.append(p)
+    return out
+
+
+def _check_size_range(model, shape: str, hi: float, duration: float, fall: float,
+                      points, path: str) -> None:
+    """The largest perturbation of a map within what a start may be: a lean below the
+    fall angle [rad], a push at most :data:`MAX_RATE` [rad/s] (as ``simulate.dphi0``), a
+    pulse that gives the body at most that rate, pulse x duration x its angular
+    acceleration per unit pulse (:meth:`Model.pulse_acceleration`; largest over
+    ``points``, parameter sets that bound the map's). Beyond, a trajectory leaves the
+    range the fall angle and the step were chosen for (a push of 1e300 rad/s overflows
+    in the first step: a "fall" that says nothing about balance)."""
+    if shape == "lean" and hi >= fall:
+        raise ConfigError(path, f"the largest lean must be below the fall angle {fall:g} rad "
+                                f"(got {hi:g})")
+    if shape == "push" and hi > MAX_RATE:
+        raise ConfigError(path, f"the largest push must be at most {MAX_RATE:g} rad/s, the "
+                                f"largest initial rate of a simulation (got {hi:g})")
+    if shape == "pulse":
+        with evaluating(path):
+            per_unit = max(float(np.max(np.abs(model.pulse_acceleration(1.0, p))))
+                           for p in points)
+        rate = hi * duration * per_unit
+        if not rate <= MAX_RATE:
+            units = model.pulse.units
+            raise ConfigError(path, f"the largest pulse must be at most "
+                                    f"{MAX_RATE / (duration * per_unit):.3g} {units}: over "
+                                    f"{duration:g} s it gives the body up to {rate:.3g} rad/s, "
+                                    f"more than the largest push, {MAX_RATE:g} rad/s (got "
+                                    f"{hi:g} {units})")
+
+
+def perturbation_of(model, bas: Mapping, tau_max: float, points, top: str = "basin.",
                     inner: str = "basin.perturbation.") -> dict[str, Any]:
     """The perturbation of a fall-risk map and how each point is decided: ``bas`` holds
     ``perturbation`` (shape, range, tol, duration, direction), ``horizon``,
     ``fall_angle``, ``steps_per_delay`` and ``ladder``; ``tau_max`` [s] is the longest
-    delay of the map; ``top`` and ``inner`` prefix the key paths of the errors (the
-    Python API names its keywords alone)."""
+    delay of the map, ``points`` parameter sets that bound its pulse accelerations (the
+    grid's corners, or the points themselves); ``top`` and ``inner`` prefix the key
+    paths of the errors (the Python API names its keywords alone)."""
     per = _mapping(bas["perturbation"], inner.rstrip(".") or "perturbation")
     _check_keys(per, ("shape", "range", "tol", "duration") + (("direction",) if model.joints > 1
                                                               else ()), inner.rstrip("."))
@@ -816,10 +858,6 @@ def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
     if lo < 0 or hi <= lo:
         raise ConfigError(f"{inner}range", f"needs 0 <= smallest < largest (got [{lo:g}, "
                                            f"{hi:g}] {units})")
-    tol = _number(per.get("tol", 1e-4 * (hi - lo) / 0.2), f"{inner}tol")
-    if not (hi - lo) / 2**MAX_BISECTIONS <= tol < hi - lo:
-        raise ConfigError(f"{inner}tol", f"must be below the range width {hi - lo:g} and at "
-                                         f"least width / 2^{MAX_BISECTIONS} (got {tol:g})")
     duration = 0.0
     if shape == "pulse":
         if "duration" not in per:
@@ -829,6 +867,12 @@ def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
             raise ConfigError(f"{inner}duration", f"must be positive (got {duration:g})")
     elif "duration" in per:
         raise ConfigError(f"{inner}duration", "only a pulse has a duration")
+    fall = FALL_ANGLE.parse(bas.get("fall_angle", DEFAULT_FALL_ANGLE), f"{top}fall_angle")
+    _check_size_range(model, shape, hi, duration, fall, points, f"{inner}range")
+    tol = _number(per.get("tol", 1e-4 * (hi - lo) / 0.2), f"{inner}tol")
+    if not (hi - lo) / 2**MAX_BISECTIONS <= tol < hi - lo:
+        raise ConfigError(f"{inner}tol", f"must be below the range width {hi - lo:g} and at "
+                                         f"least width / 2^{MAX_BISECTIONS} (got {tol:g})")
     horizon = Number(units="s", hi=MAX_HORIZON).parse(bas.get("horizon", DEFAULT_HORIZON),
                                                        f"{top}horizon")
     if horizon < MIN_HORIZON_DELAYS * tau_max:
@@ -837,10 +881,6 @@ def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
                                            f"takes several sways (got {horizon:g} s)")
     if horizon < duration:
         raise ConfigError(f"{top}horizon", f"must exceed the pulse duration {duration:g} s")
-    fall = FALL_ANGLE.parse(bas.get("fall_angle", DEFAULT_FALL_ANGLE), f"{top}fall_angle")
-    if shape == "lean" and hi >= fall:
-        raise ConfigError(f"{inner}range", f"the largest lean must be below the fall angle "
-                                           f"{fall:g} rad (got {hi:g})")
     ints = {key: Integer(default, lo=lo_i, hi=hi_i).parse(bas.get(key, default), f"{top}{key}")
             for key, default, lo_i, hi_i in (("steps_per_delay", 20, 4, 400), ("ladder", 4, 1, 64))}
     return {"shape": str(shape), "range": (lo, hi), "tol": tol, "duration": duration,
@@ -876,7 +916,7 @@ def basin_spec(raw: Any) -> BasinSpec:
             raise ConfigError(f"{key}.start", model.saturation_message())
     tau_max = max(x.stop if x.name == "tau" else 0, y.stop if y.name == "tau" else 0,
                   system.values.get("tau", 0))
-    per = perturbation_of(model, bas, tau_max)
+    per = perturbation_of(model, bas, tau_max, _corners(model, system.values, (x, y)))
     shape, (lo, hi) = per["shape"], per["range"]
     marker = None
     if "marker" in bas:
