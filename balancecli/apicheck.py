@@ -61,6 +61,21 @@ def _largest(v: Mapping[str, Any]) -> str:
     return max(v, key=lambda k: np.size(v[k]))
 
 
+def _integers(value, path: str) -> None:
+    """A Python integer beyond the floats (hundreds of digits) anywhere in ``value`` (a
+    number, a nested list, an array of objects) refused as a config's number is
+    (:func:`balancecli.config.fields._number`): numpy's conversion raised OverflowError,
+    and a refusal printed all the digits."""
+    if isinstance(value, np.ndarray) and value.dtype != object:
+        return  # (numbers of numpy's own types are floats or bounded integers)
+    value = plain(value)
+    if isinstance(value, list):
+        for x in value:
+            _integers(x, path)
+    elif isinstance(value, int) and not isinstance(value, bool):
+        _fields._number(value, path)
+
+
 def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, Any]:
     """``balancecli.model``'s parameters, resolved: known names (the closest one
     suggested), a matrix whole or by its entries (not both), each value a number or an
@@ -81,6 +96,8 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
                           f"the parameters broadcast to {n:.3g} points, more than "
                           f"{MAX_POINTS:.0e} (about a minute of the chart engine): use balance "
                           f"chart, which estimates and checkpoints a large grid")
+    for key, value in params.items():
+        _integers(value, f"{model.name}: {key}")
     violation(model, {k: x for k, x in params.items() if k not in model.matrices}, False)
     given: dict[str, Any] = {}
     for key, value in params.items():

@@ -166,6 +166,11 @@ def cases():
         ("ankle-hip", "silent", perturb("ankle-hip", direction=[0.5, 0.5]), "direction"),
         ("ankle-hip", "hang", op("ankle-hip", "hopf", params={"tau": np.full(10**6, 0.1)}), "tau"),
         ("ankle-hip", "named", lambda: bound("ankle-hip", B=[[1.0, 2.0], [3.0]]), "B"),
+        # a matrix of a 400-digit integer: OverflowError (the slow property test found it)
+        ("ankle-hip", "type", lambda: bound("ankle-hip", Kp=10**400), "Kp"),
+        ("ankle-hip", "type", lambda: bound("ankle-hip", Kd=[[831, 226], [226, -10**400]]), "Kd"),
+        ("ankle-hip", "type", lambda: bound("ankle-hip", K=np.array([10**400, 0], dtype=object)),
+         "K"),
         ("ankle-hip", "named", lambda: bound("ankle-hip", Kd=[1.0, 2.0, 3.0]), "Kd"),
         ("single-link", "hang", lambda: balancecli.spectral_abscissa(  # asked for 7 TiB
             a=2.15, P=np.broadcast_to(20.0, (10**6, 10**6)), D=3.3, tau=0.2), "P"),
@@ -198,6 +203,10 @@ def test_the_messages_are_the_configs():
     assert refused(sim("stick", fall_angle=100), "fall_angle") == (  # simulate.fall_angle's
         "fall_angle: must be at most 1.5708 rad: a quarter turn (pi/2) from upright is lying "
         "down (got 100)")
+    assert refused(lambda: bound("ankle-hip", Kp=10**400), "Kp") == (  # not its 401 digits
+        "ankle-hip: Kp: must be a finite number (got an integer of 401 digits)")
+    assert refused(lambda: bound("stick", l=10**400), "l") == (
+        "stick: l: must be a finite number (got an integer of 401 digits)")
     assert refused(sim_none("single-link", method=None), "method") == (
         "method: must be one of rk4, semi-discretisation, rk4-steps (got None)")
 
