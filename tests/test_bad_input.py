@@ -516,6 +516,49 @@ def test_a_check_without_a_key_names_its_section(monkeypatch):
     assert str(err.value) == "parameters: a body of no shape"
 
 
+def _unstable_by_decimal(a, b, P, D, A) -> int:
+    """Roots of (1+A) l^2 + (b+D) l + (P-a) with positive real part, independently: the
+    coefficients as exact decimals, the roots by the cancellation-free quadratic formula
+    (q = -(c1 + sign(c1) sqrt(disc)) / 2, roots q / c2 and c0 / q) in 60 digits with an
+    exponent range no double has."""
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec, ctx.Emax, ctx.Emin = 60, 10**6, -10**6
+        c2, c1, c0 = 1 + Decimal(A), Decimal(b) + Decimal(D), Decimal(P) - Decimal(a)
+        disc = c1 * c1 - 4 * c2 * c0
+        if disc < 0:
+            return 2 if -c1 / (2 * c2) > 0 else 0
+        q = -(c1 + (1 if c1 >= 0 else -1) * disc.sqrt()) / 2
+        return sum(r > 0 for r in (q / c2, c0 / q if q else Decimal(0)))
+
+
+@pytest.mark.parametrize("b_t", [-1e300, -1e200, -1e100, -1e10, -150.0, 0.0, 1e10, 1e300])
+def test_the_delay_free_count_holds_at_extreme_damping(tmp_path, b_t):
+    """The unstable roots at tau -> 0+ (the first line of balance tau-crit's report):
+    the count of the sign conditions against the decimal roots, with P below a, above
+    and far above. At b_t = -1e300 N m s/rad (and already -1e100) np.roots lost the
+    small root of the pair, 1e-297 1/s beside 1e298, and the count was 1 for 2; at
+    Kp = 1e300 a real part of 5e7 1/s beside |root| = 1e149 was taken for 0."""
+    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.jobs import tau_crit
+    from balancecli.numerics import crossings
+
+    sets = [f"switches.parameters.b_t={b_t!r}"]
+    spec = tau_crit.load_spec(apply_overrides(read_yaml(CONFIGS / f"{SW}.yaml")[1], sets))
+    model, v = spec.model_object(), spec.switches.values
+    for Kp in (100.0, v["Kp"], 1e300):
+        lin = [float(x) for x in model.linear({**v, "Kp": Kp})[:5]]
+        assert crossings.unstable_at_zero_delay(*lin) == _unstable_by_decimal(*lin), (Kp, lin)
+    result = CliRunner().invoke(main, ["tau-crit", str(CONFIGS / f"{SW}.yaml"), "-o",
+                                       str(tmp_path / "s.h5"), "--no-plot", "-j", "1",
+                                       "--set", *sets], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    n0 = _unstable_by_decimal(*(float(x) for x in model.linear(v)[:5]))
+    assert f"unstable roots as tau -> 0+: {n0}\n" in result.output
+    assert n0 == (2 if b_t < -200 else 0)  # b + D = (b_t + Kd) / J
+
+
 # -- memory and time: checked and estimated before anything is allocated or run -----------
 
 def test_a_grid_check_does_not_allocate_the_grid():

@@ -17,6 +17,7 @@ bisection or refined by Newton on D(i omega, tau) = 0.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -117,18 +118,36 @@ def stability_switches(a, b, P, D, A, tau_max: float) -> Switches:
 
 
 ON_AXIS_TOL = 1e-9
-"""A delay-free root with |Re| below this (relative to 1 + |root|) lies on the axis."""
+"""A delay-free root with |Re| below this (relative to 1 + |root|) lies on the axis; for
+one joint, whose real part is -(b + D) / (2 (1 + A)) exactly, a pair whose b + D is below
+this relative to |b| + |D| (:func:`unstable_at_zero_delay`)."""
 
 
 def unstable_at_zero_delay(a, b, P, D, A) -> int:
     """Unstable roots as tau -> 0+ (|A| < 1): those of (1+A) l^2 + (b+D) l + (P - a);
     a pair on the imaginary axis (no damping, b + D = 0) counts where a small delay
     moves it, by the sign of Re d lambda/d tau at tau = 0 (the pure P controller's
-    pair moves right: unstable at every delay)."""
-    r = np.roots([1 + A, b + D, P - a])
-    on = np.abs(r.real) <= ON_AXIS_TOL * (1 + np.abs(r))
-    moving = [root_tendency(x.imag, 0.0, a, b, P, D, A).real for x in r[on & (r.imag > 0)]]
-    return int(np.sum((r.real > 0) & ~on)) + 2 * int(np.sum(np.array(moving) > 0))
+    pair moves right: unstable at every delay).
+
+    Counted from the signs of the coefficients (the Routh-Hurwitz conditions of a
+    quadratic), not from computed roots: with c2 = 1 + A > 0, a root lies right of the
+    axis for c0 = P - a < 0 (one), and for c0 > 0 both do if c1 = b + D < 0. The roots
+    of np.roots lost the small one of two of very different sizes (b = -1e300: it
+    underflowed to 0; b = -1e100: 1e-97, taken for a root on the axis), counting 1 for
+    2. A pair is on the axis where b + D vanishes to ON_AXIS_TOL of |b| + |D| (the
+    rounding of the sum), not of |root|: a real part of 5e7 1/s beside 1e149 is not 0."""
+    c2, c1, c0 = (float(x) for x in (1 + A, b + D, P - a))
+    if c2 <= 0:  # (outside |A| < 1) the quadratic's roots as they are
+        r = np.roots([c2, c1, c0])
+        return int(np.sum(r.real > 0))
+    if c0 <= 0:  # real roots of opposite signs, or 0 (on the axis) and -c1 / c2
+        return 1 if c0 < 0 or c1 < 0 else 0
+    if abs(c1) <= ON_AXIS_TOL * (abs(float(b)) + abs(float(D))):
+        # a pair on the axis (b + D = 0 to rounding, Re = -c1 / (2 c2)): where a delay
+        # moves it, at omega = |root| = sqrt(c0 / c2)
+        omega = math.sqrt(c0) / math.sqrt(c2)
+        return 2 * int(root_tendency(omega, 0.0, a, b, P, D, A).real > 0)
+    return 2 if c1 < 0 else 0
 
 
 def first_crossing(a, b, P, D, A):
