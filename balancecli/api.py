@@ -133,7 +133,9 @@ class BoundModel:
         return self.params
 
     def _spectrum(self):
-        return roots.rightmost_of(forms.to_scaled(self.model, self.form, self._linear()))
+        v = self._linear()
+        with np.errstate(over="ignore"):  # coefficients of 1e300: flagged boundary, no count
+            return roots.rightmost_of(forms.to_scaled(self.model, self.form, v))
 
     def rightmost_root(self):
         """The characteristic root of largest real part right of the neutral bound
@@ -158,7 +160,9 @@ class BoundModel:
 
     def neutral_bound(self):
         """ln|A| / tau: where the chain of neutral roots accumulates (-inf for A = 0)."""
-        sc = forms.to_scaled(self.model, self.form, self._linear())
+        v = self._linear()
+        with np.errstate(over="ignore"):  # (tau = 1e300 overflows p, not ka)
+            sc = forms.to_scaled(self.model, self.form, v)
         if self.model.joints > 1:  # the chains of the eigenvalues kappa of ka
             rho = np.abs(np.linalg.eigvals(sc.ka)).max(axis=-1)
             return roots.neutral_bound(rho) / sc.tau
@@ -171,23 +175,29 @@ class BoundModel:
 
         tau_max = _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
         v = self._physical("tau-crit", delay=False, scalar=True)
-        _spec.check_switch_count(analyses.crossing_frequencies(self.model, v), tau_max,
-                                 "tau_max")
+        _spec.check_switches(self.model, v, tau_max, "tau_max", self.model.name)
         return analyses.critical_delays(self.model, v, tau_max)
 
     def hopf(self):
         """The first Hopf point and its normal form (:class:`HopfPoint`)."""
         from .numerics import analyses
 
-        return analyses.hopf(self.model, self._hopf_points())
+        v = self._hopf_points()
+        with _fields.evaluating(self.model.name):  # (see _hopf_points)
+            return analyses.hopf(self.model, v)
 
     def hopf_generic(self):
         """The same by the generic route (numerical normal form), closed forms aside."""
         from .numerics import analyses
 
-        return analyses.hopf_generic(self.model, self._hopf_points())
+        v = self._hopf_points()
+        with _fields.evaluating(self.model.name):
+            return analyses.hopf_generic(self.model, v)
 
     def _hopf_points(self) -> dict[str, Any]:
+        """The parameters of a Hopf point. Its computation runs in ``evaluating``: the
+        crossing delays of several joints at damping of 1e300 end in an OverflowError of
+        their frequency scale (:mod:`.numerics.matrix_roots`), one ConfigError here."""
         v = self._physical("hopf", delay=False)
         if self.model.joints > 1:  # point by point, as a config's sweep
             _check.points(self.params, "hopf", _spec.MAX_SWEEP_POINTS)
@@ -204,7 +214,8 @@ class BoundModel:
         v = self._physical("hopf", delay=False, scalar=True)
         opts = _check.orbit_keywords(self.model, parameter, p_range, tau, amplitude_max,
                                      points)
-        return analyses.continue_orbits(self.model, v, **opts)
+        with _fields.evaluating(self.model.name):  # (see _hopf_points)
+            return analyses.continue_orbits(self.model, v, **opts)
 
     def simulate(self, *, phi0=None, t_end, dt=None, deadzone=None, fall_angle=0.5,
                  geometric=True, method="rk4", theta0=None, dtheta0=None

@@ -285,3 +285,66 @@ def test_huge_gains_are_flagged_or_refused():
                              Kd=[[831, 226], [226, 85]])
         sw = m.critical_delays(1e-3)
         assert sw.tau.size >= 2 and list(sw.n_unstable[:2]) == [2, 4]
+
+
+def test_extreme_valid_values_give_flags_not_warnings():
+    """Issue 21 (h21): at extreme valid values the API printed numpy's RuntimeWarnings
+    (overflow, invalid value) beside results its flags already qualify; with warnings
+    as errors every call here gives its flagged result. Two of the overflows gave wrong
+    numbers under the warning: at Kp = 1e300 the crossing frequency 1e149 rad/s
+    overflowed to inf and critical_delays reported no switch up to 1 s (there are 1.6e148:
+    now refused), and at J = 1e300 kg m^2 a^2 - P^2 underflowed and the Hopf point was
+    'no crossing' (it is at tau_c = Kd/Kp, flagged degenerate: no cubic term computes)."""
+    import warnings
+
+    from balancecli.numerics import crossings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        with pytest.raises(ConfigError, match=r"^tau_max: would give about 1.62e\+148 "):
+            bound("single-link", Kp=1e300).critical_delays(1.0)
+        h = bound("single-link", J=1e300).hopf()
+        assert int(h.status) == crossings.DEGENERATE and float(h.tau_c) == pytest.approx(1 / 6)
+        for name, change in (("single-link", {"Kp": 1e150}), ("single-link", {"Kd": 1e300}),
+                             ("stick", {"kp": 1e300}), ("stick", {"kd": 1e300}),
+                             ("ankle-hip", {"Kp": np.diag([1e300, 1e300])})):
+            m = bound(name, **change)
+            for h in (m.hopf(), m.hopf_generic()):
+                assert int(h.status) == crossings.DEGENERATE, (name, change)
+                assert np.isnan(h.amplitude_coefficient)
+        for name in ("single-link", "stick", "ankle-hip"):
+            m = bound(name, tau=1e300)
+            assert int(m.status()) == 1 and int(m.count_unstable()) == -1
+            assert np.isnan(m.rightmost_root()) and not np.isnan(m.neutral_bound())
+        assert int(bound("ankle-hip", Kd=np.diag([1e150, 1e150])).status()) == 1
+        r = bound("ankle-hip", Kd=np.diag([1e150, 1e150])).critical_perturbation(
+            "push", (0.0, 1.0), tol=0.05, horizon=3.0, steps_per_delay=4, ladder=1)
+        assert int(r.status) == 5 and int(r.n_unstable) == -1  # undefined
+        with pytest.raises(ConfigError, match="^tau_max: would give about"):
+            bound("ankle-hip", Kp=np.diag([1e300, 1e300])).critical_delays(1.0)
+        kd = (np.array(AH["Kd"]) * 1e300).tolist()  # the crossings' frequency scale overflows
+        for call in ("critical_delays", "hopf"):
+            with pytest.raises(ConfigError, match="^ankle-hip: the model cannot be evaluated"):
+                getattr(bound("ankle-hip", Kd=kd), call)(*[1.0][:call == "critical_delays"])
+
+
+def test_the_closed_forms_scale():
+    """The crossing frequency, phase and root tendency of the one-joint closed forms obey
+    the law of units: omega(a s^2, b s, P s^2, D s) = s omega, gamma = s^2 gamma (here s =
+    2^400, where a^2 - P^2 and omega^3 overflowed), and far from the gains' neighbours
+    the frequency is sqrt(P / (1 + A)) (F's terms in P alone)."""
+    from balancecli.numerics import crossings
+
+    a, b, P, D, A = 2.15, 0.7, 20.0, 3.3, 0.4
+    s = 2.0**400
+    w = crossings.crossing_frequencies(a, b, P, D, A)
+    ws = crossings.crossing_frequencies(a * s * s, b * s, P * s * s, D * s, A)
+    np.testing.assert_array_equal(ws, w * s)
+    theta = crossings.crossing_phase(w[0], a, b, P, D, A)
+    assert crossings.crossing_phase(ws[0], a * s * s, b * s, P * s * s, D * s, A) == theta
+    g = crossings.root_tendency(w[0], theta / w[0], a, b, P, D, A)
+    gs = crossings.root_tendency(ws[0], theta / ws[0], a * s * s, b * s, P * s * s, D * s, A)
+    assert gs == g * s * s and np.isfinite(gs)
+    for big in (1e200, 1e300, 1.7e308):
+        assert crossings.crossing_frequencies(a, b, big, D, 0.6)[0] == pytest.approx(
+            np.sqrt(big / 1.6), rel=1e-15)

@@ -141,17 +141,19 @@ def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str
                key_of(f"{params}parameters", name))
         raise ConfigError(key, message)
     if model.joints > 1:
-        def det(v):
+        def det(v):  # its sign and value: the sign of gains of 1e300 whose det overflows
             with evaluating(sweep_key if sweep and v is p else f"{params}parameters"):
                 lin = model.linear(v)
-                return np.atleast_1d(np.linalg.det(lin.P - lin.a))
-        d = det(p)
-        if (d <= 0).any():  # the sweep's fault if the fixed values alone pass
-            key = (sweep_key if sweep and (det(system.values) > 0).all() else
+                sign, log = np.linalg.slogdet(lin.P - lin.a)
+            with np.errstate(over="ignore"):
+                return np.atleast_1d(sign), np.atleast_1d(sign * np.exp(log))
+        sign, d = det(p)
+        if (sign <= 0).any():  # the sweep's fault if the fixed values alone pass
+            key = (sweep_key if sweep and (det(system.values)[0] > 0).all() else
                    f"{params}parameters.{Kp_name}")
             raise ConfigError(key, f"needs det(Kp + K - G0) > 0: otherwise a real root >= 0 "
                                    f"stays for every delay (got det M0^-1 (Kp + K - G0) = "
-                                   f"{float(d[np.argmax(d <= 0)]):.4g} s^-4)")
+                                   f"{float(d[np.argmax(sign <= 0)]):.4g} s^-4)")
     elif Kp_name in p:
         lin = model.linear(p)
         a, P = np.broadcast_arrays(np.atleast_1d(lin.a), np.atleast_1d(lin.P))
@@ -347,11 +349,8 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
             raise ConfigError("switches.tau_max", "missing (the largest delay to scan, in s)")
         tau_max = TAU_MAX.parse(sw["tau_max"], "switches.tau_max")
         if sweep is None:
-            from ..numerics import analyses
-
-            with np.errstate(all="ignore"):
-                omega = analyses.crossing_frequencies(model, switches.values)
-            check_switch_count(omega, tau_max, "switches.tau_max")
+            check_switches(model, switches.values, tau_max, "switches.tau_max",
+                           "switches.parameters")
     title = title_of(raw)
     return TauCritSpec(title, systems, ka, numeric, switches, tau_max, sweep, critical,
                        model.name)
@@ -368,6 +367,19 @@ def check_switch_count(omega, tau_max: float, path: str) -> None:
         raise ConfigError(path, f"would give about {n:.3g} stability switches (crossing "
                                 f"frequencies up to {float(np.max(w)):.3g} rad/s), more "
                                 f"than {MAX_SWEEP_POINTS}: shorten it or lower the gains")
+
+
+def check_switches(model, values: Mapping, tau_max: float, path: str, where: str) -> None:
+    """:func:`check_switch_count` at the crossing frequencies of ``values`` (scalars):
+    the check of ``switches.tau_max`` and of the API's ``tau_max``. The frequencies of
+    extreme values overflow in the crossing polynomial of several joints (to inf, which
+    the count refuses, or to an OverflowError of the frequency scale at damping of
+    1e300: a ConfigError at ``where``, the parameters)."""
+    from ..numerics import analyses
+
+    with evaluating(where), np.errstate(all="ignore"):
+        omega = analyses.crossing_frequencies(model, values)
+    check_switch_count(omega, tau_max, path)
 
 
 def load(path, overrides, builder):

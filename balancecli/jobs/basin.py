@@ -127,8 +127,10 @@ def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: fl
 
 
 def linear_status(model, values: dict[str, np.ndarray]) -> np.ndarray:
-    """Number of unstable characteristic roots of the upright position (-1: undefined)."""
-    sp, _, shape = roots.rightmost_of(forms.to_scaled(model, "physical", values))
+    """Number of unstable characteristic roots of the upright position (-1: undefined,
+    also where the scaled coefficients overflow: flagged, not warned about)."""
+    with np.errstate(over="ignore"):
+        sp, _, shape = roots.rightmost_of(forms.to_scaled(model, "physical", values))
     return sp.n_unstable.reshape(shape)
 
 

@@ -65,13 +65,26 @@ def _hopf_joints(model, v: Values, tau_c=None, omega_c=None) -> HopfPoint:
                        for f in HopfPoint._fields))
 
 
+def extreme_scales() -> np.errstate:
+    """numpy's floating-point warnings a Hopf point ignores: at gains or inertias of 1e150
+    and beyond the cubic part, Lambda or gamma overflow (inf, NaN) and the point is
+    flagged DEGENERATE, not computable (:func:`.normal_form._normal_form`); the flag says
+    it, the warning would say it again, and to the Python API's user only."""
+    return np.errstate(over="ignore", invalid="ignore", divide="ignore")
+
+
 def hopf_generic(model, v: Values, tau_c=None, omega_c=None) -> HopfPoint:
     """The first Hopf point by the generic route: the crossing of the linear class (or the
     given critical point, e.g. from root tracking) and the numerical normal form of the
     model's own cubic part (:meth:`Model.cubic`), split into its geometric part (the
     model without saturation) and the rest."""
-    if model.joints > 1:
-        return _hopf_joints(model, v, tau_c, omega_c)
+    with extreme_scales():
+        if model.joints > 1:
+            return _hopf_joints(model, v, tau_c, omega_c)
+        return _hopf_generic(model, v, tau_c, omega_c)
+
+
+def _hopf_generic(model, v: Values, tau_c, omega_c) -> HopfPoint:
     a, b, P, D, A, _ = linear(model, v)
     if tau_c is None:
         tau_c, omega_c, status = crossings.first_crossing(a, b, P, D, A)
@@ -86,16 +99,16 @@ def hopf_generic(model, v: Values, tau_c=None, omega_c=None) -> HopfPoint:
     vv = {k: np.broadcast_to(np.asarray(x, dtype=float), shape)[..., None]
           for k, x in v.items()}
     geometric = {**vv, model.saturation_name: np.full(shape + (1,), np.inf)}
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return normal_form.hopf_numeric(a=a, b=b, P=P, D=D, A=A, tau_c=tau_c,
-                                        omega_c=omega_c, cubic=model.cubic(vv),
-                                        cubic_geometric=model.cubic(geometric), status=status)
+    return normal_form.hopf_numeric(a=a, b=b, P=P, D=D, A=A, tau_c=tau_c, omega_c=omega_c,
+                                    cubic=model.cubic(vv),
+                                    cubic_geometric=model.cubic(geometric), status=status)
 
 
 def hopf(model, v: Values) -> HopfPoint:
     """The first Hopf point of ``model`` at ``v``: closed forms where the model has them,
     else the generic route."""
-    closed = model.hopf_closed_form(v)
+    with extreme_scales():
+        closed = model.hopf_closed_form(v)
     return closed if closed is not None else hopf_generic(model, v)
     # (a model of several joints: the crossings of det Delta, then the matrix normal form)
 

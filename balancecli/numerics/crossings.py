@@ -36,13 +36,32 @@ SCAN_POINTS = 4000
 """Delays scanned for the numerical switches (certified counts)."""
 
 
+def frequency_scale(a, b, P, D, omega=None):
+    """A frequency [1/s] of the equation, max(sqrt|a|, sqrt|P|, |b|, |D|, |omega|) rounded
+    up to a power of 2 (1 where all are 0 or one is not finite), elementwise.
+
+    In its units the closed forms below are evaluated on numbers of order 1: dividing
+    by a power of 2 is exact, so where nothing overflows the results are the unscaled
+    ones bit for bit, and at gains of 1e300 (a^2 - P^2, omega^3 = 1e447) nothing does.
+    """
+    parts = [np.sqrt(np.abs(a)), np.sqrt(np.abs(P)), np.abs(b), np.abs(D)]
+    m = np.maximum.reduce(np.broadcast_arrays(
+        *(parts if omega is None else [*parts, np.abs(omega)])))
+    m = np.where(np.isfinite(m) & (m > 0), m, 1.0)
+    return np.ldexp(1.0, np.minimum(np.frexp(m)[1], 1023))  # (2^1024 is inf)
+
+
 def crossing_frequencies(a, b, P, D, A):
     """The (up to two) positive omega with F(omega) = 0, shape (..., 2), NaN if absent.
 
     F(omega) = (1 - A^2) omega^4 + (2a + b^2 + 2AP - D^2) omega^2 + a^2 - P^2 (the
-    corrected 2018 eq. 3.10, with damping); the larger root first (eq. 3.11).
+    corrected 2018 eq. 3.10, with damping); the larger root first (eq. 3.11). Evaluated
+    in units of :func:`frequency_scale` (a^2 - P^2 overflowed from P = 1e154 1/s^2 on:
+    no crossing was found, and none of the 1e148 switches up to 1 s at P = 1e298).
     """
     a, b, P, D, A = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, P, D, A)))
+    s = frequency_scale(a, b, P, D)
+    a, b, P, D = a / s / s, b / s, P / s / s, D / s  # exact
     c4 = 1 - A**2
     c2 = 2 * a + b**2 + 2 * A * P - D**2
     c0 = a**2 - P**2
@@ -51,16 +70,19 @@ def crossing_frequencies(a, b, P, D, A):
     with np.errstate(invalid="ignore", divide="ignore"):
         z = np.stack([(-c2 + sq) / (2 * c4), (-c2 - sq) / (2 * c4)], axis=-1)
         w = np.where(z > 0, np.sqrt(np.where(z > 0, z, 1.0)), np.nan)
-    return w
+    return w * s[..., None]
 
 
 def crossing_phase(omega, a, b, P, D, A):
     """theta in [0, 2 pi) with omega tau = theta + 2 k pi at a crossing (2018 eqs. 3.8, 3.9).
 
-    From exp(-i omega tau) = (omega^2 - i b omega + a) / (P + i D omega - A omega^2).
+    From exp(-i omega tau) = (omega^2 - i b omega + a) / (P + i D omega - A omega^2),
+    a ratio of numbers of order 1 in units of :func:`frequency_scale`.
     """
+    s = frequency_scale(a, b, P, D, omega)
+    w, a, b, P, D = omega / s, a / s / s, b / s, P / s / s, D / s
     with np.errstate(invalid="ignore", divide="ignore"):
-        z = (omega**2 - 1j * b * omega + a) / (P + 1j * D * omega - A * omega**2)
+        z = (w**2 - 1j * b * w + a) / (P + 1j * D * w - A * w**2)
     return np.mod(-np.angle(z), 2 * np.pi)
 
 
@@ -75,9 +97,16 @@ def derivatives(omega, tau, a, b, P, D, A):
 
 
 def root_tendency(omega, tau, a, b, P, D, A):
-    """gamma = d lambda / d tau at the crossing [1/s^2] (2018 eq. 3.13, physical time)."""
-    Lam, T = derivatives(omega, tau, a, b, P, D, A)
-    return -T / Lam
+    """gamma = d lambda / d tau at the crossing [1/s^2] (2018 eq. 3.13, physical time).
+
+    In units of s = :func:`frequency_scale` (lambda = s mu, tau = sigma / s: dD/dtau =
+    s^3 T', dD/dlambda = s Lambda', gamma = s^2 gamma'), where T ~ omega^3 does not
+    overflow; only gamma itself may, to inf of the right sign.
+    """
+    s = frequency_scale(a, b, P, D, omega)
+    Lam, T = derivatives(omega / s, np.asarray(tau) * s, a / s / s, b / s, P / s / s, D / s, A)
+    with np.errstate(over="ignore"):
+        return -T / Lam * s**2
 
 
 class Switches(NamedTuple):

@@ -29,7 +29,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .crossings import DEGENERATE, NO_CROSSING, OK, derivatives, first_crossing
+from .crossings import DEGENERATE, NO_CROSSING, OK, derivatives, first_crossing, root_tendency
 
 DEGENERATE_TOL = 1e-12
 """|Re(N1/Lambda)| below this times |N1/Lambda| is a degenerate Hopf point."""
@@ -95,8 +95,8 @@ def hopf_point(a, b, P, D, A, g3, c3) -> HopfPoint:
         *(np.asarray(x, dtype=float) for x in (a, b, P, D, A, g3, c3)))
     tau_c, omega_c, status = first_crossing(a, b, P, D, A)
     with np.errstate(invalid="ignore", divide="ignore"):  # NaN where there is no point
-        Lam, T = derivatives(omega_c, tau_c, a, b, P, D, A)
-        gamma = -T / Lam
+        Lam = derivatives(omega_c, tau_c, a, b, P, D, A)[0]
+        gamma = root_tendency(omega_c, tau_c, a, b, P, D, A)  # -T / Lam, without overflow
         Ng, Ns = cubic_harmonic(omega_c, tau_c, P, D, A, g3, c3)
         return _normal_form(tau_c, omega_c, gamma, Lam, Ng, Ns, status)
 
@@ -107,9 +107,10 @@ def _normal_form(tau_c, omega_c, gamma, Lam, Ng, Ns, status) -> HopfPoint:
         delta_g, delta_s = 8 * tau_c * Ng / Lam, 8 * tau_c * Ns / Lam
         x = (Ng + Ns) / Lam
         kappa = -gamma.real / (2 * x.real)
-    # Re x = 0 to rounding, or x not computable (the cubic part at extreme scales)
+    # Re x = 0 to rounding, or x or gamma not computable (at extreme scales: kappa would
+    # be an overflow's inf or NaN)
     degenerate = (status == OK) & ((np.abs(x.real) <= DEGENERATE_TOL * np.abs(x))
-                                   | ~np.isfinite(x))
+                                   | ~np.isfinite(x) | ~np.isfinite(gamma))
     status = np.where(degenerate, DEGENERATE, status).astype(np.int8)
     kappa = np.where(status == OK, kappa, np.nan)
     return HopfPoint(tau_c, omega_c, gamma, tau_c * gamma.real, delta_g, delta_s, kappa, status)
