@@ -283,6 +283,9 @@ BOUNDS = [
      "basin.perturbation.range: the largest pulse must be at most 6e+04 N m: over 0.1 s it gives"),
     ("basin", STICK_BASIN, ["basin.perturbation={shape: pulse, duration: 0.2, range: [0, 501]}"],
      "basin.perturbation.range: the largest pulse must be at most 500 rad s-2"),
+    # a traceback: the matrix crossings' frequency scale overflowed (OverflowError)
+    ("tau-crit", AH_SW, ["switches.parameters.Kd=[[8.31e302, 2.26e302], [2.26e302, 8.5e301]]"],
+     "switches.parameters: the model cannot be evaluated at these values (OverflowError"),
 ]
 CASES += BOUNDS
 
