@@ -61,6 +61,21 @@ def _largest(v: Mapping[str, Any]) -> str:
     return max(v, key=lambda k: np.size(v[k]))
 
 
+def _integers(value, path: str) -> None:
+    """A Python integer beyond the floats (hundreds of digits) anywhere in ``value`` (a
+    number, a nested list, an array of objects) refused as a config's number is
+    (:func:`balancecli.config.fields._number`): numpy's conversion raised OverflowError,
+    and a refusal printed all the digits."""
+    if isinstance(value, np.ndarray) and value.dtype != object:
+        return  # (numbers of numpy's own types are floats or bounded integers)
+    value = plain(value)
+    if isinstance(value, list):
+        for x in value:
+            _integers(x, path)
+    elif isinstance(value, int) and not isinstance(value, bool):
+        _fields._number(value, path)
+
+
 def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, Any]:
     """``balancecli.model``'s parameters, resolved: known names (the closest one
     suggested), a matrix whole or by its entries (not both), each value a number or an
@@ -81,6 +96,8 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
                           f"the parameters broadcast to {n:.3g} points, more than "
                           f"{MAX_POINTS:.0e} (about a minute of the chart engine): use balance "
                           f"chart, which estimates and checkpoints a large grid")
+    for key, value in params.items():
+        _integers(value, f"{model.name}: {key}")
     violation(model, {k: x for k, x in params.items() if k not in model.matrices}, False)
     given: dict[str, Any] = {}
     for key, value in params.items():
@@ -233,13 +250,16 @@ def batch(params: Mapping[str, Any], start: Mapping[str, Any]) -> tuple[int, ...
 
 
 SIMULATE_KEYWORDS = ("t_end", "dt", "steps_per_delay", "fall_angle", "geometric", "method")
+DEFAULT_NONE = ("dt", "steps_per_delay")
+"""The simulate keywords whose default is None (the config's default then): any other
+None is a value, checked as a config's ``null`` is (``method=None`` is no method)."""
 
 
 def steps(given: Mapping[str, Any], tau: float, series: int) -> tuple[dict[str, Any], int]:
     """The simulate keywords by the fields of a simulate config, and the steps per delay
     (``dt`` rounded to divide tau); refused beyond the configs' 10^7 steps or 5e8 stored
     samples of ``series`` series."""
-    raw = {k: plain(x) for k, x in given.items() if x is not None}
+    raw = {k: plain(x) for k, x in given.items() if x is not None or k not in DEFAULT_NONE}
     sim = _fields.section(raw, "", {k: _spec.SIMULATE_FIELDS[k] for k in SIMULATE_KEYWORDS})
     _, n = _spec._step(raw, sim, tau, path="")
     _spec._check_size(sim["t_end"], tau / n, 1, series, path="")
@@ -273,10 +293,16 @@ def orbit_keywords(model: Model, parameter, p_range, tau, amplitude_max, points
             "points": _spec.ORBIT_FIELDS["points"].parse(plain(points), "points")}
 
 
+PERTURBATION_DEFAULT_NONE = ("tol", "duration", "direction")
+"""The keywords of :meth:`BoundModel.critical_perturbation` whose default is None (as
+:data:`DEFAULT_NONE`: any other None is checked as a value)."""
+
+
 def perturbation(model: Model, v: Mapping[str, Any], per: Mapping[str, Any],
                  keywords: Mapping[str, Any]) -> dict[str, Any]:
     """The keywords of :meth:`BoundModel.critical_perturbation` by the checks of a basin
     config's ``perturbation`` and ``basin`` keys of the same names."""
-    bas = {"perturbation": {k: plain(x) for k, x in per.items() if x is not None},
-           **{k: plain(x) for k, x in keywords.items() if x is not None}}
-    return _spec.perturbation_of(model, bas, float(np.max(v["tau"])), top="", inner="")
+    bas = {"perturbation": {k: plain(x) for k, x in per.items()
+                            if x is not None or k not in PERTURBATION_DEFAULT_NONE},
+           **{k: plain(x) for k, x in keywords.items()}}
+    return _spec.perturbation_of(model, bas, float(np.max(v["tau"])), [v], top="", inner="")

@@ -70,6 +70,12 @@ def sim(name: str, **kw):
     return lambda: bound(name).simulate(**{k: v for k, v in kw.items() if v is not None})
 
 
+def sim_none(name: str, **kw):
+    """A simulation with the keywords as given, None included (sim() leaves None out)."""
+    kw = {"t_end": 1.0, **START[name], **kw}
+    return lambda: bound(name).simulate(**kw)
+
+
 def op(name: str, method: str, *args, params=None, **kw):
     """A call of ``method`` on the model ``name`` (with ``params`` changed)."""
     return lambda: getattr(bound(name, **(params or {})), method)(*args, **kw)
@@ -102,6 +108,7 @@ def cases():
                                                           GAIN[name]: np.ones(3)}), GAIN[name]),
             # -- nonsense accepted silently -------------------------------------------
             (name, "silent", sim(name, fall_angle=-1), "fall_angle"),
+            (name, "silent", sim(name, fall_angle=100), "fall_angle"),  # 100 rad
             (name, "silent", sim(name, **{start: np.full(np.shape(START[name][start]),
                                                          np.nan)}), start),
             (name, "silent", sim(name, **{start: np.full(np.shape(START[name][start]), 2.0)}),
@@ -118,6 +125,7 @@ def cases():
             (name, "silent", perturb(name, tol=0.0), "tol"),
             (name, "silent", perturb(name, shape="kick"), "shape"),
             (name, "silent", perturb(name, horizon=0.5), "horizon"),
+            (name, "silent", perturb(name, range=(0.0, 1e300)), "range"),  # a push [rad/s]
             # -- runs of hours --------------------------------------------------------
             (name, "hang", op(name, "continue_orbits", points=10**7), "points"),
             (name, "hang", op(name, "critical_delays", 1e6), "tau_max"),
@@ -137,6 +145,11 @@ def cases():
             (name, "silent", sim(name, deadzone=(-0.01, 0.0, 0.0)), "deadzone"),
             (name, "nameless", sim(name, deadzone=(0.01, 0.0)), "deadzone"),
             (name, "silent", perturb(name, direction=[1.0]), "direction"),
+            (name, "silent", sim_none(name, method=None), "method"),  # was rk4
+            (name, "silent", sim_none(name, geometric=None), "geometric"),
+            (name, "silent", perturb(name, shape=None), "shape"),  # was a lean
+            (name, "silent", perturb(name, shape="pulse", duration=0.1, range=(0.0, 1e300)),
+             "range"),
         ]
     yield from [
         ("ankle-hip", "type", op("ankle-hip", "critical_delays", 1.0, params={"c1": 1e300}),
@@ -153,6 +166,11 @@ def cases():
         ("ankle-hip", "silent", perturb("ankle-hip", direction=[0.5, 0.5]), "direction"),
         ("ankle-hip", "hang", op("ankle-hip", "hopf", params={"tau": np.full(10**6, 0.1)}), "tau"),
         ("ankle-hip", "named", lambda: bound("ankle-hip", B=[[1.0, 2.0], [3.0]]), "B"),
+        # a matrix of a 400-digit integer: OverflowError (the slow property test found it)
+        ("ankle-hip", "type", lambda: bound("ankle-hip", Kp=10**400), "Kp"),
+        ("ankle-hip", "type", lambda: bound("ankle-hip", Kd=[[831, 226], [226, -10**400]]), "Kd"),
+        ("ankle-hip", "type", lambda: bound("ankle-hip", K=np.array([10**400, 0], dtype=object)),
+         "K"),
         ("ankle-hip", "named", lambda: bound("ankle-hip", Kd=[1.0, 2.0, 3.0]), "Kd"),
         ("single-link", "hang", lambda: balancecli.spectral_abscissa(  # asked for 7 TiB
             a=2.15, P=np.broadcast_to(20.0, (10**6, 10**6)), D=3.3, tau=0.2), "P"),
@@ -182,6 +200,15 @@ def test_the_messages_are_the_configs():
         "shape: must be one of lean, push, pulse (got 'kick')")
     assert refused(lambda: bound("single-link", J=None).rightmost_root(), "J") == (
         "single-link: missing a value for 'J' (needed by the linear analyses)")
+    assert refused(sim("stick", fall_angle=100), "fall_angle") == (  # simulate.fall_angle's
+        "fall_angle: must be at most 1.5708 rad: a quarter turn (pi/2) from upright is lying "
+        "down (got 100)")
+    assert refused(lambda: bound("ankle-hip", Kp=10**400), "Kp") == (  # not its 401 digits
+        "ankle-hip: Kp: must be a finite number (got an integer of 401 digits)")
+    assert refused(lambda: bound("stick", l=10**400), "l") == (
+        "stick: l: must be a finite number (got an integer of 401 digits)")
+    assert refused(sim_none("single-link", method=None), "method") == (
+        "method: must be one of rk4, semi-discretisation, rk4-steps (got None)")
 
 
 def test_valid_calls_keep_their_numbers():
@@ -258,3 +285,66 @@ def test_huge_gains_are_flagged_or_refused():
                              Kd=[[831, 226], [226, 85]])
         sw = m.critical_delays(1e-3)
         assert sw.tau.size >= 2 and list(sw.n_unstable[:2]) == [2, 4]
+
+
+def test_extreme_valid_values_give_flags_not_warnings():
+    """Issue 21 (h21): at extreme valid values the API printed numpy's RuntimeWarnings
+    (overflow, invalid value) beside results its flags already qualify; with warnings
+    as errors every call here gives its flagged result. Two of the overflows gave wrong
+    numbers under the warning: at Kp = 1e300 the crossing frequency 1e149 rad/s
+    overflowed to inf and critical_delays reported no switch up to 1 s (there are 1.6e148:
+    now refused), and at J = 1e300 kg m^2 a^2 - P^2 underflowed and the Hopf point was
+    'no crossing' (it is at tau_c = Kd/Kp, flagged degenerate: no cubic term computes)."""
+    import warnings
+
+    from balancecli.numerics import crossings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        with pytest.raises(ConfigError, match=r"^tau_max: would give about 1.62e\+148 "):
+            bound("single-link", Kp=1e300).critical_delays(1.0)
+        h = bound("single-link", J=1e300).hopf()
+        assert int(h.status) == crossings.DEGENERATE and float(h.tau_c) == pytest.approx(1 / 6)
+        for name, change in (("single-link", {"Kp": 1e150}), ("single-link", {"Kd": 1e300}),
+                             ("stick", {"kp": 1e300}), ("stick", {"kd": 1e300}),
+                             ("ankle-hip", {"Kp": np.diag([1e300, 1e300])})):
+            m = bound(name, **change)
+            for h in (m.hopf(), m.hopf_generic()):
+                assert int(h.status) == crossings.DEGENERATE, (name, change)
+                assert np.isnan(h.amplitude_coefficient)
+        for name in ("single-link", "stick", "ankle-hip"):
+            m = bound(name, tau=1e300)
+            assert int(m.status()) == 1 and int(m.count_unstable()) == -1
+            assert np.isnan(m.rightmost_root()) and not np.isnan(m.neutral_bound())
+        assert int(bound("ankle-hip", Kd=np.diag([1e150, 1e150])).status()) == 1
+        r = bound("ankle-hip", Kd=np.diag([1e150, 1e150])).critical_perturbation(
+            "push", (0.0, 1.0), tol=0.05, horizon=3.0, steps_per_delay=4, ladder=1)
+        assert int(r.status) == 5 and int(r.n_unstable) == -1  # undefined
+        with pytest.raises(ConfigError, match="^tau_max: would give about"):
+            bound("ankle-hip", Kp=np.diag([1e300, 1e300])).critical_delays(1.0)
+        kd = (np.array(AH["Kd"]) * 1e300).tolist()  # the crossings' frequency scale overflows
+        for call in ("critical_delays", "hopf"):
+            with pytest.raises(ConfigError, match="^ankle-hip: the model cannot be evaluated"):
+                getattr(bound("ankle-hip", Kd=kd), call)(*[1.0][:call == "critical_delays"])
+
+
+def test_the_closed_forms_scale():
+    """The crossing frequency, phase and root tendency of the one-joint closed forms obey
+    the law of units: omega(a s^2, b s, P s^2, D s) = s omega, gamma = s^2 gamma (here s =
+    2^400, where a^2 - P^2 and omega^3 overflowed), and far from the gains' neighbours
+    the frequency is sqrt(P / (1 + A)) (F's terms in P alone)."""
+    from balancecli.numerics import crossings
+
+    a, b, P, D, A = 2.15, 0.7, 20.0, 3.3, 0.4
+    s = 2.0**400
+    w = crossings.crossing_frequencies(a, b, P, D, A)
+    ws = crossings.crossing_frequencies(a * s * s, b * s, P * s * s, D * s, A)
+    np.testing.assert_array_equal(ws, w * s)
+    theta = crossings.crossing_phase(w[0], a, b, P, D, A)
+    assert crossings.crossing_phase(ws[0], a * s * s, b * s, P * s * s, D * s, A) == theta
+    g = crossings.root_tendency(w[0], theta / w[0], a, b, P, D, A)
+    gs = crossings.root_tendency(ws[0], theta / ws[0], a * s * s, b * s, P * s * s, D * s, A)
+    assert gs == g * s * s and np.isfinite(gs)
+    for big in (1e200, 1e300, 1.7e308):
+        assert crossings.crossing_frequencies(a, b, big, D, 0.6)[0] == pytest.approx(
+            np.sqrt(big / 1.6), rel=1e-15)

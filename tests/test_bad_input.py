@@ -17,7 +17,7 @@ from click.testing import CliRunner
 
 from balancecli.cli import main
 
-from .conftest import CONFIGS
+from .conftest import CONFIGS, ROOT
 
 BIG = "9" * 400
 FIG3, SW, CRIT, T2, FIG5 = "zhang2018/fig3", "zhang2018/switches", "insperger2013/critical", \
@@ -188,7 +188,7 @@ CASES = [
     ("basin", BASIN, ["basin.perturbation.shape=pulse"], "basin.perturbation.duration: missing"),
     ("basin", BASIN, ["basin.horizon=1"], "basin.horizon: must be at least 10 delays"),
     ("basin", BASIN, ["basin.horizon=1e9"], "basin.horizon: must be at most 3600 s"),
-    ("basin", BASIN, ["basin.fall_angle=2"], "basin.fall_angle: must be between 0 and pi/2"),
+    ("basin", BASIN, ["basin.fall_angle=2"], "basin.fall_angle: must be at most 1.5708 rad: a quarter turn (pi/2) from upright"),
     ("basin", BASIN, ["basin.steps_per_delay=2"], "basin.steps_per_delay: must be an integer from 4 to 400"),
     ("basin", BASIN, ["basin.ladder=0"], "basin.ladder: must be an integer from 1 to 64"),
     ("basin", BASIN, ["basin.compare_orbits.y=2"], "basin.compare_orbits.y: must lie on the y axis"),
@@ -269,6 +269,25 @@ NUMERICAL = [  # a singular mass matrix at extreme values: one line, in every su
     ("basin", AH_BASIN, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),
 ]
 CASES += WRONG_KEY + NUMERICAL
+# Issue 21, the newest surfaces (h21): bounds a config lacked where its neighbour had one.
+BOUNDS = [
+    ("simulate", FIG7, ["simulate.fall_angle=100"],  # 100 rad: basin.fall_angle's bound
+     "simulate.fall_angle: must be at most 1.5708 rad: a quarter turn (pi/2) from upright"),
+    ("simulate", AH_PUSH, ["simulate.fall_angle=4"], "simulate.fall_angle: must be at most 1.5708"),
+    # a push of 1e300 rad/s "fell" in the first step: a map of overflow, not of balance
+    ("basin", STICK_BASIN, ["basin.perturbation.range=[0, 1e300]"],
+     "basin.perturbation.range: the largest push must be at most 100 rad/s"),
+    ("basin", AH_BASIN, ["basin.perturbation.range=[0, 101]"],
+     "basin.perturbation.range: the largest push must be at most 100 rad/s"),
+    ("basin", BASIN, ["basin.perturbation={shape: pulse, duration: 0.1, range: [0, 1e300]}"],
+     "basin.perturbation.range: the largest pulse must be at most 6e+04 N m: over 0.1 s it gives"),
+    ("basin", STICK_BASIN, ["basin.perturbation={shape: pulse, duration: 0.2, range: [0, 501]}"],
+     "basin.perturbation.range: the largest pulse must be at most 500 rad s-2"),
+    # a traceback: the matrix crossings' frequency scale overflowed (OverflowError)
+    ("tau-crit", AH_SW, ["switches.parameters.Kd=[[8.31e302, 2.26e302], [2.26e302, 8.5e301]]"],
+     "switches.parameters: the model cannot be evaluated at these values (OverflowError"),
+]
+CASES += BOUNDS
 
 # Raw config texts: structure and YAML (the key, or the file, named in the line).
 TEXTS = [
@@ -317,7 +336,8 @@ def _check(tmp_path, monkeypatch, command, config: Path, overrides, expected):
 
 
 FAST = {0, 6, 10, 29, 52, 58, 66, 82, 96, 110, 122, 125, 131, 146} | {
-    CASES.index(WRONG_KEY[0]), CASES.index(NUMERICAL[0]), CASES.index(NUMERICAL[5])}
+    CASES.index(WRONG_KEY[0]), CASES.index(NUMERICAL[0]), CASES.index(NUMERICAL[5]),
+    CASES.index(BOUNDS[0]), CASES.index(BOUNDS[2])}
 """The sample of CASES that ``make test`` runs (one per subcommand and class)."""
 
 
@@ -354,7 +374,7 @@ FILES = [  # (arguments, with {t} the test's folder; start of the error line)
     (["plot", "{t}/r.h5", "-o", "{t}/X.png"], f"output: {{t}}/X.png {HDF5_HERE}"),
     (["plot", f"{{t}}/{LONG}.h5"], "RESULT.h5: cannot read"),
     (["plot", "{t}/r.h5", "-o", f"{{t}}/{LONG}.png"], "output: cannot write"),
-    (["report", "-o", f"{{t}}/{LONG}.html"], "output: cannot write"),
+    (["report", "--root", str(ROOT), "-o", f"{{t}}/{LONG}.html"], "output: cannot write"),
     (["chart", f"{FIG3}", "-o", f"{{t}}/{LONG}.h5"], "output: cannot write"),
     (["chart", f"{AH_CHART}", "-o", "{t}/foreign.h5"],
      "output: {t}/foreign.h5 exists and is not a balance result"),
@@ -365,6 +385,11 @@ FILES = [  # (arguments, with {t} the test's folder; start of the error line)
     (["hopf", f"{T2}", "-o", "{t}/r.txt.h5", "--no-plot"], "output: {t}/r.txt.h5 exists"),
     (["chart", f"{FIG3}", "-o", ""], "output: . is a directory"),  # a traceback before
     (["tau-crit", f"{AH_SW}", "-o", ""], "output: . is a directory"),
+    # issue 21, h21: a folder was "no such file", an empty DIR wrote into the current one
+    (["plot", "{t}"], "RESULT.h5: {t} is a directory; give an HDF5 result file"),
+    (["plot", ""], "RESULT.h5: is empty; give an HDF5 result file"),
+    (["examples", ""], "DIR: is empty; give the folder to write the examples into"),
+    (["examples", "  "], "DIR: is blank; give the folder"),
 ]
 
 
@@ -380,11 +405,13 @@ def _hdf5(path: Path, **attrs) -> Path:
 @pytest.mark.parametrize("args, expected", FILES, ids=[f"{a[0]}-{i}" for i, (a, _) in
                                                         enumerate(FILES)])
 def test_odd_files(tmp_path, monkeypatch, args, expected):
-    """A file of another kind at an output's name, a name too long: one line, exit 2,
-    every file unchanged, nothing computed (the job is a stub that fails the test)."""
+    """A file of another kind at an output's name, a name too long, a folder or an empty
+    name: one line, exit 2, every file unchanged (in the test's folder, also the current
+    one), nothing computed (the job is a stub that fails the test)."""
     import balancecli.jobs
 
     monkeypatch.setattr(balancecli.jobs, "run", lambda *a, **k: pytest.fail("computed"))
+    monkeypatch.chdir(tmp_path)
     _hdf5(tmp_path / "r.h5", job="chart")
     (tmp_path / "X.png").write_bytes((tmp_path / "r.h5").read_bytes())
     (tmp_path / "Y.png").write_bytes((tmp_path / "r.h5").read_bytes())
@@ -393,7 +420,7 @@ def test_odd_files(tmp_path, monkeypatch, args, expected):
     (tmp_path / "r.txt.h5").write_bytes(b"\x89HDF\r\n\x1a\n cut short")
     before = {p: _digest(p) for p in tmp_path.iterdir()}
     argv = [a.format(t=tmp_path) for a in args]
-    if argv[0] != "plot" and argv[0] != "report":
+    if argv[0] not in ("plot", "report", "examples"):
         argv[1] = str(CONFIGS / f"{argv[1]}.yaml")
     result = CliRunner().invoke(main, argv, prog_name="balance")
     assert result.exit_code == 2, result.output
@@ -490,6 +517,49 @@ def test_a_check_without_a_key_names_its_section(monkeypatch):
     with pytest.raises(ConfigError) as err:
         simulate_spec(read_yaml(CONFIGS / f"{AH_PUSH}.yaml")[1])
     assert str(err.value) == "parameters: a body of no shape"
+
+
+def _unstable_by_decimal(a, b, P, D, A) -> int:
+    """Roots of (1+A) l^2 + (b+D) l + (P-a) with positive real part, independently: the
+    coefficients as exact decimals, the roots by the cancellation-free quadratic formula
+    (q = -(c1 + sign(c1) sqrt(disc)) / 2, roots q / c2 and c0 / q) in 60 digits with an
+    exponent range no double has."""
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec, ctx.Emax, ctx.Emin = 60, 10**6, -10**6
+        c2, c1, c0 = 1 + Decimal(A), Decimal(b) + Decimal(D), Decimal(P) - Decimal(a)
+        disc = c1 * c1 - 4 * c2 * c0
+        if disc < 0:
+            return 2 if -c1 / (2 * c2) > 0 else 0
+        q = -(c1 + (1 if c1 >= 0 else -1) * disc.sqrt()) / 2
+        return sum(r > 0 for r in (q / c2, c0 / q if q else Decimal(0)))
+
+
+@pytest.mark.parametrize("b_t", [-1e300, -1e200, -1e100, -1e10, -150.0, 0.0, 1e10, 1e300])
+def test_the_delay_free_count_holds_at_extreme_damping(tmp_path, b_t):
+    """The unstable roots at tau -> 0+ (the first line of balance tau-crit's report):
+    the count of the sign conditions against the decimal roots, with P below a, above
+    and far above. At b_t = -1e300 N m s/rad (and already -1e100) np.roots lost the
+    small root of the pair, 1e-297 1/s beside 1e298, and the count was 1 for 2; at
+    Kp = 1e300 a real part of 5e7 1/s beside |root| = 1e149 was taken for 0."""
+    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.jobs import tau_crit
+    from balancecli.numerics import crossings
+
+    sets = [f"switches.parameters.b_t={b_t!r}"]
+    spec = tau_crit.load_spec(apply_overrides(read_yaml(CONFIGS / f"{SW}.yaml")[1], sets))
+    model, v = spec.model_object(), spec.switches.values
+    for Kp in (100.0, v["Kp"], 1e300):
+        lin = [float(x) for x in model.linear({**v, "Kp": Kp})[:5]]
+        assert crossings.unstable_at_zero_delay(*lin) == _unstable_by_decimal(*lin), (Kp, lin)
+    result = CliRunner().invoke(main, ["tau-crit", str(CONFIGS / f"{SW}.yaml"), "-o",
+                                       str(tmp_path / "s.h5"), "--no-plot", "-j", "1",
+                                       "--set", *sets], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    n0 = _unstable_by_decimal(*(float(x) for x in model.linear(v)[:5]))
+    assert f"unstable roots as tau -> 0+: {n0}\n" in result.output
+    assert n0 == (2 if b_t < -200 else 0)  # b + D = (b_t + Kd) / J
 
 
 # -- memory and time: checked and estimated before anything is allocated or run -----------

@@ -141,17 +141,19 @@ def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str
                key_of(f"{params}parameters", name))
         raise ConfigError(key, message)
     if model.joints > 1:
-        def det(v):
+        def det(v):  # its sign and value: the sign of gains of 1e300 whose det overflows
             with evaluating(sweep_key if sweep and v is p else f"{params}parameters"):
                 lin = model.linear(v)
-                return np.atleast_1d(np.linalg.det(lin.P - lin.a))
-        d = det(p)
-        if (d <= 0).any():  # the sweep's fault if the fixed values alone pass
-            key = (sweep_key if sweep and (det(system.values) > 0).all() else
+                sign, log = np.linalg.slogdet(lin.P - lin.a)
+            with np.errstate(over="ignore"):
+                return np.atleast_1d(sign), np.atleast_1d(sign * np.exp(log))
+        sign, d = det(p)
+        if (sign <= 0).any():  # the sweep's fault if the fixed values alone pass
+            key = (sweep_key if sweep and (det(system.values)[0] > 0).all() else
                    f"{params}parameters.{Kp_name}")
             raise ConfigError(key, f"needs det(Kp + K - G0) > 0: otherwise a real root >= 0 "
                                    f"stays for every delay (got det M0^-1 (Kp + K - G0) = "
-                                   f"{float(d[np.argmax(d <= 0)]):.4g} s^-4)")
+                                   f"{float(d[np.argmax(sign <= 0)]):.4g} s^-4)")
     elif Kp_name in p:
         lin = model.linear(p)
         a, P = np.broadcast_arrays(np.atleast_1d(lin.a), np.atleast_1d(lin.P))
@@ -347,11 +349,8 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
             raise ConfigError("switches.tau_max", "missing (the largest delay to scan, in s)")
         tau_max = TAU_MAX.parse(sw["tau_max"], "switches.tau_max")
         if sweep is None:
-            from ..numerics import analyses
-
-            with np.errstate(all="ignore"):
-                omega = analyses.crossing_frequencies(model, switches.values)
-            check_switch_count(omega, tau_max, "switches.tau_max")
+            check_switches(model, switches.values, tau_max, "switches.tau_max",
+                           "switches.parameters")
     title = title_of(raw)
     return TauCritSpec(title, systems, ka, numeric, switches, tau_max, sweep, critical,
                        model.name)
@@ -370,6 +369,19 @@ def check_switch_count(omega, tau_max: float, path: str) -> None:
                                 f"than {MAX_SWEEP_POINTS}: shorten it or lower the gains")
 
 
+def check_switches(model, values: Mapping, tau_max: float, path: str, where: str) -> None:
+    """:func:`check_switch_count` at the crossing frequencies of ``values`` (scalars):
+    the check of ``switches.tau_max`` and of the API's ``tau_max``. The frequencies of
+    extreme values overflow in the crossing polynomial of several joints (to inf, which
+    the count refuses, or to an OverflowError of the frequency scale at damping of
+    1e300: a ConfigError at ``where``, the parameters)."""
+    from ..numerics import analyses
+
+    with evaluating(where), np.errstate(all="ignore"):
+        omega = analyses.crossing_frequencies(model, values)
+    check_switch_count(omega, tau_max, path)
+
+
 def load(path, overrides, builder):
     """Read, override and validate a config with ``builder`` -> (text, spec)."""
     from .fields import apply_overrides
@@ -382,6 +394,10 @@ DEFAULT_FALL_ANGLE = 0.5
 """rad (about 29 degrees): far beyond the small angles the analysis is about, yet well
 before the spurious equilibrium near 1.15 rad where the passive spring k_t phi balances
 m g l sin(phi) for the presets; growth past it is a fall."""
+
+FALL_ANGLE = Number(DEFAULT_FALL_ANGLE, positive=True, units="rad", hi=MAX_LEAN,
+                    why=": a quarter turn (pi/2) from upright is lying down")
+"""A fall angle [rad], of ``simulate`` and of ``basin`` alike (and of the API's keyword)."""
 
 MAX_SAMPLES = 5e8
 """Samples (times x trajectories x 4 variables) above which a run is refused (~4 GB)."""
@@ -459,7 +475,7 @@ SIMULATE_FIELDS = {
     "t_end": Number(positive=True, missing="the end time, in s"),
     "dt": Number(None, positive=True), "steps_per_delay": Integer(50, hi=100000),
     "phi0": Field([0.01]), "dphi0": Number(0.0), "geometric": Boolean(True),
-    "deadzone": Field(None), "fall_angle": Number(DEFAULT_FALL_ANGLE, positive=True, units="rad"),
+    "deadzone": Field(None), "fall_angle": FALL_ANGLE,
     "method": Choice(METHODS, "rk4"), "every": Integer(1), "vary": Field(None)}
 
 
@@ -778,13 +794,55 @@ def _largest_gain(model, values: Mapping, movers, part) -> float:
     return float(np.max(model.acceleration_gain(p)))
 
 
-def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
+def _corners(model, values: Mapping, axes) -> list[dict]:
+    """The parameters at the four corners of a map's grid of two axes."""
+    out = []
+    for xv in (axes[0].start, axes[0].stop):
+        for yv in (axes[1].start, axes[1].stop):
+            p = dict(values)
+            model.set_parameter(p, axes[0].name, xv)
+            model.set_parameter(p, axes[1].name, yv)
+            out.append(p)
+    return out
+
+
+def _check_size_range(model, shape: str, hi: float, duration: float, fall: float,
+                      points, path: str) -> None:
+    """The largest perturbation of a map within what a start may be: a lean below the
+    fall angle [rad], a push at most :data:`MAX_RATE` [rad/s] (as ``simulate.dphi0``), a
+    pulse that gives the body at most that rate, pulse x duration x its angular
+    acceleration per unit pulse (:meth:`Model.pulse_acceleration`; largest over
+    ``points``, parameter sets that bound the map's). Beyond, a trajectory leaves the
+    range the fall angle and the step were chosen for (a push of 1e300 rad/s overflows
+    in the first step: a "fall" that says nothing about balance)."""
+    if shape == "lean" and hi >= fall:
+        raise ConfigError(path, f"the largest lean must be below the fall angle {fall:g} rad "
+                                f"(got {hi:g})")
+    if shape == "push" and hi > MAX_RATE:
+        raise ConfigError(path, f"the largest push must be at most {MAX_RATE:g} rad/s, the "
+                                f"largest initial rate of a simulation (got {hi:g})")
+    if shape == "pulse":
+        with evaluating(path):
+            per_unit = max(float(np.max(np.abs(model.pulse_acceleration(1.0, p))))
+                           for p in points)
+        rate = hi * duration * per_unit
+        if not rate <= MAX_RATE:
+            units = model.pulse.units
+            raise ConfigError(path, f"the largest pulse must be at most "
+                                    f"{MAX_RATE / (duration * per_unit):.3g} {units}: over "
+                                    f"{duration:g} s it gives the body up to {rate:.3g} rad/s, "
+                                    f"more than the largest push, {MAX_RATE:g} rad/s (got "
+                                    f"{hi:g} {units})")
+
+
+def perturbation_of(model, bas: Mapping, tau_max: float, points, top: str = "basin.",
                     inner: str = "basin.perturbation.") -> dict[str, Any]:
     """The perturbation of a fall-risk map and how each point is decided: ``bas`` holds
     ``perturbation`` (shape, range, tol, duration, direction), ``horizon``,
     ``fall_angle``, ``steps_per_delay`` and ``ladder``; ``tau_max`` [s] is the longest
-    delay of the map; ``top`` and ``inner`` prefix the key paths of the errors (the
-    Python API names its keywords alone)."""
+    delay of the map, ``points`` parameter sets that bound its pulse accelerations (the
+    grid's corners, or the points themselves); ``top`` and ``inner`` prefix the key
+    paths of the errors (the Python API names its keywords alone)."""
     per = _mapping(bas["perturbation"], inner.rstrip(".") or "perturbation")
     _check_keys(per, ("shape", "range", "tol", "duration") + (("direction",) if model.joints > 1
                                                               else ()), inner.rstrip("."))
@@ -812,10 +870,6 @@ def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
     if lo < 0 or hi <= lo:
         raise ConfigError(f"{inner}range", f"needs 0 <= smallest < largest (got [{lo:g}, "
                                            f"{hi:g}] {units})")
-    tol = _number(per.get("tol", 1e-4 * (hi - lo) / 0.2), f"{inner}tol")
-    if not (hi - lo) / 2**MAX_BISECTIONS <= tol < hi - lo:
-        raise ConfigError(f"{inner}tol", f"must be below the range width {hi - lo:g} and at "
-                                         f"least width / 2^{MAX_BISECTIONS} (got {tol:g})")
     duration = 0.0
     if shape == "pulse":
         if "duration" not in per:
@@ -825,6 +879,12 @@ def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
             raise ConfigError(f"{inner}duration", f"must be positive (got {duration:g})")
     elif "duration" in per:
         raise ConfigError(f"{inner}duration", "only a pulse has a duration")
+    fall = FALL_ANGLE.parse(bas.get("fall_angle", DEFAULT_FALL_ANGLE), f"{top}fall_angle")
+    _check_size_range(model, shape, hi, duration, fall, points, f"{inner}range")
+    tol = _number(per.get("tol", 1e-4 * (hi - lo) / 0.2), f"{inner}tol")
+    if not (hi - lo) / 2**MAX_BISECTIONS <= tol < hi - lo:
+        raise ConfigError(f"{inner}tol", f"must be below the range width {hi - lo:g} and at "
+                                         f"least width / 2^{MAX_BISECTIONS} (got {tol:g})")
     horizon = Number(units="s", hi=MAX_HORIZON).parse(bas.get("horizon", DEFAULT_HORIZON),
                                                        f"{top}horizon")
     if horizon < MIN_HORIZON_DELAYS * tau_max:
@@ -833,12 +893,6 @@ def perturbation_of(model, bas: Mapping, tau_max: float, top: str = "basin.",
                                            f"takes several sways (got {horizon:g} s)")
     if horizon < duration:
         raise ConfigError(f"{top}horizon", f"must exceed the pulse duration {duration:g} s")
-    fall = _number(bas.get("fall_angle", DEFAULT_FALL_ANGLE), f"{top}fall_angle")
-    if not 0 < fall < MAX_LEAN:
-        raise ConfigError(f"{top}fall_angle", f"must be between 0 and pi/2 rad (got {fall:g})")
-    if shape == "lean" and hi >= fall:
-        raise ConfigError(f"{inner}range", f"the largest lean must be below the fall angle "
-                                           f"{fall:g} rad (got {hi:g})")
     ints = {key: Integer(default, lo=lo_i, hi=hi_i).parse(bas.get(key, default), f"{top}{key}")
             for key, default, lo_i, hi_i in (("steps_per_delay", 20, 4, 400), ("ladder", 4, 1, 64))}
     return {"shape": str(shape), "range": (lo, hi), "tol": tol, "duration": duration,
@@ -874,7 +928,7 @@ def basin_spec(raw: Any) -> BasinSpec:
             raise ConfigError(f"{key}.start", model.saturation_message())
     tau_max = max(x.stop if x.name == "tau" else 0, y.stop if y.name == "tau" else 0,
                   system.values.get("tau", 0))
-    per = perturbation_of(model, bas, tau_max)
+    per = perturbation_of(model, bas, tau_max, _corners(model, system.values, (x, y)))
     shape, (lo, hi) = per["shape"], per["range"]
     marker = None
     if "marker" in bas:

@@ -17,6 +17,7 @@ bisection or refined by Newton on D(i omega, tau) = 0.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -35,13 +36,32 @@ SCAN_POINTS = 4000
 """Delays scanned for the numerical switches (certified counts)."""
 
 
+def frequency_scale(a, b, P, D, omega=None):
+    """A frequency [1/s] of the equation, max(sqrt|a|, sqrt|P|, |b|, |D|, |omega|) rounded
+    up to a power of 2 (1 where all are 0 or one is not finite), elementwise.
+
+    In its units the closed forms below are evaluated on numbers of order 1: dividing
+    by a power of 2 is exact, so where nothing overflows the results are the unscaled
+    ones bit for bit, and at gains of 1e300 (a^2 - P^2, omega^3 = 1e447) nothing does.
+    """
+    parts = [np.sqrt(np.abs(a)), np.sqrt(np.abs(P)), np.abs(b), np.abs(D)]
+    m = np.maximum.reduce(np.broadcast_arrays(
+        *(parts if omega is None else [*parts, np.abs(omega)])))
+    m = np.where(np.isfinite(m) & (m > 0), m, 1.0)
+    return np.ldexp(1.0, np.minimum(np.frexp(m)[1], 1023))  # (2^1024 is inf)
+
+
 def crossing_frequencies(a, b, P, D, A):
     """The (up to two) positive omega with F(omega) = 0, shape (..., 2), NaN if absent.
 
     F(omega) = (1 - A^2) omega^4 + (2a + b^2 + 2AP - D^2) omega^2 + a^2 - P^2 (the
-    corrected 2018 eq. 3.10, with damping); the larger root first (eq. 3.11).
+    corrected 2018 eq. 3.10, with damping); the larger root first (eq. 3.11). Evaluated
+    in units of :func:`frequency_scale` (a^2 - P^2 overflowed from P = 1e154 1/s^2 on:
+    no crossing was found, and none of the 1e148 switches up to 1 s at P = 1e298).
     """
     a, b, P, D, A = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, P, D, A)))
+    s = frequency_scale(a, b, P, D)
+    a, b, P, D = a / s / s, b / s, P / s / s, D / s  # exact
     c4 = 1 - A**2
     c2 = 2 * a + b**2 + 2 * A * P - D**2
     c0 = a**2 - P**2
@@ -50,16 +70,19 @@ def crossing_frequencies(a, b, P, D, A):
     with np.errstate(invalid="ignore", divide="ignore"):
         z = np.stack([(-c2 + sq) / (2 * c4), (-c2 - sq) / (2 * c4)], axis=-1)
         w = np.where(z > 0, np.sqrt(np.where(z > 0, z, 1.0)), np.nan)
-    return w
+    return w * s[..., None]
 
 
 def crossing_phase(omega, a, b, P, D, A):
     """theta in [0, 2 pi) with omega tau = theta + 2 k pi at a crossing (2018 eqs. 3.8, 3.9).
 
-    From exp(-i omega tau) = (omega^2 - i b omega + a) / (P + i D omega - A omega^2).
+    From exp(-i omega tau) = (omega^2 - i b omega + a) / (P + i D omega - A omega^2),
+    a ratio of numbers of order 1 in units of :func:`frequency_scale`.
     """
+    s = frequency_scale(a, b, P, D, omega)
+    w, a, b, P, D = omega / s, a / s / s, b / s, P / s / s, D / s
     with np.errstate(invalid="ignore", divide="ignore"):
-        z = (omega**2 - 1j * b * omega + a) / (P + 1j * D * omega - A * omega**2)
+        z = (w**2 - 1j * b * w + a) / (P + 1j * D * w - A * w**2)
     return np.mod(-np.angle(z), 2 * np.pi)
 
 
@@ -74,9 +97,16 @@ def derivatives(omega, tau, a, b, P, D, A):
 
 
 def root_tendency(omega, tau, a, b, P, D, A):
-    """gamma = d lambda / d tau at the crossing [1/s^2] (2018 eq. 3.13, physical time)."""
-    Lam, T = derivatives(omega, tau, a, b, P, D, A)
-    return -T / Lam
+    """gamma = d lambda / d tau at the crossing [1/s^2] (2018 eq. 3.13, physical time).
+
+    In units of s = :func:`frequency_scale` (lambda = s mu, tau = sigma / s: dD/dtau =
+    s^3 T', dD/dlambda = s Lambda', gamma = s^2 gamma'), where T ~ omega^3 does not
+    overflow; only gamma itself may, to inf of the right sign.
+    """
+    s = frequency_scale(a, b, P, D, omega)
+    Lam, T = derivatives(omega / s, np.asarray(tau) * s, a / s / s, b / s, P / s / s, D / s, A)
+    with np.errstate(over="ignore"):
+        return -T / Lam * s**2
 
 
 class Switches(NamedTuple):
@@ -117,18 +147,36 @@ def stability_switches(a, b, P, D, A, tau_max: float) -> Switches:
 
 
 ON_AXIS_TOL = 1e-9
-"""A delay-free root with |Re| below this (relative to 1 + |root|) lies on the axis."""
+"""A delay-free root with |Re| below this (relative to 1 + |root|) lies on the axis; for
+one joint, whose real part is -(b + D) / (2 (1 + A)) exactly, a pair whose b + D is below
+this relative to |b| + |D| (:func:`unstable_at_zero_delay`)."""
 
 
 def unstable_at_zero_delay(a, b, P, D, A) -> int:
     """Unstable roots as tau -> 0+ (|A| < 1): those of (1+A) l^2 + (b+D) l + (P - a);
     a pair on the imaginary axis (no damping, b + D = 0) counts where a small delay
     moves it, by the sign of Re d lambda/d tau at tau = 0 (the pure P controller's
-    pair moves right: unstable at every delay)."""
-    r = np.roots([1 + A, b + D, P - a])
-    on = np.abs(r.real) <= ON_AXIS_TOL * (1 + np.abs(r))
-    moving = [root_tendency(x.imag, 0.0, a, b, P, D, A).real for x in r[on & (r.imag > 0)]]
-    return int(np.sum((r.real > 0) & ~on)) + 2 * int(np.sum(np.array(moving) > 0))
+    pair moves right: unstable at every delay).
+
+    Counted from the signs of the coefficients (the Routh-Hurwitz conditions of a
+    quadratic), not from computed roots: with c2 = 1 + A > 0, a root lies right of the
+    axis for c0 = P - a < 0 (one), and for c0 > 0 both do if c1 = b + D < 0. The roots
+    of np.roots lost the small one of two of very different sizes (b = -1e300: it
+    underflowed to 0; b = -1e100: 1e-97, taken for a root on the axis), counting 1 for
+    2. A pair is on the axis where b + D vanishes to ON_AXIS_TOL of |b| + |D| (the
+    rounding of the sum), not of |root|: a real part of 5e7 1/s beside 1e149 is not 0."""
+    c2, c1, c0 = (float(x) for x in (1 + A, b + D, P - a))
+    if c2 <= 0:  # (outside |A| < 1) the quadratic's roots as they are
+        r = np.roots([c2, c1, c0])
+        return int(np.sum(r.real > 0))
+    if c0 <= 0:  # real roots of opposite signs, or 0 (on the axis) and -c1 / c2
+        return 1 if c0 < 0 or c1 < 0 else 0
+    if abs(c1) <= ON_AXIS_TOL * (abs(float(b)) + abs(float(D))):
+        # a pair on the axis (b + D = 0 to rounding, Re = -c1 / (2 c2)): where a delay
+        # moves it, at omega = |root| = sqrt(c0 / c2)
+        omega = math.sqrt(c0) / math.sqrt(c2)
+        return 2 * int(root_tendency(omega, 0.0, a, b, P, D, A).real > 0)
+    return 2 if c1 < 0 else 0
 
 
 def first_crossing(a, b, P, D, A):
