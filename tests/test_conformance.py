@@ -17,12 +17,15 @@ analyses that must agree) or a result against what its type and flags declare.
    and the first Hopf point is the first stability switch.
 2. Every fast path against its generic route: ``hopf_closed_form`` against
    ``hopf_generic``; overrides of ``scaled``, ``remainder``, ``partials``, ``cubic``,
-   ``rhs`` against the base class's; the compiled root engines and the compiled
-   integrator against the numpy ones (``kernels.numpy_path()``).
+   ``rhs`` against the base class's, and a body's ``accelerations`` against the solve
+   with its mass matrix; the scalar engines of one joint (roots, switches) against the
+   matrix route of m joints on 1 x 1 matrices; the compiled root engines and the
+   compiled integrator against the numpy ones (``kernels.numpy_path()``).
 3. A bad value of a declared positive parameter is refused in one line naming it, by the
    API and by the CLI.
 4. The members the analyses read from a model exist, have their types and run at the
-   model's working point; the linearisation is the derivative of the right-hand side.
+   model's working point; the linearisation is the derivative of the right-hand side;
+   a body of several joints is a Lagrangian mechanism (its mass matrix and forces agree).
 """
 
 from __future__ import annotations
@@ -42,11 +45,13 @@ from balancecli.config import analysis as spec_rules
 from balancecli.jobs import basin
 from balancecli.models import forms
 from balancecli.models.base import COMPLEX_STEP, Linear, Model, Parameter, Scaled
+from balancecli.models.joints import Body
 from balancecli.numerics import (
     analyses,
     crossings,
     integrate,
     kernels,
+    matrix_roots,
     roots,
     stabilisability,
 )
@@ -491,7 +496,8 @@ def states(n: int = 9, m: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def generic_override_cases() -> list[tuple[str, str]]:
     """(model, member) where the model overrides a member whose base route runs on it:
     ``scaled`` for every model; the others build on the scalar right-hand side (one
-    joint; ``rhs`` where it is also declared as ``dynamics``)."""
+    joint; ``rhs`` where it is also declared as ``dynamics``); a model made of a body of
+    several joints (its ``plant``) may override the body's ``accelerations``."""
     out = []
     for n, m in MODELS.items():
         for member in ("scaled", "remainder", "partials", "cubic", "rhs"):
@@ -499,13 +505,17 @@ def generic_override_cases() -> list[tuple[str, str]]:
                 member != "rhs" or m.dynamics is not None))
             if applies and overrides(m, member):
                 out.append((n, member))
+        plant = getattr(m, "plant", None)
+        if isinstance(plant, Body) and type(plant).accelerations is not Body.accelerations:
+            out.append((n, "plant.accelerations"))
     return out
 
 
 @pytest.mark.parametrize("name, member", generic_override_cases())
 def test_an_override_is_the_generic_route(name, member):
-    """The model's member against ``Model.<member>(model, ...)``, at its working point
-    (and on a grid of it for ``scaled``) and at sample states of a sway."""
+    """The model's member against ``Model.<member>(model, ...)`` (a body's against
+    ``Body.accelerations``, the solve with its mass matrix), at its working point (and
+    on a grid of it for ``scaled``) and at sample states of a sway."""
     m = MODELS[name]
     v = point(name)
     if member == "scaled":
@@ -517,6 +527,14 @@ def test_an_override_is_the_generic_route(name, member):
                 close(getattr(fast, f), getattr(generic, f), 1e-13, f)
             assert np.allclose(np.broadcast_to(fast.tau, np.shape(generic.tau)), generic.tau,
                                rtol=1e-15)
+        return
+    if member == "plant.accelerations":
+        plant = m.plant
+        w = {**plant.defaults, **m.resolve(v)}
+        theta, dtheta, c = states(9, m.joints)
+        torque = 50.0 * np.tanh(c)
+        close(plant.accelerations(theta, dtheta, torque, w),
+              Body.accelerations(plant, theta, dtheta, torque, w), 1e-12, member)
         return
     phi, dphi, c = states()
     u = np.tanh(c)
@@ -579,6 +597,38 @@ def test_the_compiled_root_engine_is_the_numpy_engine(name, compiled_engines):
         same_spectrum(fast, reference)
 
 
+ONE_JOINT_CHARTS = [n for n in declaring("chart") if MODELS[n].joints == 1]
+ONE_JOINT_SWITCHES = [n for n in declaring("tau-crit") if MODELS[n].joints == 1]
+
+
+@pytest.mark.parametrize("name", ONE_JOINT_CHARTS)
+def test_the_scalar_root_engine_is_the_matrix_route_of_one_joint(name):
+    """The scalar engine (:func:`roots.rightmost`, the one-joint fast path) against the
+    engine of m joints (:func:`matrix_roots.rightmost`) on 1 x 1 matrices, on a 5 x 5
+    grid of every chart config (every panel)."""
+    for b, _ in chart_models(name, 5):
+        coeffs = [np.ravel(x) for x in forms.to_scaled(MODELS[name], b.form, b.params)[:5]]
+        fast = roots.rightmost(*coeffs)
+        generic = matrix_roots.rightmost(*(x[:, None, None] for x in coeffs))
+        same_spectrum(*((sp.root, sp.status, sp.n_unstable, sp.spectral_abscissa)
+                        for sp in (fast, generic)))
+
+
+@pytest.mark.parametrize("name", ONE_JOINT_SWITCHES)
+def test_the_scalar_switches_are_the_matrix_route_of_one_joint(name):
+    """The closed-form switches of one joint (corrected 2018 eqs. 3.8-3.16) against the
+    crossing matrix of m joints on 1 x 1 matrices, at every tau-crit config's point."""
+    m = MODELS[name]
+    for v, tau_max in switch_points(name):
+        fast = analyses.critical_delays(m, v, tau_max)
+        a, b, P, D, A = characteristic_matrices(m, v)
+        generic = matrix_roots.stability_switches(np.eye(1), b, -a, P, D, A, tau_max)
+        np.testing.assert_allclose(fast.tau, generic.tau, rtol=1e-12)
+        np.testing.assert_allclose(fast.omega, generic.omega, rtol=1e-12)
+        np.testing.assert_array_equal(fast.direction, generic.direction)
+        np.testing.assert_array_equal(fast.n_unstable, generic.n_unstable)
+
+
 def same_simulation(fast, reference) -> None:
     """Statuses and fall times identical, samples equal to 1e-9 of their scale."""
     np.testing.assert_array_equal(fast.status, reference.status)
@@ -590,17 +640,27 @@ def same_simulation(fast, reference) -> None:
         close(f, r, 1e-9, "samples")
 
 
+def skip_without_compiled_integrator(name: str, compiled_engines: set[str]) -> None:
+    """Skip unless the compiled integrator serves the model: a simulation of two delays
+    from a small lean at its working point tells."""
+    m = MODELS[name]
+    v = point(name)
+    start = ({"phi0": 0.01} if m.joints == 1 else {"theta0": np.full(m.joints, 0.01)})
+    balancecli.model(name, **v).simulate(t_end=2 * v["tau"], **start)
+    if "rk4" not in compiled_engines:
+        pytest.skip(f"no compiled integrator serves the {name} model")
+
+
 @pytest.mark.parametrize("name", declaring("simulate"))
 def test_the_compiled_integrator_is_the_numpy_one(name, compiled_engines):
     """Every simulation config's starts for 10.5 delays, by the compiled kernel and by the
     numpy path (by delay intervals, and step by step), for every RK4 method."""
+    skip_without_compiled_integrator(name, compiled_engines)
     methods = [x for x in integrate.METHODS if x.startswith("rk4")]
     for s in specs(name, "simulate"):
         for method in methods if MODELS[name].joints == 1 else [None]:
             kw = {} if method is None else {"method": method}
             fast = simulate_call(name, s, smoke_t_end(s), **kw)
-            if "rk4" not in compiled_engines:
-                pytest.skip(f"no compiled integrator serves the {name} model")
             with kernels.numpy_path():
                 reference = simulate_call(name, s, smoke_t_end(s), **kw)
             same_simulation(fast, reference)
@@ -611,10 +671,9 @@ def test_the_compiled_integrator_decides_the_basin_as_numpy_does(name, compiled_
     """The critical perturbation of every basin config (a lean, push or pulse from
     upright, the trajectories stopped once settled) by the compiled kernel and by the
     numpy path: the same verdicts, so the same brackets and counts."""
+    skip_without_compiled_integrator(name, compiled_engines)
     for s in specs(name, "basin"):
         _, fast = basin_call(name, s)
-        if "rk4" not in compiled_engines:
-            pytest.skip(f"no compiled integrator serves the {name} model's basin")
         with kernels.numpy_path():
             _, reference = basin_call(name, s)
         for field in fast._fields:  # the verdicts exact, a sway's amplitude to rounding
@@ -885,6 +944,40 @@ def test_the_linearisation_is_the_derivative_of_the_right_hand_side(name):
         G = right_hand_side(name, v, saturated)
         x = states(7, 0 if j == 1 else j)
         np.testing.assert_allclose(G(*(-y for y in x)), -G(*x), rtol=1e-13, atol=1e-13)
+
+
+BODIES = [n for n in NAMES if isinstance(getattr(MODELS[n], "plant", None), Body)]
+
+
+@pytest.mark.parametrize("name", BODIES)
+def test_the_body_is_a_lagrangian_mechanism(name):
+    """A body's two declarations, M(theta) and Q(theta, theta'), as Lagrange's equations
+    relate them: M symmetric positive definite; gravity a potential force (dQ/dtheta at
+    rest symmetric); the velocity forces' power theta' . (Q(theta, theta') - Q(theta, 0))
+    = -theta'^T M' theta' / 2 with M' = dM/dt along theta' (the complex step), so that
+    they do no work on the energy; Q(0, 0) = 0."""
+    m = MODELS[name]
+    plant = m.plant
+    w = {**plant.defaults, **m.resolve(point(name))}
+    theta, dtheta, _ = states(9, m.joints)
+    M = plant.mass_matrix(theta, w)
+    np.testing.assert_allclose(M, np.swapaxes(M, -1, -2), rtol=1e-13, atol=0)
+    assert (np.linalg.eigvalsh(M) > 0).all()
+    zero = np.zeros_like(theta)
+    assert np.all(plant.forces(zero[:1], zero[:1], w) == 0)
+    h = COMPLEX_STEP
+    columns = []
+    for k in range(m.joints):
+        step = theta.astype(complex)
+        step[..., k] += 1j * h
+        columns.append(plant.forces(step, zero, w).imag / h)
+    G = np.stack(columns, -1)
+    np.testing.assert_allclose(G, np.swapaxes(G, -1, -2), rtol=1e-12,
+                               atol=1e-12 * np.abs(G).max())
+    rate = plant.mass_matrix(theta + 1j * h * dtheta, w).imag / h
+    power = np.sum(dtheta * (plant.forces(theta, dtheta, w) - plant.forces(theta, zero, w)), -1)
+    want = -0.5 * np.einsum("ni,nij,nj->n", dtheta, rate, dtheta)
+    np.testing.assert_allclose(power, want, rtol=1e-10, atol=1e-12 * np.abs(want).max())
 
 
 @pytest.mark.parametrize("name", NAMES)
