@@ -6,9 +6,8 @@ family declared once (:mod:`balancecli.models`). See the README for the CLI and 
 notebook API below.
 """
 
-__version__ = "0.6.0"
-
-from . import models  # noqa: E402  (callable: balancecli.models() lists the model names)
+from . import models  # (callable: balancecli.models() lists the model names)
+from ._version import __version__
 from .api import (
     BoundModel,
     CriticalPerturbation,

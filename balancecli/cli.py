@@ -16,7 +16,7 @@ from pathlib import Path
 
 import click
 
-from . import __version__
+from ._version import __version__
 from .config import ConfigError, default_output
 
 EXIT_BAD_INPUT = 2

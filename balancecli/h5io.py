@@ -30,7 +30,7 @@ def provenance() -> dict[str, str]:
     """Attributes every output carries: conventions, references, version, time."""
     import datetime
 
-    from . import __version__
+    from ._version import __version__
 
     now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     return {"Conventions": "CF-1.8", "references": REFERENCES, "balance_version": __version__,
