@@ -24,6 +24,7 @@ from scipy import ndimage  # noqa: E402
 from . import models  # noqa: E402
 from .h5io import read  # noqa: E402
 from .models import forms  # noqa: E402
+from .numerics.flags import BasinStatus, SpectrumStatus, Stability  # noqa: E402
 from .report import DEVIATION_NOTED, deviation_noted  # noqa: E402
 
 plt.rcParams.update({
@@ -31,7 +32,8 @@ plt.rcParams.update({
     "xtick.direction": "in", "ytick.direction": "in", "savefig.dpi": 200,
 })
 
-STATUS_DISAGREE = 2
+NO_VERDICT = (SpectrumStatus.NEUTRAL_DEGENERATE, SpectrumStatus.NEUTRAL_UNSTABLE)
+"""The chart's flags without a verdict (|A| = 1, |A| > 1), drawn hatched."""
 MIN_LABEL_DEPTH = 6  # grid cells from a domain's edge to its label: skip slivers
 
 
@@ -138,7 +140,7 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.3 * ncol + 0.8, 3.0 * nrow + 0.5),
                              squeeze=False, constrained_layout=True)
     rate_units = unit_label(var_attrs["spectral_abscissa"]["units"])
-    stable = [(g["n_unstable"] == 0) & (g["status"] == 0) for g in grids]
+    stable = [(g["n_unstable"] == 0) & (g["status"] == SpectrumStatus.OK) for g in grids]
     decay_max = max((np.nanmax(np.where(s, -g["spectral_abscissa"], np.nan))
                      for g, s in zip(grids, stable) if s.any()), default=1.0)
     levels = MaxNLocator(nbins=10).tick_values(0, decay_max if decay_max > 0 else 1.0)
@@ -172,7 +174,7 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
                              main[f"dcurve_{yn}"][k], rx, rate_units)
         if f"taylor_{xn}" in main:
             ax.plot(main[f"taylor_{xn}"][k], main[f"taylor_{yn}"][k], "k--", lw=0.9)
-        bad = g["status"][at] == STATUS_DISAGREE
+        bad = g["status"][at] == SpectrumStatus.METHODS_DISAGREE
         if bad.any():
             jj, ii = np.nonzero(bad)
             ax.plot(X[ii], Y[jj], ".", color="r", ms=1.5, alpha=0.7, zorder=1)
@@ -187,7 +189,7 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
             _label_domains(ax, X, Y, n_unst)
         if plot["style"] == "decay" and not plot["counts"] and not stable[v][at].all():
             _label_unstable(ax, X, Y, ~stable[v][at])
-        undefined = g["status"][at] >= 3  # |A| = 1 or |A| > 1: no verdict
+        undefined = np.isin(g["status"][at], NO_VERDICT)
         if undefined.any():
             hatched = ax.contourf(X, Y, undefined.astype(float), levels=[0.5, 1.5],
                                   colors="none", hatches=["xx"])
@@ -221,8 +223,8 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
         ax.set_title(f"({chr(97 + n_ax)}) {title}" if letters else title)
     for ax in axes.flat[len(views):]:
         ax.set_visible(False)
-    flagged = any((grids[v]["status"] == STATUS_DISAGREE).any() for v in shown)
-    undefined_any = any((grids[v]["status"] >= 3).any() for v in shown)
+    flagged = any((grids[v]["status"] == SpectrumStatus.METHODS_DISAGREE).any() for v in shown)
+    undefined_any = any(np.isin(grids[v]["status"], NO_VERDICT).any() for v in shown)
     _chart_key(fig, main, xn, plot, spec, flagged, undefined_any)
     if plot["style"] == "decay" and mappable is not None:
         cb = fig.colorbar(mappable, ax=axes, shrink=0.9, ticks=levels)
@@ -266,7 +268,8 @@ def _chart_key(fig, main, xn: str, plot, spec, flagged: bool, undefined_any: boo
                                      label=r"$|A| \geq 1$: no stable upright (undefined)"))
     if flagged:
         handles.append(plt.Line2D([], [], ls="none", marker=".", color="r", ms=4, alpha=0.7,
-                                  label="flagged: root finders disagree (status 2)"))
+                                  label="flagged: root finders disagree (status "
+                                        f"{int(SpectrumStatus.METHODS_DISAGREE)})"))
     if len(handles) > 1 or (handles and (spec.get("taylor") or undefined_any)):
         fig.legend(handles=handles, loc="outside lower center", ncol=len(handles),
                    frameon=False)
@@ -367,12 +370,12 @@ def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
             if reach.size:  # the normal form only as far (in tau) as the orbits go
                 far = np.max(np.abs(reach - tc))
                 t_nf, a_nf = t_nf[np.abs(t_nf - tc) <= far], a_nf[np.abs(t_nf - tc) <= far]
-            for k, st in ((1, STABLE_STYLE), (0, UNSTABLE_STYLE)):
+            for k, st in ((Stability.STABLE, STABLE_STYLE), (Stability.UNSTABLE, UNSTABLE_STYLE)):
                 m = inside & (stable == k)
                 if m.any():
-                    ax.plot(tau[m], amp[m], marker, ms=3.2, mew=0.7, ls="none",
-                            mec=st["color"], mfc=st["color"] if k else "none")
-                    drawn.add(f"orbits{k}")
+                    ax.plot(tau[m], amp[m], marker, ms=3.2, mew=0.7, ls="none", mec=st["color"],
+                            mfc=st["color"] if k == Stability.STABLE else "none")
+                    drawn.add(f"orbits_{k.name.lower()}")
             if text:
                 values.append(plt.Line2D([], [], ls="none", marker=marker, mec="0.3",
                                          mfc="none", ms=4, label=text))
@@ -394,10 +397,10 @@ def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
     key: dict[str, tuple[dict[str, Any], str]] = {
            "super": ({**STABLE_STYLE}, "normal form: stable orbits (supercritical)"),
            "sub": ({**UNSTABLE_STYLE}, "normal form: unstable orbits (subcritical)"),
-           "orbits1": ({"ls": "none", "marker": "o", "color": "k", "ms": 3.2},
-                       "continued orbits: stable"),
-           "orbits0": ({"ls": "none", "marker": "o", "mec": "crimson", "mfc": "none",
-                        "ms": 3.2}, "continued orbits: unstable"),
+           "orbits_stable": ({"ls": "none", "marker": "o", "color": "k", "ms": 3.2},
+                             "continued orbits: stable"),
+           "orbits_unstable": ({"ls": "none", "marker": "o", "mec": "crimson", "mfc": "none",
+                                "ms": 3.2}, "continued orbits: unstable"),
            "fold": ({"ls": "none", "marker": "x", "color": "tab:blue", "ms": 7, "mew": 1.5},
                     "fold of cycles")}
     fig = ax.figure
@@ -744,10 +747,6 @@ def _point_at_jumps(ax, t, y) -> None:
                     arrowprops={"arrowstyle": "->", "color": "tab:blue", "lw": 0.9})
 
 
-SWAY_FLAG, UNSTABLE_FLAG, NO_FALL_FLAG = 6, 1, 2
-"""balancecli.jobs.basin's flags (bounded_sway, linearly_unstable, no_fall_in_range)."""
-
-
 def plot_basin(h5_path, png_path) -> Path:
     """A fall-risk map: the critical perturbation over two parameters, the three outcomes
     told apart (stable upright: colour; upright lost to a bounded sway: colour, hatched;
@@ -770,8 +769,8 @@ def plot_basin(h5_path, png_path) -> Path:
     ax = axes[0, 0]
     crit = data["critical_size"] * scale
     st = data["status"]
-    sway = st == SWAY_FLAG
-    field = np.where((st == 0) | sway, crit, np.nan)
+    sway = st == BasinStatus.BOUNDED_SWAY
+    field = np.where((st == BasinStatus.OK) | sway, crit, np.nan)
     top = np.nanmax(field) if np.isfinite(field).any() else 1.0
     levels = MaxNLocator(nbins=8).tick_values(0, top)
     cmap = plt.get_cmap("magma_r").with_extremes(bad="none")
@@ -784,8 +783,8 @@ def plot_basin(h5_path, png_path) -> Path:
     fig.colorbar(mesh, ax=ax, label=f"{what} [{unit}]", ticks=levels)
     handles = []
     grey = ListedColormap(["0.82"]).with_extremes(bad="none")
-    if (st == UNSTABLE_FLAG).any():
-        ax.pcolormesh(x, y, np.where(st == UNSTABLE_FLAG, 1.0, np.nan), cmap=grey,
+    if (st == BasinStatus.LINEARLY_UNSTABLE).any():
+        ax.pcolormesh(x, y, np.where(st == BasinStatus.LINEARLY_UNSTABLE, 1.0, np.nan), cmap=grey,
                       shading="nearest", rasterized=True)
         noun = {"lean": "lean", "push": "push", "pulse": "pulse"}[attrs["perturbation"]]
         handles.append(plt.Rectangle((0, 0), 1, 1, fc="0.82",
@@ -797,8 +796,8 @@ def plot_basin(h5_path, png_path) -> Path:
         hatched.set_linewidth(0)
         handles.append(plt.Rectangle((0, 0), 1, 1, fc="white", hatch="////", ec="tab:green",
                                      lw=0, label="upright lost to a bounded sway"))
-    if (st == NO_FALL_FLAG).any():
-        ax.pcolormesh(x, y, np.where(st == NO_FALL_FLAG, 1.0, np.nan),
+    if (st == BasinStatus.NO_FALL_IN_RANGE).any():
+        ax.pcolormesh(x, y, np.where(st == BasinStatus.NO_FALL_IN_RANGE, 1.0, np.nan),
                       cmap=ListedColormap(["tab:cyan"]), shading="nearest", rasterized=True)
         handles.append(plt.Rectangle((0, 0), 1, 1, fc="tab:cyan",
                                      label="no fall in the range tried"))
@@ -821,7 +820,7 @@ def plot_basin(h5_path, png_path) -> Path:
         row = attrs["orbit_row"]
         k = int(np.argmin(np.abs(y - row)))
         a2 = axes[0, 1]
-        mask = (st[k] == 0) | (st[k] == SWAY_FLAG)
+        mask = (st[k] == BasinStatus.OK) | (st[k] == BasinStatus.BOUNDED_SWAY)
         par = model.axis_parameter(yn) if yn in model.axis_names() else None
         at = value_text(par, y[k]) if par else f"{yn} = {y[k]:g}"
         a2.plot(x[mask], crit[k][mask], "k.-", ms=3, lw=0.8,

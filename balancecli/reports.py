@@ -13,15 +13,16 @@ import numpy as np
 
 from .config import BasinSpec, ChartSpec, HopfSpec, JointSimulateSpec, SimulateSpec, TauCritSpec
 from .config.analysis import PERTURBATIONS
-from .jobs.basin import BELOW_RANGE, NO_FALL, NON_MONOTONE, OK, SWAY, UNDEFINED, UNSTABLE
 from .jobs.hopf import AGREEMENT_TOL
-from .numerics import integrate, orbits
+from .numerics import orbits
+from .numerics.flags import BasinStatus, BranchStatus, SimulationStatus, SpectrumStatus
 
 
 def chart(spec: ChartSpec, res: dict[str, Any]) -> str:
-    st = res["statuses"]
-    return (f"{int(st.sum())} points: {st[0]} ok, {st[1]} on a boundary, {st[2]} methods "
-            f"disagree, {st[3] + st[4]} with |A| >= 1")
+    st, S = res["statuses"], SpectrumStatus
+    return (f"{int(st.sum())} points: {st[S.OK]} ok, {st[S.BOUNDARY]} on a boundary, "
+            f"{st[S.METHODS_DISAGREE]} methods disagree, "
+            f"{st[S.NEUTRAL_DEGENERATE] + st[S.NEUTRAL_UNSTABLE]} with |A| >= 1")
 
 
 def tau_crit(spec: TauCritSpec, res: dict[str, Any]) -> str:
@@ -86,7 +87,7 @@ def orbit_table(results: list[dict], xs, label: str, scale: float) -> list[str]:
              f"|tau - tau_c| (amplitude)   end"]
     for x, r in zip(xs, results):
         n = r["tau"].size
-        st = orbits.STATUS_TEXT[int(r["status"])]
+        st = orbits.STATUS_TEXT[BranchStatus(int(r["status"]))]
         if not n:
             lines.append(f"{x * scale:8.4g}{0:8d}{'':>20}{'':>15}{'':>8}{'':>22}   {'':>50}{st}")
             continue
@@ -159,8 +160,8 @@ def _tail_amplitude(res: dict[str, Any], i: int) -> float:
 
 
 def _outcome(st, ft, stays: str) -> str:
-    return (f"falls at t = {ft:.3f} s" if st == integrate.FELL else
-            f"stops (no longer finite) at t = {ft:.3f} s" if st == integrate.NONFINITE
+    return (f"falls at t = {ft:.3f} s" if st == SimulationStatus.FELL else
+            f"stops (no longer finite) at t = {ft:.3f} s" if st == SimulationStatus.NONFINITE
             else stays)
 
 
@@ -195,18 +196,18 @@ def simulate(spec: SimulateSpec | JointSimulateSpec, res: dict[str, Any]) -> str
 
 
 def basin(spec: BasinSpec, res: dict[str, Any]) -> str:
-    st = res["status"]
+    st, B = res["status"], BasinStatus
     units = spec.model_object().pulse.units if spec.shape == "pulse" else PERTURBATIONS[spec.shape]
-    crit = res["critical"][st == OK]
-    counts = [int(np.sum(st == k)) for k in range(SWAY + 1)]
-    lines = [f"{st.size} points: {counts[OK]} found to {spec.tol:g} {units}, {counts[UNSTABLE]} "
-             f"linearly unstable and falling (size 0), {counts[SWAY]} linearly unstable but "
-             f"swaying (bounded), {counts[NO_FALL]} no fall up to "
-             f"{spec.size_range[1]:g} {units}, {counts[BELOW_RANGE]} falling below "
-             f"{spec.size_range[0]:g}, {counts[NON_MONOTONE]} non-monotone, "
-             f"{counts[UNDEFINED]} undefined"]
-    if counts[SWAY]:
-        sway = res["sway"][st == SWAY]
+    crit = res["critical"][st == B.OK]
+    counts = {k: int(np.sum(st == k)) for k in B}
+    lines = [f"{st.size} points: {counts[B.OK]} found to {spec.tol:g} {units}, "
+             f"{counts[B.LINEARLY_UNSTABLE]} linearly unstable and falling (size 0), "
+             f"{counts[B.BOUNDED_SWAY]} linearly unstable but swaying (bounded), "
+             f"{counts[B.NO_FALL_IN_RANGE]} no fall up to {spec.size_range[1]:g} {units}, "
+             f"{counts[B.FALLS_BELOW_RANGE]} falling below {spec.size_range[0]:g}, "
+             f"{counts[B.NON_MONOTONE]} non-monotone, {counts[B.UNDEFINED]} undefined"]
+    if counts[B.BOUNDED_SWAY]:
+        sway = res["sway"][st == B.BOUNDED_SWAY]
         lines.append(f"sway amplitude {np.nanmin(sway):.3g} to {np.nanmax(sway):.3g} rad where "
                      f"the upright is lost to a bounded sway")
     if crit.size:

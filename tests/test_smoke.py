@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import h5py
+import numpy as np
 import pytest
 import xarray as xr
 import yaml
 from click.testing import CliRunner
 
 from balancecli.cli import main
+from balancecli.numerics.flags import FAMILIES, SpectrumStatus, cf_attributes
 
 from .conftest import CONFIGS
 
@@ -58,12 +60,22 @@ def test_config_smoke(config, tmp_path):
     assert out.with_suffix(".png").stat().st_size > 5000
     with h5py.File(out) as fh:
         groups = [g for g in fh if isinstance(fh[g], h5py.Group)] or ["/"]
+        flagged: list[str] = []
+        fh.visititems(lambda name, x: flagged.append(name) if "flag_meanings" in x.attrs else None)
+        assert flagged or command == "tau-crit"  # which stores no status
+        families = [cf_attributes(f) for f in FAMILIES]
+        for name in flagged:  # each flag variable is one family of numerics/flags.py
+            attrs = fh[name].attrs
+            assert any(attrs["flag_meanings"] == f["flag_meanings"]
+                       and attrs["flag_values"].dtype == np.int8
+                       and attrs["flag_values"].tobytes() == f["flag_values"].tobytes()
+                       for f in families), name
     for g in groups if command in ("tau-crit", "hopf", "basin") else ["/"]:
         with xr.open_dataset(out, engine="h5netcdf", group=g) as ds:
             for name in ds.data_vars:
                 assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name
             if command == "chart":
-                assert (ds["status"].values != 2).mean() > 0.99  # methods agree
+                assert (ds["status"].values != SpectrumStatus.METHODS_DISAGREE).mean() > 0.99
 
 
 def test_hopf_table_printed(tmp_path):

@@ -40,21 +40,22 @@ from ..config.analysis import PERTURBATIONS
 from ..h5io import Group, Variable, index_dimension
 from ..models import forms
 from ..numerics import analyses, integrate, roots
+from ..numerics.flags import BasinStatus, CrossingStatus, cf_attributes, meanings
 from ..runner import RangeTask, range_tasks
 
 NAME = "basin"
 TITLE = "critical perturbation"
 load_spec = basin_spec
 
-OK = 0
-UNSTABLE = 1  # the upright position is linearly unstable: critical size 0
-NO_FALL = 2  # no fall up to the largest size tried: not a number
-BELOW_RANGE = 3  # falls already at the smallest size tried (> 0)
-NON_MONOTONE = 4  # falls at a ladder size but not at a larger one: bisected below it
-UNDEFINED = 5  # |A| >= 1 or a root on the imaginary axis
-SWAY = 6  # the upright is linearly unstable, but a small lean settles on a bounded sway
-FLAG_MEANINGS = ("ok linearly_unstable no_fall_in_range falls_below_range non_monotone "
-                 "undefined bounded_sway")
+# The status flags (defined in numerics/flags.py; these names are kept)
+OK = BasinStatus.OK
+UNSTABLE = BasinStatus.LINEARLY_UNSTABLE
+NO_FALL = BasinStatus.NO_FALL_IN_RANGE
+BELOW_RANGE = BasinStatus.FALLS_BELOW_RANGE
+NON_MONOTONE = BasinStatus.NON_MONOTONE
+UNDEFINED = BasinStatus.UNDEFINED
+SWAY = BasinStatus.BOUNDED_SWAY
+FLAG_MEANINGS = meanings(BasinStatus)
 SETTLE = 3.0
 TAIL = 0.05
 """The sway amplitude is max|phi| over the last TAIL of SETTLE horizons, from a small
@@ -265,7 +266,7 @@ def stability_boundary(spec: BasinSpec) -> np.ndarray | None:
     order = np.argsort(pts["iy"][first])
     row = {k: x[first][order] for k, x in pts.items() if k not in ("iy", "ix")}
     hp = analyses.hopf(spec.model_object(), row)
-    return np.where(hp.status == 0, hp.tau_c, np.nan)
+    return np.where(hp.status == CrossingStatus.OK, hp.tau_c, np.nan)
 
 
 def orbit_row(spec: BasinSpec) -> tuple[np.ndarray, np.ndarray] | None:
@@ -321,8 +322,7 @@ def assemble(spec: BasinSpec, load) -> tuple[dict[str, Group], dict[str, Any], d
         "lower": Variable(d2, res["lower"], units, "largest size tried that did not fall"),
         "upper": Variable(d2, res["upper"], units, "smallest size tried that fell (inf: none)"),
         "status": Variable(d2, res["status"], "1", "status of the point",
-                           {"flag_values": np.arange(7, dtype=np.int8),
-                            "flag_meanings": FLAG_MEANINGS}),
+                           cf_attributes(BasinStatus)),
         "n_unstable": Variable(d2, res["n_unstable"], "1", "unstable characteristic roots of "
                                                           "the upright position"),
         "simulations": Variable(d2, res["simulations"], "1", "trajectories simulated"),

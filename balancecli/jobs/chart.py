@@ -18,6 +18,7 @@ from ..config import ChartSpec, chart_spec
 from ..h5io import Group, Variable
 from ..models import Scaled, forms
 from ..numerics import dcurves, roots
+from ..numerics.flags import SpectrumStatus, cf_attributes
 
 NAME = "chart"
 TITLE = "stability chart"
@@ -160,8 +161,7 @@ def grid_group(spec: ChartSpec, view: int, load) -> Group:
     v["n_unstable"] = _var(grid, "1", "number of characteristic roots with positive real "
                                       "part", "i4", _FillValue=np.int32(-1))
     v["status"] = _var(grid, "1", "status of the point", "i1",
-                       flag_values=np.arange(5, dtype=np.int8),
-                       flag_meanings=roots.FLAG_MEANINGS)
+                       **cf_attributes(SpectrumStatus))
     if view == 0:
         v.update(dcurve_variables(spec))
 
@@ -216,11 +216,12 @@ def dcurve_variables(spec: ChartSpec) -> dict[str, Variable]:
 def assemble(spec: ChartSpec, load) -> tuple[dict[str, Group], dict[str, Any], dict]:
     """The groups of the file (the root, then ``zoom1``, ...), its attributes and a
     summary whose status counts fill in as the blocks stream into the file."""
-    statuses = np.zeros(5, dtype=np.int64)
+    n = len(SpectrumStatus)
+    statuses = np.zeros(n, dtype=np.int64)
 
     def counted(task):
         arrays = load(task)
-        statuses[:] += np.bincount(arrays["status"].ravel(), minlength=5)[:5]
+        statuses[:] += np.bincount(arrays["status"].ravel(), minlength=n)[:n]
         return arrays
     groups = {("/" if v == 0 else f"zoom{v}"): grid_group(spec, v, counted)
               for v in range(len(spec.views()))}

@@ -22,6 +22,7 @@ import numpy as np
 from ..config import HopfSpec, hopf_spec
 from ..h5io import Group, Variable, index_dimension
 from ..numerics import analyses, crossings, orbits
+from ..numerics.flags import BranchStatus, CrossingStatus, Stability, cf_attributes
 from ..runner import RangeTask, range_tasks
 
 NAME = "hopf"
@@ -182,10 +183,10 @@ def orbit_group(results: list[dict], coord: Variable, name: str) -> Group:
     v["n_unstable"] = Variable((name, "point"), n_unst, "1", "number of Floquet multipliers "
                                "outside the unit circle (trivial one excluded; -1: no point)",
                                {"_FillValue": -1})
-    v["stable"] = Variable((name, "point"), np.where(n_unst < 0, -1, n_unst == 0).astype(np.int8),
+    stable = np.where(n_unst == 0, Stability.STABLE, Stability.UNSTABLE)
+    v["stable"] = Variable((name, "point"), np.where(n_unst < 0, -1, stable).astype(np.int8),
                            "1", "orbit is stable", {"_FillValue": -1,
-                                                    "flag_values": np.array([0, 1], np.int8),
-                                                    "flag_meanings": "unstable stable"})
+                                                    **cf_attributes(Stability)})
     v["samples"] = Variable((name, "point"), pad("samples", n, 0, np.int32), "1",
                             "phases per period (Fourier collocation)")
     v["fold_tau"] = Variable((name, "fold"), pad("fold_tau", nf, np.nan), "s",
@@ -196,8 +197,7 @@ def orbit_group(results: list[dict], coord: Variable, name: str) -> Group:
                              "1", "points on the branch")
     v["branch_status"] = Variable((name,), np.array([int(r["status"]) for r in results],
                                                     dtype=np.int8), "1", "how the branch ended",
-                                  {"flag_values": np.arange(5, dtype=np.int8),
-                                   "flag_meanings": orbits.FLAG_MEANINGS})
+                                  cf_attributes(BranchStatus))
     return Group(v)
 
 
@@ -237,8 +237,7 @@ def assemble(spec: HopfSpec, load) -> tuple[dict[str, Group], dict[str, Any], di
     v: dict[str, Variable] = {name: coord}
     v.update({k: Variable((name,), res[k], u, ln) for k, (u, ln) in VARIABLES.items()})
     v["status"] = Variable((name,), res["status"], "1", "status of the point",
-                           {"flag_values": np.arange(4, dtype=np.int8),
-                            "flag_meanings": crossings.FLAG_MEANINGS})
+                           cf_attributes(CrossingStatus))
     if "mode_abs" in res:  # several joints: the shape of the critical mode
         v["joint"] = Variable(("joint",), np.arange(1, model.joints + 1, dtype=np.int32), "1",
                               model.joint_names)

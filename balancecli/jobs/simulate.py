@@ -15,6 +15,7 @@ import numpy as np
 from ..config import JointSimulateSpec, SimulateSpec, simulate_spec
 from ..h5io import Group, Variable
 from ..numerics import integrate
+from ..numerics.flags import SimulationStatus, cf_attributes
 from ..runner import Estimate, RangeTask, estimate, range_tasks
 
 NAME = "simulate"
@@ -112,8 +113,7 @@ def _joint_variables(spec: JointSimulateSpec, res, time) -> dict[str, Variable]:
         "fall_time": Variable(("trajectory",), res["fall_time"], "s",
                               f"time the body fell ({model.fall_text}; NaN: never)"),
         "status": Variable(("trajectory",), res["status"], "1", "status of the trajectory",
-                           {"flag_values": np.arange(3, dtype=np.int8),
-                            "flag_meanings": integrate.FLAG_MEANINGS}),
+                           cf_attributes(SimulationStatus)),
     }
 
 
@@ -148,8 +148,7 @@ def assemble(spec: SimulateSpec | JointSimulateSpec,
         "fall_time": Variable(("trajectory",), res["fall_time"], "s",
                               "time |phi| first exceeded the fall angle (NaN: never)"),
         "status": Variable(("trajectory",), res["status"], "1", "status of the trajectory",
-                           {"flag_values": np.arange(3, dtype=np.int8),
-                            "flag_meanings": integrate.FLAG_MEANINGS}),
+                           cf_attributes(SimulationStatus)),
     }
     if spec.vary is not None:
         par = model.axis_parameter(spec.vary.name)

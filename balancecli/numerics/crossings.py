@@ -23,14 +23,14 @@ from typing import NamedTuple
 import numpy as np
 
 from . import roots
+from .flags import CrossingStatus, meanings
 
-# Status flags of a Hopf computation (CF flag variable).
-OK = 0
-NO_CROSSING = 1  # no root ever reaches the imaginary axis: no Hopf point
-UNSTABLE_AT_ZERO_DELAY = 2  # P <= a, |A| >= 1, ...: no stable equilibrium to lose
-DEGENERATE = 3  # Re(Delta) = 0 (to rounding), or not computable at extreme scales: the
-# cubic term does not decide the sense
-FLAG_MEANINGS = "ok no_crossing unstable_at_zero_delay degenerate"
+# Status flags of a Hopf computation (defined in flags.py; these names are kept).
+OK = CrossingStatus.OK
+NO_CROSSING = CrossingStatus.NO_CROSSING
+UNSTABLE_AT_ZERO_DELAY = CrossingStatus.UNSTABLE_AT_ZERO_DELAY
+DEGENERATE = CrossingStatus.DEGENERATE
+FLAG_MEANINGS = meanings(CrossingStatus)
 
 SCAN_POINTS = 4000
 """Delays scanned for the numerical switches (certified counts)."""

@@ -32,10 +32,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-OK = 0
-FELL = 1  # |phi| exceeded the fall angle
-NONFINITE = 2  # the solution stopped being finite (stopped there)
-FLAG_MEANINGS = "ok fell nonfinite"
+from .flags import SimulationStatus, meanings
+
+# The status flags (defined in flags.py; these names are kept).
+OK = SimulationStatus.OK
+FELL = SimulationStatus.FELL
+NONFINITE = SimulationStatus.NONFINITE
+FLAG_MEANINGS = meanings(SimulationStatus)
 METHODS = ("rk4", "semi-discretisation", "rk4-steps")
 INTERVAL_BATCH = 16
 """Batches up to this size run rk4 by whole delay intervals (fastest for few
@@ -143,7 +146,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     alive = np.ones(shape, dtype=bool)
     settling = bool(settle.any())
     quiet = np.zeros(shape, dtype=np.int64)  # steps in a row below ``settle``
-    status = np.zeros(shape, dtype=np.int8)
+    status = np.full(shape, OK, dtype=np.int8)
     fall_time = np.full(shape, np.nan)
     # Overflow is data here (status NONFINITE), not an error to warn about.
     with np.errstate(over="ignore", invalid="ignore"):
@@ -371,7 +374,7 @@ def rk4_by_interval(model, values, *, t_end, phi0, dphi0=0.0, geometric=True, de
     ddphi = np.full_like(phi, np.nan)
     torque = np.full_like(phi, np.nan)
     fell_at = np.full(B, -1)
-    status = np.zeros(B, dtype=np.int8)
+    status = np.full(B, OK, dtype=np.int8)
     alive = np.ones(B, dtype=bool)
     x0 = np.stack([phi0, dphi0], axis=1)
     prev = None  # stage values (phi, phi', phi'') of the previous interval, (B, N, 4)

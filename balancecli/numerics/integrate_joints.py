@@ -89,7 +89,7 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
     out = np.full((4, n_out) + theta0.shape, np.nan)
     theta, dtheta = theta0.copy(), dtheta0.copy()
     alive = np.ones(batch, dtype=bool)
-    status = np.zeros(batch, dtype=np.int8)
+    status = np.full(batch, OK, dtype=np.int8)
     fall_time = np.full(batch, np.nan)
 
     with np.errstate(over="ignore", invalid="ignore"):

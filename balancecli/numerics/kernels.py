@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from .flags import SimulationStatus
+
 _STATE: dict[object, object] = {}
 
 
@@ -96,6 +98,10 @@ def jitted(function):
     if key not in _STATE:
         _STATE[key] = numba.njit(cache=True)(function)
     return _STATE[key]
+
+
+FELL, NONFINITE = int(SimulationStatus.FELL), int(SimulationStatus.NONFINITE)
+"""The kernel's stopping flags, as plain ints (numba freezes them as constants)."""
 
 
 def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, pulse, fall,
@@ -172,12 +178,12 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
             new_phi = phi + h / 6 * sum_v
             new_dphi = dphi + h / 6 * sum_a
             if not (np.isfinite(new_phi) and np.isfinite(new_dphi)):
-                status[j] = 2
+                status[j] = NONFINITE
                 fall_time[j] = t
                 last[j] = n
                 break
             if abs(new_phi) > fall[j]:
-                status[j] = 1
+                status[j] = FELL
                 fall_time[j] = t + h
                 last[j] = n
                 break
@@ -215,7 +221,7 @@ def rk4(dynamics, prm, P, D, A, tau, s, deadzone, N: int, t_end, phi0, dphi0, li
     n_steps = int(np.ceil(np.max(np.asarray(t_end) / (tau / N))))
     out = np.full((4, n_steps // every + 1, B), np.nan)
     fall_time = np.full(B, np.nan)
-    status = np.zeros(B, dtype=np.int8)
+    status = np.full(B, SimulationStatus.OK, dtype=np.int8)
     last = np.zeros(B, dtype=np.int64)
     dz = np.zeros(3) if deadzone is None else np.array([float(x) for x in deadzone])
     try:

@@ -50,6 +50,7 @@ from numpy.polynomial import legendre
 
 from .actuator import saturated as _u
 from .actuator import saturated_slope as _du
+from .flags import BranchStatus, meanings
 
 NEWTON_TOL = 1e-11
 """Newton stops when the scaled update is below this."""
@@ -63,15 +64,17 @@ STABILITY_TOL = 1e-6
 N_LEADING = 6
 """Leading multipliers kept per point."""
 
-# Branch status
-COMPLETE = 0  # left the box (parameter range or amplitude limit) or reached max points
-NOT_CONVERGED = 1  # Newton failed at the smallest step
-RETURNED = 2  # came back to zero amplitude (another Hopf point)
-NO_HOPF = 3  # no Hopf point in the parameter range: nothing to continue
-LONG_PERIOD = 4  # the period passed PERIOD_LIMIT times its Hopf value (homoclinic approach)
-FLAG_MEANINGS = "complete not_converged returned_to_zero no_hopf_point period_unbounded"
-STATUS_TEXT = ("complete", "did not converge", "returned to zero amplitude",
-               "no Hopf point in range", "period growing without bound (a homoclinic orbit)")
+# Branch status (defined in flags.py; these names are kept)
+COMPLETE = BranchStatus.COMPLETE
+NOT_CONVERGED = BranchStatus.NOT_CONVERGED
+RETURNED = BranchStatus.RETURNED_TO_ZERO
+NO_HOPF = BranchStatus.NO_HOPF_POINT
+LONG_PERIOD = BranchStatus.PERIOD_UNBOUNDED
+FLAG_MEANINGS = meanings(BranchStatus)
+STATUS_TEXT = {COMPLETE: "complete", NOT_CONVERGED: "did not converge",
+               RETURNED: "returned to zero amplitude", NO_HOPF: "no Hopf point in range",
+               LONG_PERIOD: "period growing without bound (a homoclinic orbit)"}
+"""How each branch status reads in the text report."""
 PERIOD_LIMIT = 6.0
 """A branch stops when its period exceeds this many times the Hopf period 2 pi/omega_c:
 it is approaching an orbit homoclinic to the saddle equilibria where the saturated torque

@@ -24,14 +24,15 @@ from typing import NamedTuple
 import numpy as np
 
 from . import kernels
+from .flags import SpectrumStatus, meanings
 
-# Status flag values (CF flag variable; see FLAG_MEANINGS).
-OK = 0
-BOUNDARY = 1  # a root lies on (numerically at) the line used for counting
-DISAGREE = 2  # Newton and the argument principle could not be reconciled
-NEUTRAL_DEGENERATE = 3  # |ka| = 1: the neutral chain lies on the imaginary axis
-NEUTRAL_UNSTABLE = 4  # |ka| > 1: infinitely many roots in the right half-plane
-FLAG_MEANINGS = "ok boundary methods_disagree neutral_degenerate neutral_unstable"
+# The status flags (defined in flags.py; these names are kept for the engines).
+OK = SpectrumStatus.OK
+BOUNDARY = SpectrumStatus.BOUNDARY
+DISAGREE = SpectrumStatus.METHODS_DISAGREE
+NEUTRAL_DEGENERATE = SpectrumStatus.NEUTRAL_DEGENERATE
+NEUTRAL_UNSTABLE = SpectrumStatus.NEUTRAL_UNSTABLE
+FLAG_MEANINGS = meanings(SpectrumStatus)
 
 NEUTRAL_TOL = 1e-12
 """|ka| within this of 1 is treated as the degenerate case |A| = 1."""
@@ -537,7 +538,7 @@ def rightmost(alpha, beta, p, d, ka, rounds: int = 3, fallback=None) -> Spectrum
         if compiled is not None:
             return Spectrum(*compiled)
     npts = alpha.size
-    status = np.zeros(npts, dtype=np.int8)
+    status = np.full(npts, OK, dtype=np.int8)
     n_unstable = np.full(npts, -1, dtype=np.int64)
     root = np.full(npts, np.nan + 0j)
     bound = neutral_bound(ka)
