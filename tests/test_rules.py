@@ -1,7 +1,9 @@
-"""The rules written once -- the status flags (numerics/flags.py) -- against the values
-they always had."""
+"""The rules written once -- the status flags (numerics/flags.py) and the RK4 tableau
+(numerics/tableau.py) -- against the values they always had and against exact results."""
 
 from __future__ import annotations
+
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -24,6 +26,7 @@ from balancecli.numerics.flags import (
     SpectrumStatus,
     Stability,
 )
+from balancecli.numerics.tableau import DENOMINATOR, NODES, WEIGHTS
 
 WRITTEN = {
     SpectrumStatus: "ok boundary methods_disagree neutral_degenerate neutral_unstable",
@@ -67,3 +70,21 @@ def test_the_old_names_are_the_flags():
                            (basin, P)):
         assert module.FLAG_MEANINGS == WRITTEN[family], module
     assert set(orbits.STATUS_TEXT) == set(B)
+
+
+def test_the_tableau_has_order_four():
+    """The classical RK4 conditions, exactly: sum b = 1, sum b c = 1/2, sum b c^2 = 1/3,
+    sum b a c = 1/6 and the four of order four, with a_(i,i-1) = c_i the only a_ij."""
+    c = [Fraction(x) for x in NODES]
+    b = [Fraction(w) / Fraction(DENOMINATOR) for w in WEIGHTS]
+    a = [[c[i] if j == i - 1 else Fraction(0) for j in range(4)] for i in range(4)]
+    ac = [sum(a[i][j] * c[j] for j in range(4)) for i in range(4)]
+    assert [sum(a[i]) for i in range(4)] == c
+    assert sum(b) == 1
+    assert sum(bi * ci for bi, ci in zip(b, c)) == Fraction(1, 2)
+    assert sum(bi * ci**2 for bi, ci in zip(b, c)) == Fraction(1, 3)
+    assert sum(b[i] * ac[i] for i in range(4)) == Fraction(1, 6)
+    assert sum(bi * ci**3 for bi, ci in zip(b, c)) == Fraction(1, 4)
+    assert sum(b[i] * c[i] * ac[i] for i in range(4)) == Fraction(1, 8)
+    assert sum(b[i] * a[i][j] * c[j]**2 for i in range(4) for j in range(4)) == Fraction(1, 12)
+    assert sum(b[i] * a[i][j] * ac[j] for i in range(4) for j in range(4)) == Fraction(1, 24)

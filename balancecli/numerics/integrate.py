@@ -33,6 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .flags import SimulationStatus, meanings
+from .tableau import DENOMINATOR, NODES, WEIGHTS
 
 # The status flags (defined in flags.py; these names are kept).
 OK = SimulationStatus.OK
@@ -135,7 +136,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
             and not settle.any():
         return _simulate_by_interval(model, v, t_end, phi0, dphi0, geometric, deadzone, fall, N,
                                      every)
-    step = (_rk4_step if method.startswith("rk4")
+    step = (rk4_step if method.startswith("rk4")
             else _sd_stepper(model.linear(v), model.remainder(v, geometric), h))
     shape = phi0.shape
     ring = np.empty((3, N, 4) + shape)  # stage values of the last N steps: phi, phi', phi''
@@ -154,7 +155,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
             t = n * h
             slot = n % N
             if n < N:
-                delayed = [history(t + c * h - tau) for c in STAGE_NODES]
+                delayed = [history(t + c * h - tau) for c in NODES]
             else:
                 delayed = [(ring[0, slot, i], ring[1, slot, i], ring[2, slot, i]) for i in range(4)]
             u0 = control(*delayed[0])  # before the ring slot (its views) is overwritten
@@ -191,12 +192,10 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     return Simulation(out_t, out[0], out[1], out[2], out[3], fall_time, status)
 
 
-STAGE_NODES = (0.0, 0.5, 0.5, 1.0)
 DENSE_STEPS = 40
 """Up to this many steps per delay an interval is solved as one dense matrix product."""
 FIXED_POINT_TOL = 1e-12
 """Relative change of the geometric remainder at which the interval iteration stops."""
-_WEIGHTS = (1.0, 2.0, 2.0, 1.0)
 
 
 def upright(t):
@@ -231,20 +230,24 @@ def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, l
                       fall_time.reshape(shape), status.reshape(shape))
 
 
-def _rk4_step(phi, dphi, h, delayed, control, rhs, _on=0.0):
-    """One RK4 step with the delayed terms at the stage times (stage-aligned)."""
+def rk4_step(phi, dphi, h, delayed, control, rhs, _on=0.0):
+    """One RK4 step (:mod:`.tableau`) of phi'' = rhs(phi, phi', control(delayed)) with
+    the delayed terms at the stage times (stage-aligned): ``delayed[i]`` the delayed
+    signals of stage i, ``control`` maps them to the control argument of ``rhs``. Arrays
+    of the batch shape (and for several joints, joints last; ``h`` then broadcasts
+    against them). Returns the new phi, phi' and the stages' (phi, phi', phi'')."""
     stages = []
     sum_v = np.zeros_like(phi)
     sum_a = np.zeros_like(phi)
     kv = ka = sum_v
-    for i, c in enumerate(STAGE_NODES):
+    for i, c in enumerate(NODES):
         sp = phi + c * h * kv if i else phi
         sd = dphi + c * h * ka if i else dphi
         kv, ka = sd, rhs(sp, sd, control(*delayed[i]))
         stages.append((sp, sd, ka))
-        sum_v += _WEIGHTS[i] * kv
-        sum_a += _WEIGHTS[i] * ka
-    return phi + h / 6 * sum_v, dphi + h / 6 * sum_a, stages
+        sum_v += WEIGHTS[i] * kv
+        sum_a += WEIGHTS[i] * ka
+    return phi + h / DENOMINATOR * sum_v, dphi + h / DENOMINATOR * sum_a, stages
 
 
 def _sd_stepper(lin, remainder, h):
@@ -352,13 +355,15 @@ def rk4_by_interval(model, values, *, t_end, phi0, dphi0=0.0, geometric=True, de
         Ys: list[np.ndarray] = []
         Ks: list[np.ndarray] = []
         hh = h[:, None, None]
-        for i, c in enumerate(STAGE_NODES):
+        for i, c in enumerate(NODES):
             Y = x if i == 0 else x + c * hh * Ks[-1]
             K = np.einsum("bij,bjm->bim", M, Y) + e[None, :, None] * f[:, i][:, None, :]
             Ys.append(Y)
             Ks.append(K)
-        xn = x + hh / 6 * (Ks[0] + 2 * Ks[1] + 2 * Ks[2] + Ks[3])
-        return np.stack(Ys, axis=1), xn
+        total = WEIGHTS[0] * Ks[0]  # from the first slope on: K0 + 2 K1 + 2 K2 + K3
+        for w, K in zip(WEIGHTS[1:], Ks[1:]):
+            total = total + w * K
+        return np.stack(Ys, axis=1), x + hh / DENOMINATOR * total
 
     zero_f = np.zeros((B, 4, 2))
     S, R = one_step(np.broadcast_to(np.eye(2), (B, 2, 2)).copy(), zero_f)
@@ -424,7 +429,7 @@ def rk4_by_interval(model, values, *, t_end, phi0, dphi0=0.0, geometric=True, de
     fall_min = fall.min()
     for m in range(n_int):
         if prev is None:
-            ts = ((j[:, None] + np.array(STAGE_NODES)[None, :]) * h[:, None, None]
+            ts = ((j[:, None] + np.array(NODES)[None, :]) * h[:, None, None]
                   - tau[:, None, None])
             u = control(phi0[:, None, None] + dphi0[:, None, None] * ts,
                         dphi0[:, None, None] + 0 * ts, 0 * ts)

@@ -8,10 +8,11 @@ The equations (for two joints :mod:`balancecli.models.ankle_hip`):
 
 per joint (alpha a vector, the gains matrices; alpha = inf: linear actuator), with
 ``f`` the model's accelerations. The scheme is the stage-aligned RK4 of
-:func:`balancecli.numerics.integrate.simulate` in vector form: the step divides the
-delay (tau = N h), so the delayed state and acceleration at each stage are the stored
-stage values of the step N before (order 4, breakpoints honoured). Vectorised over a
-batch of trajectories (leading axes); joints on the last axis.
+:func:`balancecli.numerics.integrate.simulate`, its step :func:`.integrate.rk4_step` on
+vectors: the step divides the delay (tau = N h), so the delayed state and acceleration
+at each stage are the stored stage values of the step N before (order 4, breakpoints
+honoured). Vectorised over a batch of trajectories (leading axes); joints on the last
+axis.
 """
 
 from __future__ import annotations
@@ -20,9 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .integrate import FELL, NONFINITE, OK, STAGE_NODES
-
-WEIGHTS = (1.0, 2.0, 2.0, 1.0)
+from .integrate import FELL, NONFINITE, OK, rk4_step
 
 
 class JointSimulation(NamedTuple):
@@ -92,35 +91,32 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
     status = np.full(batch, OK, dtype=np.int8)
     fall_time = np.full(batch, np.nan)
 
+    def control(pd, dd, ad):  # the control argument c of the delayed signals
+        return apply(Kp, pd) + apply(Kd, dd) + apply(Ka, ad)
+
+    stage_torques: list[np.ndarray] = []  # T at each stage of the current step
+
+    def rhs(sp, sd, c):
+        T = torques(c, sp, sd, alpha, K, B)
+        stage_torques.append(T)
+        return accelerations(sp, sd, T)
+
+    at_rest = np.zeros_like(theta0)
+    history = [(theta0, at_rest, at_rest)] * 4  # constant theta0, at rest
     with np.errstate(over="ignore", invalid="ignore"):
         for n in range(n_steps + 1):
             slot = n % N
-            sum_v = np.zeros_like(theta)
-            sum_a = np.zeros_like(theta)
-            kv = ka = sum_v
-            first = (sum_v, sum_v)  # stage 1's theta'' and torque, set below
-            for i, node in enumerate(STAGE_NODES):
-                if n < N:  # the history: constant theta0, at rest
-                    pd, dd, ad = theta0, np.zeros_like(theta0), np.zeros_like(theta0)
-                else:
-                    pd, dd, ad = ring[slot, i]
-                sp = theta + node * hh * kv if i else theta
-                sd = dtheta + node * hh * ka if i else dtheta
-                T = torques(apply(Kp, pd) + apply(Kd, dd) + apply(Ka, ad), sp, sd, alpha, K, B)
-                kv, ka = sd, accelerations(sp, sd, T)
-                if i == 0:
-                    first = (ka, T)
-                ring[slot, i, 0], ring[slot, i, 1], ring[slot, i, 2] = sp, sd, ka
-                sum_v = sum_v + WEIGHTS[i] * kv
-                sum_a = sum_a + WEIGHTS[i] * ka
+            delayed = history if n < N else [tuple(ring[slot, i]) for i in range(4)]
+            stage_torques.clear()
+            new_theta, new_dtheta, stages = rk4_step(theta, dtheta, hh, delayed, control, rhs)
+            for i, stage in enumerate(stages):
+                ring[slot, i, 0], ring[slot, i, 1], ring[slot, i, 2] = stage
             if n % every == 0:
                 j = n // every
-                for row, x in enumerate((theta, dtheta, first[0], first[1])):
+                for row, x in enumerate((theta, dtheta, stages[0][2], stage_torques[0])):
                     out[row, j] = np.where(alive[..., None], x, np.nan)
             if n == n_steps:
                 break
-            new_theta = theta + hh / 6 * sum_v
-            new_dtheta = dtheta + hh / 6 * sum_a
             bad = alive & ~(np.isfinite(new_theta).all(-1) & np.isfinite(new_dtheta).all(-1))
             fell = alive & ~bad & (fall(new_theta) if fall is not None else False)
             status[bad], status[fell] = NONFINITE, FELL

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from .flags import SimulationStatus
+from .tableau import DENOMINATOR, NODES, WEIGHTS
 
 _STATE: dict[object, object] = {}
 
@@ -106,16 +107,14 @@ FELL, NONFINITE = int(SimulationStatus.FELL), int(SimulationStatus.NONFINITE)
 
 def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, pulse, fall,
                 every, settle, out, fall_time, status, last):
-    """Stage-aligned RK4 on the method of steps, one trajectory after another (the
-    scheme of :func:`balancecli.numerics.integrate.simulate`, ``rk4``): the delayed
-    values of stage i of step n are the stored stage i of step n - N, before t = 0 the
-    initial line ``line[j, 0] + line[j, 1] t``; ``pulse[j] = (f, end)`` adds f over
-    [0, end) (the step holding the end by its covered fraction). Fills ``out``
+    """Stage-aligned RK4 (:mod:`.tableau`) on the method of steps, one trajectory after
+    another (the scheme of :func:`balancecli.numerics.integrate.simulate`, ``rk4``): the
+    delayed values of stage i of step n are the stored stage i of step n - N, before
+    t = 0 the initial line ``line[j, 0] + line[j, 1] t``; ``pulse[j] = (f, end)`` adds f
+    over [0, end) (the step holding the end by its covered fraction). Fills ``out``
     (4, n_out, B) with phi, phi', phi'' and u at every ``every``-th step, NaN once a
     trajectory has stopped: fallen, not finite, or settled (|phi| and tau |phi'| below
     ``settle[j]`` for a whole delay, see :func:`integrate.simulate`)."""
-    nodes = (0.0, 0.5, 0.5, 1.0)
-    weights = (1.0, 2.0, 2.0, 1.0)
     B = phi0.size
     ring = np.empty((N, 4, 3))
     dead = dz[0] > 0.0 or dz[1] > 0.0 or dz[2] > 0.0
@@ -138,7 +137,7 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
             on = pulse[j, 0] * min(max((pulse[j, 1] - t) / h, 0.0), 1.0)
             for i in range(4):
                 if n < N:
-                    pd = line[j, 0] + line[j, 1] * (t + nodes[i] * h - tau[j])
+                    pd = line[j, 0] + line[j, 1] * (t + NODES[i] * h - tau[j])
                     dd = line[j, 1]
                     ad = 0.0
                 else:
@@ -156,8 +155,8 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
                     sd = dphi
                     u0 = u
                 else:
-                    sp = phi + nodes[i] * h * kv
-                    sd = dphi + nodes[i] * h * ka
+                    sp = phi + NODES[i] * h * kv
+                    sd = dphi + NODES[i] * h * ka
                 kv = sd
                 ka = f(sp, sd, u, prm[j]) + on
                 if i == 0:
@@ -165,8 +164,8 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
                 ring[slot, i, 0] = sp
                 ring[slot, i, 1] = sd
                 ring[slot, i, 2] = ka
-                sum_v += weights[i] * kv
-                sum_a += weights[i] * ka
+                sum_v += WEIGHTS[i] * kv
+                sum_a += WEIGHTS[i] * ka
             if n % every == 0:
                 m = n // every
                 out[0, m, j] = phi
@@ -175,8 +174,8 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
                 out[3, m, j] = u0
             if n == n_steps:
                 break
-            new_phi = phi + h / 6 * sum_v
-            new_dphi = dphi + h / 6 * sum_a
+            new_phi = phi + h / DENOMINATOR * sum_v
+            new_dphi = dphi + h / DENOMINATOR * sum_a
             if not (np.isfinite(new_phi) and np.isfinite(new_dphi)):
                 status[j] = NONFINITE
                 fall_time[j] = t
