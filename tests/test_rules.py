@@ -1,5 +1,6 @@
-"""The rules written once -- the status flags (numerics/flags.py) and the RK4 tableau
-(numerics/tableau.py) -- against the values they always had and against exact results."""
+"""The rules written once -- the status flags (numerics/flags.py), the RK4 tableau
+(numerics/tableau.py) and the PDA control law (numerics/control.py) -- against the values
+they always had and against exact results."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ import pytest
 
 from balancecli.jobs import basin
 from balancecli.numerics import (
+    actuator,
+    control,
     crossings,
     flags,
     integrate,
@@ -88,3 +91,76 @@ def test_the_tableau_has_order_four():
     assert sum(b[i] * c[i] * ac[i] for i in range(4)) == Fraction(1, 8)
     assert sum(b[i] * a[i][j] * c[j]**2 for i in range(4) for j in range(4)) == Fraction(1, 12)
     assert sum(b[i] * a[i][j] * ac[j] for i in range(4) for j in range(4)) == Fraction(1, 24)
+
+
+def _signals(rng, n=400):
+    """Delayed signals around the thresholds, with exact zeros and thresholds among them."""
+    x = rng.normal(scale=0.01, size=(3, n))
+    x[:, :10] = 0.0
+    x[:, 10:20] = 0.004
+    x[:, 20:30] = -0.004
+    return x
+
+
+@pytest.mark.parametrize("thresholds", [None, (0.004, 0.004, 0.004), (0.0, 0.01, 0.002)])
+@pytest.mark.parametrize("s", [0.0, 0.07, 3.0])
+def test_the_law_at_one_point_is_the_array_law(thresholds, s):
+    rng = np.random.default_rng(7)
+    phi, dphi, ddphi = _signals(rng)
+    P, D, A = 1200.0 / 66, 200.0 / 66, 0.6
+    u = control.law(np.full(phi.size, P), np.full(phi.size, D), np.full(phi.size, A),
+                    np.full(phi.size, s), thresholds)(phi, dphi, ddphi)
+    dz = (0.0, 0.0, 0.0) if thresholds is None else thresholds
+    one = np.array([control.point(*x, P, D, A, s, dz, thresholds is not None)
+                    for x in zip(phi, dphi, ddphi)])
+    if s == 0.0:  # no tanh: the same operations, the same numbers
+        assert one.tobytes() == u.tobytes()
+    else:  # numpy's vectorised tanh and the scalar one may round apart
+        np.testing.assert_array_max_ulp(one, u, maxulp=2)
+    c = control.argument(phi, dphi, ddphi, P, D, A, thresholds)
+    np.testing.assert_array_max_ulp(u, actuator.saturated(c, s), maxulp=0)
+    if thresholds is not None:  # each term off below its threshold, on at it
+        on = [np.abs(x) >= t for x, t in zip((phi, dphi, ddphi), thresholds)]
+        expected = P * phi * on[0] + D * dphi * on[1] + A * ddphi * on[2]
+        np.testing.assert_allclose(c, expected, rtol=1e-15, atol=0)
+
+
+def test_the_law_passes_nan_without_a_dead_zone():
+    assert np.isnan(control.point(np.nan, 0.0, 0.0, 1.0, 1.0, 0.5, 0.1, (0.0,) * 3, False))
+    assert control.point(np.nan, 0.0, 0.0, 1.0, 1.0, 0.5, 0.1, (0.01,) * 3, True) == 0.0
+
+
+def test_the_compiled_law_is_the_plain_one():
+    law = kernels.jitted(control.point)
+    if law is None:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(3)
+    for x in _signals(rng, 50).T:
+        for s in (0.0, 0.07):
+            for dz, dead in (((0.0,) * 3, False), ((0.004,) * 3, True)):
+                compiled = law(*x, 18.0, 3.0, 0.6, s, dz, dead)
+                plain = control.point(*x, 18.0, 3.0, 0.6, s, dz, dead)
+                if s == 0.0:
+                    assert compiled == plain
+                else:  # numba's tanh (libm) and numpy's may round 1 ulp apart
+                    np.testing.assert_array_max_ulp(compiled, plain, maxulp=2)
+
+
+def test_the_argument_with_gain_matrices_is_the_matrix_product():
+    rng = np.random.default_rng(5)
+    Kp, Kd, Ka = (rng.normal(size=(2, 2)) for _ in range(3))
+    x = rng.normal(size=(3, 7, 2))
+    c = control.argument(*x, Kp, Kd, Ka, apply=integrate_joints.apply)
+    np.testing.assert_allclose(c, x[0] @ Kp.T + x[1] @ Kd.T + x[2] @ Ka.T, rtol=1e-14,
+                               atol=1e-15)
+
+
+def test_the_torque_form_is_the_same_actuator():
+    """alpha tanh(c / alpha) = tanh(s c) / s with s = 1/alpha, to rounding; alpha = inf
+    (s = 0) is the linear actuator exactly."""
+    c = np.linspace(-400.0, 400.0, 81)
+    alpha = np.array([15.0, 150.0, np.inf])[:, None]
+    s = np.where(np.isfinite(alpha), 1 / alpha, 0.0)
+    np.testing.assert_allclose(actuator.saturated_torque(c, alpha), actuator.saturated(c, s),
+                               rtol=1e-14, atol=1e-13)
+    assert (actuator.saturated_torque(c, np.inf) == c).all()

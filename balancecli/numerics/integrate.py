@@ -32,6 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import control as pda
 from .flags import SimulationStatus, meanings
 from .tableau import DENOMINATOR, NODES, WEIGHTS
 
@@ -97,19 +98,9 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     N = int(steps_per_delay)
     h = tau / N
     n_steps = int(np.ceil(np.max(np.asarray(t_end) / h)))
-    linear = sat == 0
-    safe = np.where(linear, 1.0, sat)
     thresholds = None if deadzone is None else [np.asarray(x, dtype=float) for x in deadzone]
     settle = np.zeros_like(settle) if thresholds is not None else settle
-
-    def control(pt, dpt, ddpt):  # actuator.saturated, its branch decided once per batch
-        if thresholds is not None:
-            pt = np.where(np.abs(pt) >= thresholds[0], pt, 0.0)
-            dpt = np.where(np.abs(dpt) >= thresholds[1], dpt, 0.0)
-            ddpt = np.where(np.abs(ddpt) >= thresholds[2], ddpt, 0.0)
-        c = P * pt + D * dpt + A * ddpt
-        return np.where(linear, c, np.tanh(safe * c) / safe)
-
+    control = pda.law(P, D, A, sat, thresholds)
     rhs = model.rhs(v, geometric)
 
     def line(t):
@@ -332,18 +323,9 @@ def rk4_by_interval(model, values, *, t_end, phi0, dphi0=0.0, geometric=True, de
     stage_values = {k: np.ravel(np.broadcast_to(np.asarray(x, dtype=float), (B,)))[:, None, None]
                     for k, x in values.items()}
     remainder = model.remainder(stage_values, geometric)
-    linear = sat == 0
-    safe = np.where(linear, 1.0, sat)
     th = None if deadzone is None else [float(x) for x in deadzone]
-
-    def control(pt, dpt, ddpt):
-        if th is not None:
-            pt = np.where(np.abs(pt) >= th[0], pt, 0.0)
-            dpt = np.where(np.abs(dpt) >= th[1], dpt, 0.0)
-            ddpt = np.where(np.abs(ddpt) >= th[2], ddpt, 0.0)
-        c = P[:, None, None] * pt + D[:, None, None] * dpt + A[:, None, None] * ddpt
-        return np.where(linear[:, None, None], c, np.tanh(safe[:, None, None] * c)
-                        / safe[:, None, None])
+    control = pda.law(P[:, None, None], D[:, None, None], A[:, None, None],
+                      sat[:, None, None], th)
 
     # Affine maps of one RK4 step: stage states Y_i = S_i x + sum_j T_ij f_j and
     # x' = R x + sum_i G_i f_i, found by applying the stage formulas to unit inputs.

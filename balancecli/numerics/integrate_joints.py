@@ -21,6 +21,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import control as pda
+from .actuator import saturated_torque
 from .integrate import FELL, NONFINITE, OK, rk4_step
 
 
@@ -51,11 +53,8 @@ def apply(M, x):
 
 def torques(c, theta, dtheta, alpha, K, B):
     """T = -alpha tanh(c/alpha) - K theta - B theta' (alpha = inf: -c)."""
-    alpha = np.asarray(alpha, dtype=float)
-    finite = np.isfinite(alpha)
-    safe = np.where(finite, alpha, 1.0)
-    active = np.where(finite, safe * np.tanh(c / safe), c)
-    return -active - apply(np.asarray(K), theta) - apply(np.asarray(B), dtheta)
+    return (-saturated_torque(c, alpha) - apply(np.asarray(K), theta)
+            - apply(np.asarray(B), dtheta))
 
 
 def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, theta0,
@@ -92,7 +91,7 @@ def simulate(accelerations, *, tau, Kp, Kd, Ka, alpha, K=None, B=None, t_end, th
     fall_time = np.full(batch, np.nan)
 
     def control(pd, dd, ad):  # the control argument c of the delayed signals
-        return apply(Kp, pd) + apply(Kd, dd) + apply(Ka, ad)
+        return pda.argument(pd, dd, ad, Kp, Kd, Ka, apply=apply)
 
     stage_torques: list[np.ndarray] = []  # T at each stage of the current step
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from . import control
 from .flags import SimulationStatus
 from .tableau import DENOMINATOR, NODES, WEIGHTS
 
@@ -105,19 +106,21 @@ FELL, NONFINITE = int(SimulationStatus.FELL), int(SimulationStatus.NONFINITE)
 """The kernel's stopping flags, as plain ints (numba freezes them as constants)."""
 
 
-def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, pulse, fall,
-                every, settle, out, fall_time, status, last):
+def _rk4_source(f, law, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, pulse,
+                fall, every, settle, out, fall_time, status, last):
     """Stage-aligned RK4 (:mod:`.tableau`) on the method of steps, one trajectory after
     another (the scheme of :func:`balancecli.numerics.integrate.simulate`, ``rk4``): the
     delayed values of stage i of step n are the stored stage i of step n - N, before
     t = 0 the initial line ``line[j, 0] + line[j, 1] t``; ``pulse[j] = (f, end)`` adds f
-    over [0, end) (the step holding the end by its covered fraction). Fills ``out``
-    (4, n_out, B) with phi, phi', phi'' and u at every ``every``-th step, NaN once a
-    trajectory has stopped: fallen, not finite, or settled (|phi| and tau |phi'| below
-    ``settle[j]`` for a whole delay, see :func:`integrate.simulate`)."""
+    over [0, end) (the step holding the end by its covered fraction); ``law`` the
+    compiled :func:`balancecli.numerics.control.point`. Fills ``out`` (4, n_out, B)
+    with phi, phi', phi'' and u at every ``every``-th step, NaN once a trajectory has
+    stopped: fallen, not finite, or settled (|phi| and tau |phi'| below ``settle[j]``
+    for a whole delay, see :func:`integrate.simulate`)."""
     B = phi0.size
     ring = np.empty((N, 4, 3))
     dead = dz[0] > 0.0 or dz[1] > 0.0 or dz[2] > 0.0
+    thresholds = (dz[0], dz[1], dz[2])  # a tuple: passed by value, no reference counting
     for j in range(B):
         h = tau[j] / N
         phi = phi0[j]
@@ -144,12 +147,7 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
                     pd = ring[slot, i, 0]
                     dd = ring[slot, i, 1]
                     ad = ring[slot, i, 2]
-                if dead:
-                    pd = pd if abs(pd) >= dz[0] else 0.0
-                    dd = dd if abs(dd) >= dz[1] else 0.0
-                    ad = ad if abs(ad) >= dz[2] else 0.0
-                c = P[j] * pd + D[j] * dd + A[j] * ad
-                u = c if sj == 0.0 else np.tanh(sj * c) / sj
+                u = law(pd, dd, ad, P[j], D[j], A[j], sj, thresholds, dead)
                 if i == 0:
                     sp = phi
                     sd = dphi
@@ -225,8 +223,9 @@ def rk4(dynamics, prm, P, D, A, tau, s, deadzone, N: int, t_end, phi0, dphi0, li
     dz = np.zeros(3) if deadzone is None else np.array([float(x) for x in deadzone])
     try:
         settle = np.zeros(B) if settle is None else settle
-        _STATE["rk4"](f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0,  # type: ignore[operator]
-                      line, pulse, fall, every, settle, out, fall_time, status, last)
+        _STATE["rk4"](f, jitted(control.point), prm, P, D, A, s, dz, tau, N,  # type: ignore[operator]
+                      n_steps, phi0, dphi0, line, pulse, fall, every, settle, out, fall_time,
+                      status, last)
     except Exception as exc:  # noqa: BLE001  (a model function numba cannot type)
         unavailable(f"the model's dynamics do not compile ({type(exc).__name__})")
         return None
