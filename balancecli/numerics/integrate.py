@@ -32,10 +32,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-OK = 0
-FELL = 1  # |phi| exceeded the fall angle
-NONFINITE = 2  # the solution stopped being finite (stopped there)
-FLAG_MEANINGS = "ok fell nonfinite"
+from . import control as pda
+from .flags import SimulationStatus, meanings
+from .tableau import DENOMINATOR, NODES, WEIGHTS
+
+# The status flags (defined in flags.py; these names are kept).
+OK = SimulationStatus.OK
+FELL = SimulationStatus.FELL
+NONFINITE = SimulationStatus.NONFINITE
+FLAG_MEANINGS = meanings(SimulationStatus)
 METHODS = ("rk4", "semi-discretisation", "rk4-steps")
 INTERVAL_BATCH = 16
 """Batches up to this size run rk4 by whole delay intervals (fastest for few
@@ -93,19 +98,9 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     N = int(steps_per_delay)
     h = tau / N
     n_steps = int(np.ceil(np.max(np.asarray(t_end) / h)))
-    linear = sat == 0
-    safe = np.where(linear, 1.0, sat)
     thresholds = None if deadzone is None else [np.asarray(x, dtype=float) for x in deadzone]
     settle = np.zeros_like(settle) if thresholds is not None else settle
-
-    def control(pt, dpt, ddpt):  # actuator.saturated, its branch decided once per batch
-        if thresholds is not None:
-            pt = np.where(np.abs(pt) >= thresholds[0], pt, 0.0)
-            dpt = np.where(np.abs(dpt) >= thresholds[1], dpt, 0.0)
-            ddpt = np.where(np.abs(ddpt) >= thresholds[2], ddpt, 0.0)
-        c = P * pt + D * dpt + A * ddpt
-        return np.where(linear, c, np.tanh(safe * c) / safe)
-
+    control = pda.law(P, D, A, sat, thresholds)
     rhs = model.rhs(v, geometric)
 
     def line(t):
@@ -132,7 +127,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
             and not settle.any():
         return _simulate_by_interval(model, v, t_end, phi0, dphi0, geometric, deadzone, fall, N,
                                      every)
-    step = (_rk4_step if method.startswith("rk4")
+    step = (rk4_step if method.startswith("rk4")
             else _sd_stepper(model.linear(v), model.remainder(v, geometric), h))
     shape = phi0.shape
     ring = np.empty((3, N, 4) + shape)  # stage values of the last N steps: phi, phi', phi''
@@ -143,7 +138,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     alive = np.ones(shape, dtype=bool)
     settling = bool(settle.any())
     quiet = np.zeros(shape, dtype=np.int64)  # steps in a row below ``settle``
-    status = np.zeros(shape, dtype=np.int8)
+    status = np.full(shape, OK, dtype=np.int8)
     fall_time = np.full(shape, np.nan)
     # Overflow is data here (status NONFINITE), not an error to warn about.
     with np.errstate(over="ignore", invalid="ignore"):
@@ -151,7 +146,7 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
             t = n * h
             slot = n % N
             if n < N:
-                delayed = [history(t + c * h - tau) for c in STAGE_NODES]
+                delayed = [history(t + c * h - tau) for c in NODES]
             else:
                 delayed = [(ring[0, slot, i], ring[1, slot, i], ring[2, slot, i]) for i in range(4)]
             u0 = control(*delayed[0])  # before the ring slot (its views) is overwritten
@@ -188,12 +183,10 @@ def simulate(model, values, *, t_end, phi0, dphi0=0.0, geometric=True,
     return Simulation(out_t, out[0], out[1], out[2], out[3], fall_time, status)
 
 
-STAGE_NODES = (0.0, 0.5, 0.5, 1.0)
 DENSE_STEPS = 40
 """Up to this many steps per delay an interval is solved as one dense matrix product."""
 FIXED_POINT_TOL = 1e-12
 """Relative change of the geometric remainder at which the interval iteration stops."""
-_WEIGHTS = (1.0, 2.0, 2.0, 1.0)
 
 
 def upright(t):
@@ -228,20 +221,24 @@ def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, l
                       fall_time.reshape(shape), status.reshape(shape))
 
 
-def _rk4_step(phi, dphi, h, delayed, control, rhs, _on=0.0):
-    """One RK4 step with the delayed terms at the stage times (stage-aligned)."""
+def rk4_step(phi, dphi, h, delayed, control, rhs, _on=0.0):
+    """One RK4 step (:mod:`.tableau`) of phi'' = rhs(phi, phi', control(delayed)) with
+    the delayed terms at the stage times (stage-aligned): ``delayed[i]`` the delayed
+    signals of stage i, ``control`` maps them to the control argument of ``rhs``. Arrays
+    of the batch shape (and for several joints, joints last; ``h`` then broadcasts
+    against them). Returns the new phi, phi' and the stages' (phi, phi', phi'')."""
     stages = []
     sum_v = np.zeros_like(phi)
     sum_a = np.zeros_like(phi)
     kv = ka = sum_v
-    for i, c in enumerate(STAGE_NODES):
+    for i, c in enumerate(NODES):
         sp = phi + c * h * kv if i else phi
         sd = dphi + c * h * ka if i else dphi
         kv, ka = sd, rhs(sp, sd, control(*delayed[i]))
         stages.append((sp, sd, ka))
-        sum_v += _WEIGHTS[i] * kv
-        sum_a += _WEIGHTS[i] * ka
-    return phi + h / 6 * sum_v, dphi + h / 6 * sum_a, stages
+        sum_v += WEIGHTS[i] * kv
+        sum_a += WEIGHTS[i] * ka
+    return phi + h / DENOMINATOR * sum_v, dphi + h / DENOMINATOR * sum_a, stages
 
 
 def _sd_stepper(lin, remainder, h):
@@ -326,18 +323,9 @@ def rk4_by_interval(model, values, *, t_end, phi0, dphi0=0.0, geometric=True, de
     stage_values = {k: np.ravel(np.broadcast_to(np.asarray(x, dtype=float), (B,)))[:, None, None]
                     for k, x in values.items()}
     remainder = model.remainder(stage_values, geometric)
-    linear = sat == 0
-    safe = np.where(linear, 1.0, sat)
     th = None if deadzone is None else [float(x) for x in deadzone]
-
-    def control(pt, dpt, ddpt):
-        if th is not None:
-            pt = np.where(np.abs(pt) >= th[0], pt, 0.0)
-            dpt = np.where(np.abs(dpt) >= th[1], dpt, 0.0)
-            ddpt = np.where(np.abs(ddpt) >= th[2], ddpt, 0.0)
-        c = P[:, None, None] * pt + D[:, None, None] * dpt + A[:, None, None] * ddpt
-        return np.where(linear[:, None, None], c, np.tanh(safe[:, None, None] * c)
-                        / safe[:, None, None])
+    control = pda.law(P[:, None, None], D[:, None, None], A[:, None, None],
+                      sat[:, None, None], th)
 
     # Affine maps of one RK4 step: stage states Y_i = S_i x + sum_j T_ij f_j and
     # x' = R x + sum_i G_i f_i, found by applying the stage formulas to unit inputs.
@@ -349,13 +337,15 @@ def rk4_by_interval(model, values, *, t_end, phi0, dphi0=0.0, geometric=True, de
         Ys: list[np.ndarray] = []
         Ks: list[np.ndarray] = []
         hh = h[:, None, None]
-        for i, c in enumerate(STAGE_NODES):
+        for i, c in enumerate(NODES):
             Y = x if i == 0 else x + c * hh * Ks[-1]
             K = np.einsum("bij,bjm->bim", M, Y) + e[None, :, None] * f[:, i][:, None, :]
             Ys.append(Y)
             Ks.append(K)
-        xn = x + hh / 6 * (Ks[0] + 2 * Ks[1] + 2 * Ks[2] + Ks[3])
-        return np.stack(Ys, axis=1), xn
+        total = WEIGHTS[0] * Ks[0]  # from the first slope on: K0 + 2 K1 + 2 K2 + K3
+        for w, K in zip(WEIGHTS[1:], Ks[1:]):
+            total = total + w * K
+        return np.stack(Ys, axis=1), x + hh / DENOMINATOR * total
 
     zero_f = np.zeros((B, 4, 2))
     S, R = one_step(np.broadcast_to(np.eye(2), (B, 2, 2)).copy(), zero_f)
@@ -371,7 +361,7 @@ def rk4_by_interval(model, values, *, t_end, phi0, dphi0=0.0, geometric=True, de
     ddphi = np.full_like(phi, np.nan)
     torque = np.full_like(phi, np.nan)
     fell_at = np.full(B, -1)
-    status = np.zeros(B, dtype=np.int8)
+    status = np.full(B, OK, dtype=np.int8)
     alive = np.ones(B, dtype=bool)
     x0 = np.stack([phi0, dphi0], axis=1)
     prev = None  # stage values (phi, phi', phi'') of the previous interval, (B, N, 4)
@@ -421,7 +411,7 @@ def rk4_by_interval(model, values, *, t_end, phi0, dphi0=0.0, geometric=True, de
     fall_min = fall.min()
     for m in range(n_int):
         if prev is None:
-            ts = ((j[:, None] + np.array(STAGE_NODES)[None, :]) * h[:, None, None]
+            ts = ((j[:, None] + np.array(NODES)[None, :]) * h[:, None, None]
                   - tau[:, None, None])
             u = control(phi0[:, None, None] + dphi0[:, None, None] * ts,
                         dphi0[:, None, None] + 0 * ts, 0 * ts)

@@ -25,6 +25,10 @@ from typing import Any
 
 import numpy as np
 
+from . import control
+from .flags import SimulationStatus
+from .tableau import DENOMINATOR, NODES, WEIGHTS
+
 _STATE: dict[object, object] = {}
 
 
@@ -98,21 +102,25 @@ def jitted(function):
     return _STATE[key]
 
 
-def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, pulse, fall,
-                every, settle, out, fall_time, status, last):
-    """Stage-aligned RK4 on the method of steps, one trajectory after another (the
-    scheme of :func:`balancecli.numerics.integrate.simulate`, ``rk4``): the delayed
-    values of stage i of step n are the stored stage i of step n - N, before t = 0 the
-    initial line ``line[j, 0] + line[j, 1] t``; ``pulse[j] = (f, end)`` adds f over
-    [0, end) (the step holding the end by its covered fraction). Fills ``out``
-    (4, n_out, B) with phi, phi', phi'' and u at every ``every``-th step, NaN once a
-    trajectory has stopped: fallen, not finite, or settled (|phi| and tau |phi'| below
-    ``settle[j]`` for a whole delay, see :func:`integrate.simulate`)."""
-    nodes = (0.0, 0.5, 0.5, 1.0)
-    weights = (1.0, 2.0, 2.0, 1.0)
+FELL, NONFINITE = int(SimulationStatus.FELL), int(SimulationStatus.NONFINITE)
+"""The kernel's stopping flags, as plain ints (numba freezes them as constants)."""
+
+
+def _rk4_source(f, law, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, pulse,
+                fall, every, settle, out, fall_time, status, last):
+    """Stage-aligned RK4 (:mod:`.tableau`) on the method of steps, one trajectory after
+    another (the scheme of :func:`balancecli.numerics.integrate.simulate`, ``rk4``): the
+    delayed values of stage i of step n are the stored stage i of step n - N, before
+    t = 0 the initial line ``line[j, 0] + line[j, 1] t``; ``pulse[j] = (f, end)`` adds f
+    over [0, end) (the step holding the end by its covered fraction); ``law`` the
+    compiled :func:`balancecli.numerics.control.point`. Fills ``out`` (4, n_out, B)
+    with phi, phi', phi'' and u at every ``every``-th step, NaN once a trajectory has
+    stopped: fallen, not finite, or settled (|phi| and tau |phi'| below ``settle[j]``
+    for a whole delay, see :func:`integrate.simulate`)."""
     B = phi0.size
     ring = np.empty((N, 4, 3))
     dead = dz[0] > 0.0 or dz[1] > 0.0 or dz[2] > 0.0
+    thresholds = (dz[0], dz[1], dz[2])  # a tuple: passed by value, no reference counting
     for j in range(B):
         h = tau[j] / N
         phi = phi0[j]
@@ -132,26 +140,21 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
             on = pulse[j, 0] * min(max((pulse[j, 1] - t) / h, 0.0), 1.0)
             for i in range(4):
                 if n < N:
-                    pd = line[j, 0] + line[j, 1] * (t + nodes[i] * h - tau[j])
+                    pd = line[j, 0] + line[j, 1] * (t + NODES[i] * h - tau[j])
                     dd = line[j, 1]
                     ad = 0.0
                 else:
                     pd = ring[slot, i, 0]
                     dd = ring[slot, i, 1]
                     ad = ring[slot, i, 2]
-                if dead:
-                    pd = pd if abs(pd) >= dz[0] else 0.0
-                    dd = dd if abs(dd) >= dz[1] else 0.0
-                    ad = ad if abs(ad) >= dz[2] else 0.0
-                c = P[j] * pd + D[j] * dd + A[j] * ad
-                u = c if sj == 0.0 else np.tanh(sj * c) / sj
+                u = law(pd, dd, ad, P[j], D[j], A[j], sj, thresholds, dead)
                 if i == 0:
                     sp = phi
                     sd = dphi
                     u0 = u
                 else:
-                    sp = phi + nodes[i] * h * kv
-                    sd = dphi + nodes[i] * h * ka
+                    sp = phi + NODES[i] * h * kv
+                    sd = dphi + NODES[i] * h * ka
                 kv = sd
                 ka = f(sp, sd, u, prm[j]) + on
                 if i == 0:
@@ -159,8 +162,8 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
                 ring[slot, i, 0] = sp
                 ring[slot, i, 1] = sd
                 ring[slot, i, 2] = ka
-                sum_v += weights[i] * kv
-                sum_a += weights[i] * ka
+                sum_v += WEIGHTS[i] * kv
+                sum_a += WEIGHTS[i] * ka
             if n % every == 0:
                 m = n // every
                 out[0, m, j] = phi
@@ -169,15 +172,15 @@ def _rk4_source(f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, puls
                 out[3, m, j] = u0
             if n == n_steps:
                 break
-            new_phi = phi + h / 6 * sum_v
-            new_dphi = dphi + h / 6 * sum_a
+            new_phi = phi + h / DENOMINATOR * sum_v
+            new_dphi = dphi + h / DENOMINATOR * sum_a
             if not (np.isfinite(new_phi) and np.isfinite(new_dphi)):
-                status[j] = 2
+                status[j] = NONFINITE
                 fall_time[j] = t
                 last[j] = n
                 break
             if abs(new_phi) > fall[j]:
-                status[j] = 1
+                status[j] = FELL
                 fall_time[j] = t + h
                 last[j] = n
                 break
@@ -215,13 +218,14 @@ def rk4(dynamics, prm, P, D, A, tau, s, deadzone, N: int, t_end, phi0, dphi0, li
     n_steps = int(np.ceil(np.max(np.asarray(t_end) / (tau / N))))
     out = np.full((4, n_steps // every + 1, B), np.nan)
     fall_time = np.full(B, np.nan)
-    status = np.zeros(B, dtype=np.int8)
+    status = np.full(B, SimulationStatus.OK, dtype=np.int8)
     last = np.zeros(B, dtype=np.int64)
     dz = np.zeros(3) if deadzone is None else np.array([float(x) for x in deadzone])
     try:
         settle = np.zeros(B) if settle is None else settle
-        _STATE["rk4"](f, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0,  # type: ignore[operator]
-                      line, pulse, fall, every, settle, out, fall_time, status, last)
+        _STATE["rk4"](f, jitted(control.point), prm, P, D, A, s, dz, tau, N,  # type: ignore[operator]
+                      n_steps, phi0, dphi0, line, pulse, fall, every, settle, out, fall_time,
+                      status, last)
     except Exception as exc:  # noqa: BLE001  (a model function numba cannot type)
         unavailable(f"the model's dynamics do not compile ({type(exc).__name__})")
         return None
