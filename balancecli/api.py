@@ -26,7 +26,7 @@ from .config import ConfigError
 from .config import analysis as _spec
 from .config import fields as _fields
 from .models import forms
-from .numerics import roots
+from .numerics import analyses, roots
 
 
 class SimulationResult(NamedTuple):
@@ -135,7 +135,7 @@ class BoundModel:
     def _spectrum(self):
         v = self._linear()
         with np.errstate(over="ignore"):  # coefficients of 1e300: flagged boundary, no count
-            return roots.rightmost_of(forms.to_scaled(self.model, self.form, v))
+            return analyses.rightmost_of(forms.to_scaled(self.model, self.form, v))
 
     def rightmost_root(self):
         """The characteristic root of largest real part right of the neutral bound

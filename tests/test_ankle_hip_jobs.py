@@ -24,7 +24,7 @@ import balancecli
 from balancecli.cli import main
 from balancecli.config import ConfigError, chart_spec, tau_crit_spec
 from balancecli.models import ankle_hip as ah
-from balancecli.numerics import crossings, matrix_roots
+from balancecli.numerics import crossings, matrix_roots, scans
 
 from .conftest import CONFIGS
 
@@ -96,7 +96,7 @@ def test_critical_delay_scan_of_modal_gains_is_the_smaller_single_link_one():
     c, d = c.ravel(), d.ravel()
     model = balancecli.models.get("ankle-hip")
     v = model.resolve({**BODY, "Kp": c[:, None, None] * G0, "Kd": d[:, None, None] * M0})
-    tn, wn = crossings.critical_delay_scan(*model.linear(v)[:5], 0.5, joints=2)
+    tn, wn = scans.critical_delay_scan(*model.linear(v)[:5], 0.5, joints=2)
     single = crossings.first_crossing(MU, 0 * MU, c[:, None] * MU, d[:, None] + 0 * MU,
                                       0 * MU)
     first = np.nanargmin(single[0], axis=1)
@@ -123,7 +123,7 @@ def test_switches_by_crossings_and_by_the_count_agree(runner, tmp_path):
     assert tau.size >= 2 and n[0] == 2
     sw = balancecli.model("ankle-hip", **BODY, **GAINS).critical_delays(0.6)
     np.testing.assert_allclose(sw.tau, tau, rtol=1e-12)
-    num, direction = crossings.switches_numeric(*balancecli.models.get("ankle-hip").linear(
+    num, direction = scans.switches_numeric(*balancecli.models.get("ankle-hip").linear(
         balancecli.models.get("ankle-hip").resolve({**BODY, **GAINS}))[:5], 0.6, joints=2)
     np.testing.assert_allclose(num, tau, atol=1e-9)
     assert (direction == 2).all()

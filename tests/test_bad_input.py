@@ -614,13 +614,13 @@ def test_the_pieces_of_a_scan_are_the_whole_scan(config):
 
     from balancecli.config.fields import read_yaml
     from balancecli.jobs import tau_crit
-    from balancecli.numerics import crossings
+    from balancecli.numerics import scans
 
     spec = tau_crit.load_spec(read_yaml(CONFIGS / f"{config}.yaml")[1])
     model = spec.model_object()
     lin = model.linear(spec.switches.values)[:5]
-    whole = crossings.switches_numeric(*lin, spec.tau_max, model.joints)
-    parts = [crossings.switches_numeric(*lin, spec.tau_max, model.joints,
+    whole = scans.switches_numeric(*lin, spec.tau_max, model.joints)
+    parts = [scans.switches_numeric(*lin, spec.tau_max, model.joints,
                                         part=tau_crit.scan_part(i))
              for i in range(tau_crit.SCAN_TASKS)]
     assert whole[0].size >= 2

@@ -148,7 +148,7 @@ def test_status_flags():
 def test_switches_closed_vs_tracking():
     """All switches up to 3 s for a damped system, both ways, and regained stability."""
     from balancecli.jobs.tau_crit import intervals
-    from balancecli.numerics.crossings import switches_numeric
+    from balancecli.numerics.scans import switches_numeric
 
     a, b, P, D, A = 2.15, 0.3, 20.0, 200 / 60, 0.6
     sw = balancecli.critical_delays(a=a, b=b, P=P, D=D, A=A, tau_max=3.0)

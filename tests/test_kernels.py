@@ -236,15 +236,20 @@ def test_the_compiled_chart_engine_on_hard_points():
     assert counts[roots.NEUTRAL_DEGENERATE] >= 3
 
 
-def test_the_kernel_cache_follows_the_reference_constants(monkeypatch):
+def test_the_kernel_cache_follows_the_reference_constants(tmp_path):
     """numba checks only a kernel's own file for changes and freezes the constants it
-    takes from roots.py: the cache folder is named after them, so a changed tolerance
-    compiles afresh instead of running stale code."""
+    takes from tolerances.py: the cache folder is named after the sources, so a changed
+    tolerance compiles afresh instead of running stale code."""
+    import shutil
+    from pathlib import Path
+
     before = kernels._constants_tag()
-    monkeypatch.setattr(roots, "NEUTRAL_TOL", 0.5)
-    assert kernels._constants_tag() != before
-    monkeypatch.undo()
-    assert kernels._constants_tag() == before
+    for name in kernels.TAGGED_SOURCES:
+        shutil.copy(Path(kernels.__file__).parent / f"{name}.py", tmp_path)
+    assert kernels._constants_tag(tmp_path) == before
+    source = tmp_path / "tolerances.py"
+    source.write_text(source.read_text().replace("NEUTRAL_TOL = 1e-12", "NEUTRAL_TOL = 0.5"))
+    assert kernels._constants_tag(tmp_path) != before
     assert kernels._numba().config.CACHE_DIR.endswith(before)
 
 

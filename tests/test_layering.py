@@ -89,3 +89,66 @@ def test_each_dependency_has_one_home():
         for lib, homes in ONLY_IN.items():
             if lib in imports(path):
                 assert path.name in homes, f"{path} imports {lib}"
+
+
+def module_name(path: Path) -> str:
+    """balancecli.numerics.roots for .../numerics/roots.py; a package for its __init__."""
+    parts = ["balancecli", *path.relative_to(PACKAGE).with_suffix("").parts]
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Each module of the package and the package's modules it imports, anywhere in its
+    body (an import inside a function is an edge too: it only hides a circle)."""
+    modules = {module_name(p): p for p in FILES}
+    graph = {}
+    for name, path in modules.items():
+        out = set()
+        for n in imports(path):
+            while n.startswith("balancecli") and n not in modules:  # a name in a module
+                n = n.rpartition(".")[0]
+            if n.startswith("balancecli") and n != name:
+                out.add(n)
+        graph[name] = out
+    return graph
+
+
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            part = []
+            while True:
+                w = stack.pop()
+                part.append(w)
+                if w == v:
+                    break
+            if len(part) > 1:
+                out.append(sorted(part))
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_circle_finder_finds_a_circle():
+    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert circles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_circle():
+    """The package's modules import each other without a circle, lazy imports included."""
+    assert circles(import_graph()) == []

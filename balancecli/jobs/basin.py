@@ -39,7 +39,7 @@ from ..config import BasinSpec, basin_spec
 from ..config.analysis import PERTURBATIONS
 from ..h5io import Group, Variable, index_dimension
 from ..models import forms
-from ..numerics import analyses, integrate, roots
+from ..numerics import analyses, integrate
 from ..numerics.flags import BasinStatus, CrossingStatus, cf_attributes, meanings
 from ..runner import RangeTask, range_tasks
 
@@ -131,7 +131,7 @@ def linear_status(model, values: dict[str, np.ndarray]) -> np.ndarray:
     """Number of unstable characteristic roots of the upright position (-1: undefined,
     also where the scaled coefficients overflow: flagged, not warned about)."""
     with np.errstate(over="ignore"):
-        sp, _, shape = roots.rightmost_of(forms.to_scaled(model, "physical", values))
+        sp, _, shape = analyses.rightmost_of(forms.to_scaled(model, "physical", values))
     return sp.n_unstable.reshape(shape)
 
 

@@ -17,7 +17,7 @@ import numpy as np
 from ..config import ChartSpec, chart_spec
 from ..h5io import Group, Variable
 from ..models import Scaled, forms
-from ..numerics import dcurves, roots
+from ..numerics import analyses, dcurves
 from ..numerics.flags import SpectrumStatus, cf_attributes
 
 NAME = "chart"
@@ -68,12 +68,12 @@ def scaled_grid(spec: ChartSpec, panel: int, rows: slice | None = None,
 def prepare(spec: ChartSpec) -> None:
     """One grid row solved here, before the workers are forked: they inherit the loaded
     kernel (see :mod:`balancecli.jobs`)."""
-    roots.rightmost_of(scaled_grid(spec, spec.view_panels(0)[0], slice(0, 1)))
+    analyses.rightmost_of(scaled_grid(spec, spec.view_panels(0)[0], slice(0, 1)))
 
 
 def solve(spec: ChartSpec, task: Task) -> dict[str, np.ndarray]:
     """Spectrum at the points of one task: arrays of shape (rows, nx), chart units."""
-    sp, tau, shape = roots.rightmost_of(scaled_grid(spec, task.panel,
+    sp, tau, shape = analyses.rightmost_of(scaled_grid(spec, task.panel,
                                           slice(task.row_start, task.row_stop), task.view))
     root = sp.root / tau
     return {

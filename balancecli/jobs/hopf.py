@@ -21,7 +21,7 @@ import numpy as np
 
 from ..config import HopfSpec, hopf_spec
 from ..h5io import Group, Variable, index_dimension
-from ..numerics import analyses, crossings, orbits
+from ..numerics import analyses, crossings, orbits, scans
 from ..numerics.flags import BranchStatus, CrossingStatus, Stability, cf_attributes
 from ..runner import RangeTask, range_tasks
 
@@ -55,7 +55,7 @@ def solve(spec: HopfSpec, task) -> dict[str, np.ndarray]:
     tau_scan = SCAN_FACTOR * np.nanmax(np.append(closed.tau_c, 0.1))
     if model.joints > 1:  # the certified count scanned in tau, then bisected
         a, b, P, D, A, _ = model.linear(v)
-        tau_n, omega_n = crossings.critical_delay_scan(a, b, P, D, A, tau_scan, model.joints)
+        tau_n, omega_n = scans.critical_delay_scan(a, b, P, D, A, tau_scan, model.joints)
     else:
         a, b, P, D, A, _ = analyses.linear(model, v)
         tau_n, omega_n = crossings.critical_delay_numeric(a, b, P, D, A, tau_scan)

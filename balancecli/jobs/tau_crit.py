@@ -13,8 +13,8 @@
   tracking).
 - A model of several joints (the ankle-hip model) has switches and sweeps: the crossings
   of det Delta (:func:`balancecli.numerics.matrix_roots.stability_switches`) and,
-  independently, the scan of the certified count (:func:`crossings.switches_numeric`,
-  :func:`crossings.critical_delay_scan`).
+  independently, the scan of the certified count (:func:`scans.switches_numeric`,
+  :func:`scans.critical_delay_scan`).
 
 One task per preset, one for the switches and one for the sweep, through the runner.
 """
@@ -28,7 +28,7 @@ import numpy as np
 
 from ..config import TauCritSpec, tau_crit_spec
 from ..h5io import Group, Variable, index_dimension
-from ..numerics import analyses, crossings, matrix_roots, stabilisability
+from ..numerics import analyses, crossings, matrix_roots, scans, stabilisability
 from ..runner import RangeTask, range_tasks
 
 NAME = "tau-crit"
@@ -39,7 +39,7 @@ TAU_START, TAU_MAX = 1e-3, 100.0
 """Delays [s] from which the numerical critical delay is searched, and up to which."""
 SCAN_TASKS = 100
 """The numerical switch scan runs in this many pieces of its delay grid
-(:func:`crossings.switches_numeric`): a long scan (tau_max = 100 s takes the ankle-hip
+(:func:`scans.switches_numeric`): a long scan (tau_max = 100 s takes the ankle-hip
 model about an hour, the count at 100 s 0.8 s a delay) is estimated from its last piece,
 the slowest, before the rest runs, and resumes piece by piece."""
 SWEEP_POINTS_PER_TASK = (100, 5)
@@ -79,7 +79,7 @@ def tasks(spec: TauCritSpec) -> list[Task | RangeTask]:
 
 def scan_part(index: int) -> slice:
     """The delays of the scan grid that piece ``index`` covers."""
-    n = crossings.SCAN_POINTS
+    n = scans.SCAN_POINTS
     return slice(index * n // SCAN_TASKS, (index + 1) * n // SCAN_TASKS)
 
 
@@ -184,7 +184,7 @@ def solve(spec: TauCritSpec, task: Task | RangeTask) -> dict[str, np.ndarray]:
     assert spec.switches is not None
     v = spec.switches.values
     if task.part == "scan":
-        tn, dn = crossings.switches_numeric(*model.linear(v)[:5], spec.tau_max, model.joints,
+        tn, dn = scans.switches_numeric(*model.linear(v)[:5], spec.tau_max, model.joints,
                                             part=scan_part(task.index))
         return {"tau_numeric": tn, "direction_numeric": dn // 2}
     sw = analyses.critical_delays(model, v, spec.tau_max)
@@ -206,7 +206,7 @@ def _sweep(spec: TauCritSpec, model, task: RangeTask) -> dict[str, np.ndarray]:
         tc, wc, st = (np.array(x) for x in zip(*(
             matrix_roots.critical_delay(M, B[i], S[i], P[i], D[i], A[i], spec.tau_max)
             for i in range(values.size))))
-        tn, wn = crossings.critical_delay_scan(a, b, P, D, A, spec.tau_max, model.joints)
+        tn, wn = scans.critical_delay_scan(a, b, P, D, A, spec.tau_max, model.joints)
         return {"tau_c": tc, "omega_c": wc, "tau_c_numeric": tn, "omega_c_numeric": wn,
                 "status": st.astype(np.int8)}
     a, b, P, D, A = np.broadcast_arrays(*model.linear(pts))[:5]

@@ -2,7 +2,7 @@
 
 A model (:class:`balancecli.models.base.Model`) says how its parameters map onto the
 linear class and what its right-hand side is; these functions do the rest, generically:
-the certified spectrum (:func:`.roots.rightmost_of`), stability switches (:mod:`.crossings`), the
+the certified spectrum (:func:`rightmost_of`), stability switches (:mod:`.crossings`), the
 first Hopf point and its normal form (:mod:`.normal_form`), periodic branches
 (:mod:`.orbits`); time histories are :func:`.integrate.simulate`. Where a model has closed forms
 (``hopf_closed_form``) they are its fast path; the generic route is always available and
@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from . import crossings, normal_form, orbits
+from . import crossings, matrix_roots, normal_form, orbits, roots
 from .normal_form import HopfPoint
 
 Values = Mapping[str, Any]
@@ -25,6 +25,18 @@ Values = Mapping[str, Any]
 def linear(model, v: Values):
     """The linear coefficients (a, b, P, D, A, tau) broadcast to one shape."""
     return tuple(np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in model.linear(v))))
+
+
+def rightmost_of(scaled) -> tuple[roots.Spectrum, np.ndarray, tuple]:
+    """:func:`.roots.rightmost` at scaled coefficients (``alpha, beta, p, d, ka, tau`` fields, e.g.
+    :class:`balancecli.models.Scaled`): the spectrum (flat), the delays (flat) to turn
+    scaled exponents into physical ones, and the shape of the points. Matrices
+    (..., m, m) with delays (...) (a model of m > 1 joints) go to the engine of the
+    matrix equation, :func:`balancecli.numerics.matrix_roots.rightmost`."""
+    args = (scaled.alpha, scaled.beta, scaled.p, scaled.d, scaled.ka)
+    if np.ndim(scaled.alpha) > np.ndim(scaled.tau):
+        return matrix_roots.rightmost(*args), np.ravel(scaled.tau), np.shape(scaled.tau)
+    return roots.rightmost(*args), np.ravel(scaled.tau), np.shape(scaled.alpha)
 
 
 TAU_SCAN = 10.0
@@ -37,8 +49,6 @@ def _hopf_joints(model, v: Values, tau_c=None, omega_c=None) -> HopfPoint:
     and the matrix normal form of the model's cubic part
     (:func:`.normal_form.hopf_matrix`), split into its geometric part (linear
     actuators) and the rest."""
-    from . import matrix_roots
-
     shape = np.broadcast_shapes(*(np.shape(x) for x in v.values()),
                                 np.shape(tau_c if tau_c is not None else 0.0))
     out = []
@@ -126,9 +136,7 @@ def crossing_frequencies(model, v: Values) -> np.ndarray:
     (scalar parameters): the closed form of one joint (corrected 2018 eq. 3.10), the
     crossing polynomial of several (:func:`.matrix_roots.crossing_frequencies`)."""
     if model.joints > 1:
-        from . import matrix_roots
-
-        return matrix_roots.crossing_frequencies(*matrices(model, v))[0]
+            return matrix_roots.crossing_frequencies(*matrices(model, v))[0]
     a, b, P, D, A, _ = linear(model, v)
     w = crossings.crossing_frequencies(a, b, P, D, A)
     return w[np.isfinite(w)]
@@ -137,9 +145,7 @@ def crossing_frequencies(model, v: Values) -> np.ndarray:
 def critical_delays(model, v: Values, tau_max: float) -> crossings.Switches:
     """Every stability switch in the delay up to ``tau_max`` (scalar parameters)."""
     if model.joints > 1:
-        from . import matrix_roots
-
-        return matrix_roots.stability_switches(*matrices(model, v), float(tau_max))
+            return matrix_roots.stability_switches(*matrices(model, v), float(tau_max))
     a, b, P, D, A, _ = (float(x) for x in model.linear(v))
     return crossings.stability_switches(a, b, P, D, A, float(tau_max))
 
@@ -147,9 +153,7 @@ def critical_delays(model, v: Values, tau_max: float) -> crossings.Switches:
 def unstable_at_zero_delay(model, v: Values) -> int:
     """Unstable roots as tau -> 0+ (scalar parameters)."""
     if model.joints > 1:
-        from . import matrix_roots
-
-        return matrix_roots.unstable_at_zero_delay(*matrices(model, v))
+            return matrix_roots.unstable_at_zero_delay(*matrices(model, v))
     a, b, P, D, A, _ = (float(x) for x in model.linear(v))
     return crossings.unstable_at_zero_delay(a, b, P, D, A)
 

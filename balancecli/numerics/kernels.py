@@ -56,18 +56,16 @@ def _numba():
     return _STATE["numba"]
 
 
-def _constants_tag() -> str:
-    """A digest of the numeric constants of :mod:`balancecli.numerics.roots` (and of
-    :mod:`.matrix_roots`, whose kernel reads them too)."""
-    from . import matrix_roots, roots
+TAGGED_SOURCES = ("tolerances", "flags", "rightmost_kernel", "matrix_kernel")
+"""The modules whose sources name the kernels' cache folder (:func:`_constants_tag`)."""
 
-    constants = sorted((f"{m.__name__}.{k}", repr(v)) for m in (roots, matrix_roots)
-                       for k, v in vars(m).items()
-                       if k.isupper() and isinstance(v, int | float))
-    # and of the kernels' sources: a kernel inlines functions of the other's file
-    sources = [(Path(__file__).parent / f"{name}.py").read_bytes()
-               for name in ("rightmost_kernel", "matrix_kernel")]
-    return "roots-" + hashlib.sha256(repr(constants).encode() + b"".join(sources)).hexdigest()[:12]
+
+def _constants_tag(folder: Path = Path(__file__).parent) -> str:
+    """A digest of the sources the kernels read constants from (:mod:`.tolerances`, the
+    flags) and of the kernels' own sources (a kernel inlines functions of the other's
+    file), read as files."""
+    sources = [(folder / f"{name}.py").read_bytes() for name in TAGGED_SOURCES]
+    return "roots-" + hashlib.sha256(b"".join(sources)).hexdigest()[:12]
 
 
 @contextmanager

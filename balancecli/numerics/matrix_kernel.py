@@ -25,8 +25,8 @@ import math
 import numpy as np
 
 from . import kernels
-from . import matrix_roots as MR
-from . import roots as R
+from . import tolerances as T
+from .flags import SpectrumStatus as S
 from .rightmost_kernel import (
     FIXED,
     LINE_SAMPLES,
@@ -46,10 +46,10 @@ if numba is None:
     raise ImportError("numba is not installed")
 jit = numba.njit(cache=True, error_model="numpy", nogil=True)
 
-NEWTON_TOL, NEWTON_MAXITER, RESIDUAL_TOL = R.NEWTON_TOL, R.NEWTON_MAXITER, R.RESIDUAL_TOL
-BOUNDARY_TOL, NEUTRAL_TOL = R.BOUNDARY_TOL, R.NEUTRAL_TOL
-LENGTH_QUANTUM, MAX_LINE_SAMPLES = R.LENGTH_QUANTUM, R.MAX_LINE_SAMPLES
-SEED_LINE = MR.SEED_LINE
+NEWTON_TOL, NEWTON_MAXITER, RESIDUAL_TOL = T.NEWTON_TOL, T.NEWTON_MAXITER, T.RESIDUAL_TOL
+BOUNDARY_TOL, NEUTRAL_TOL = T.BOUNDARY_TOL, T.NEUTRAL_TOL
+LENGTH_QUANTUM, MAX_LINE_SAMPLES = T.LENGTH_QUANTUM, T.MAX_LINE_SAMPLES
+SEED_LINE = T.SEED_LINE
 SHIFTS = np.array([0.0, 0.4, 1.0])  # the reseeding lines, right of the certifying one
 RESEED = np.array([0.5, 1.5, 3.0, 6.0])
 RESEEDS = 3 * 8 + 4
@@ -334,9 +334,9 @@ def rightmost_point(C, kappa, free, rounds, cos_tab, sin_tab, found, live, none,
     kabs = np.abs(kappa)
     rho = kabs.max()
     if abs(rho - 1) <= NEUTRAL_TOL:
-        return NAN_C, np.nan, -1, R.NEUTRAL_DEGENERATE, False
+        return NAN_C, np.nan, -1, S.NEUTRAL_DEGENERATE, False
     if rho > 1:
-        return NAN_C, np.nan, -1, R.NEUTRAL_UNSTABLE, False
+        return NAN_C, np.nan, -1, S.NEUTRAL_UNSTABLE, False
     bound = math.log(rho) if rho > 0 else -np.inf
     first = 11 + 4 * m
     axis = 5 + 4 * m  # where the axis minima go, then the line's
@@ -361,7 +361,7 @@ def rightmost_point(C, kappa, free, rounds, cos_tab, sin_tab, found, live, none,
         if attempt == rounds:
             break
         if attempt == rounds - 1:  # the numpy path's last round: the generator
-            return NAN_C, np.nan, -1, R.DISAGREE, True
+            return NAN_C, np.nan, -1, S.METHODS_DISAGREE, True
         for i, shift in enumerate(SHIFTS):
             count(line + shift, C, kabs, cos_tab, sin_tab,
                   found[nfound + 8 * i:nfound + 8 * i + 8], work)

@@ -31,6 +31,7 @@ from . import crossings as roots_crossings
 from . import kernels, roots
 from .generator import distinct, spectrum, system_generator_matrix
 from .roots import NEWTON_MAXITER, NEWTON_TOL, RESIDUAL_TOL
+from .tolerances import SEED_LINE
 
 
 def _mul(a, b):
@@ -278,10 +279,6 @@ def _chain_seeds(kappa):
 
 FALLBACK_NODES = 48
 """Chebyshev nodes of the generator whose eigenvalues seed the last reseeding round."""
-SEED_LINE = 0.5
-"""A second line (besides the imaginary axis) whose minima of |det Delta| seed Newton:
-the quartic has more roots near the axis than the single-link quadratic, and roots
-right of the axis are found from it."""
 
 
 def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:

@@ -19,7 +19,8 @@ import math
 import numpy as np
 
 from . import kernels
-from . import roots as R
+from . import tolerances as T
+from .flags import SpectrumStatus as S
 
 numba = kernels._numba()  # with the cache under the user's cache folder
 if numba is None:
@@ -28,19 +29,19 @@ jit = numba.njit(cache=True, error_model="numpy", nogil=True)
 shared = numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")
 """For the pieces both engines use (the two-joint one in matrix_kernel.py): inlined."""
 
-NEWTON_TOL = R.NEWTON_TOL
-NEWTON_MAXITER = R.NEWTON_MAXITER
-RESIDUAL_TOL = R.RESIDUAL_TOL
-BOUNDARY_TOL = R.BOUNDARY_TOL
-NEUTRAL_TOL = R.NEUTRAL_TOL
-CERTIFY_GAP = R.CERTIFY_GAP
-CHAIN_MARGIN = R.CHAIN_MARGIN
-LINE_CLEARANCE = R.LINE_CLEARANCE
-NO_ROOT_LINE = R.NO_ROOT_LINE
-LENGTH_QUANTUM = R.LENGTH_QUANTUM
+NEWTON_TOL = T.NEWTON_TOL
+NEWTON_MAXITER = T.NEWTON_MAXITER
+RESIDUAL_TOL = T.RESIDUAL_TOL
+BOUNDARY_TOL = T.BOUNDARY_TOL
+NEUTRAL_TOL = T.NEUTRAL_TOL
+CERTIFY_GAP = T.CERTIFY_GAP
+CHAIN_MARGIN = T.CHAIN_MARGIN
+LINE_CLEARANCE = T.LINE_CLEARANCE
+NO_ROOT_LINE = T.NO_ROOT_LINE
+LENGTH_QUANTUM = T.LENGTH_QUANTUM
 LINE_SAMPLES = 4096  # samples of a line held in the work array (longer ones allocate)
 FIRST_SEEDS, RESEEDS = 10, 12  # roots kept per point: first seeds, per reseeding round
-MAX_LINE_SAMPLES = R.MAX_LINE_SAMPLES
+MAX_LINE_SAMPLES = T.MAX_LINE_SAMPLES
 OFFSETS = LINE_CLEARANCE * np.array([0.0, -1, 1, -2, 2, -3, 3, 4, 5, 6, 8, 10])
 FIXED = np.array([3.0, 0.5, -2.0, -0.3 + 1.5j, -0.3 + 4.5j])
 RESEED = np.array([0.5, 1.5, 3.0, 6.0])
@@ -388,17 +389,17 @@ def verdict(found, nfound, bound, certified, line, n_axis, axis_ambiguous):
     known = certified and line < 0
     from_roots = right_of(found, nfound, 0.0)
     n_unstable = from_roots if known else n_axis
-    status = R.OK if certified else R.DISAGREE
+    status = S.OK if certified else S.METHODS_DISAGREE
     if known and not axis_ambiguous and n_axis != from_roots:
-        status = R.DISAGREE
+        status = S.METHODS_DISAGREE
     if certified and not known and not axis_ambiguous and (
             n_axis < from_roots or (from_roots == 0 and n_axis > 0)):
-        status = R.DISAGREE
+        status = S.METHODS_DISAGREE
     for i in range(nfound):
         if abs(found[i].real) <= BOUNDARY_TOL * (1 + mod(found[i])):
             axis_ambiguous = True
     if axis_ambiguous:
-        status = R.BOUNDARY
+        status = S.BOUNDARY
         n_unstable = -1
     return root, abscissa, n_unstable, status
 
@@ -410,9 +411,9 @@ def rightmost_point(alpha, beta, p, d, ka, rounds, cos_tab, sin_tab, found, live
     ``found`` (room for every round's roots), ``live`` (as long), ``none`` (empty) and ``work`` (of
     :func:`count`) are work arrays."""
     if abs(abs(ka) - 1) <= NEUTRAL_TOL:
-        return NAN_C, np.nan, -1, R.NEUTRAL_DEGENERATE
+        return NAN_C, np.nan, -1, S.NEUTRAL_DEGENERATE
     if abs(ka) > 1:
-        return NAN_C, np.nan, -1, R.NEUTRAL_UNSTABLE
+        return NAN_C, np.nan, -1, S.NEUTRAL_UNSTABLE
     bound = math.log(abs(ka)) if ka != 0 else -np.inf
     # seeds: the fixed ones, the neutral chain, the minima of |D| on the axis
     found[:5] = FIXED

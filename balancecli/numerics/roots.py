@@ -25,6 +25,19 @@ import numpy as np
 
 from . import kernels
 from .flags import SpectrumStatus, meanings
+from .tolerances import (  # the engines' tolerances, defined once
+    BOUNDARY_TOL,
+    CERTIFY_GAP,
+    CHAIN_MARGIN,
+    LENGTH_QUANTUM,
+    LINE_CLEARANCE,
+    MAX_LINE_SAMPLES,
+    NEUTRAL_TOL,
+    NEWTON_MAXITER,
+    NEWTON_TOL,
+    NO_ROOT_LINE,
+    RESIDUAL_TOL,
+)
 
 # The status flags (defined in flags.py; these names are kept for the engines).
 OK = SpectrumStatus.OK
@@ -34,38 +47,6 @@ NEUTRAL_DEGENERATE = SpectrumStatus.NEUTRAL_DEGENERATE
 NEUTRAL_UNSTABLE = SpectrumStatus.NEUTRAL_UNSTABLE
 FLAG_MEANINGS = meanings(SpectrumStatus)
 
-NEUTRAL_TOL = 1e-12
-"""|ka| within this of 1 is treated as the degenerate case |A| = 1."""
-
-CHAIN_MARGIN = 0.1
-"""Counting lines stay this far (in s) right of the neutral chain ln|ka|, where the
-argument principle needs ever longer stretches of line (see :func:`line_length`)."""
-
-CERTIFY_GAP = 0.25
-"""The certifying line runs this far (in s) left of the rightmost root found."""
-
-NEWTON_TOL = 1e-13
-NEWTON_MAXITER = 60
-RESIDUAL_TOL = 1e-10
-"""A converged root has |D(s)| below this times the size of the terms of D."""
-
-NO_ROOT_LINE = -5.0
-"""Certifying line where Newton found no root right of an absent (ka = 0) chain."""
-
-LINE_CLEARANCE = 0.02
-"""No found root may lie closer than this (in Re s) to a certifying line."""
-
-BOUNDARY_TOL = 1e-10
-"""A rightmost root with |Re s| below this (relative) lies on the stability boundary."""
-
-LENGTH_QUANTUM = 32
-"""Sample counts are rounded up to a multiple of this, so that points can share grids."""
-
-MAX_LINE_SAMPLES = 1 << 22
-"""A counting line needing more samples than this (a point within about 1e-6 of
-|A| = 1, where the line length grows as 1/(1 - |A|)) is not sampled: the count is
-ambiguous and the point flagged (boundary or methods disagree) rather than a memory
-error or an hour's sampling."""
 
 MAX_BLOCK = 1 << 15
 """Largest (points x samples) block evaluated at once, to bound memory."""
@@ -498,20 +479,6 @@ def verdicts(found, bound, certified, line, axis: LineCount):
     status[boundary] = BOUNDARY
     n_unstable[boundary] = -1
     return root, abscissa, n_unstable, status
-
-
-def rightmost_of(scaled) -> tuple[Spectrum, np.ndarray, tuple]:
-    """:func:`rightmost` at scaled coefficients (``alpha, beta, p, d, ka, tau`` fields, e.g.
-    :class:`balancecli.models.Scaled`): the spectrum (flat), the delays (flat) to turn
-    scaled exponents into physical ones, and the shape of the points. Matrices
-    (..., m, m) with delays (...) (a model of m > 1 joints) go to the engine of the
-    matrix equation, :func:`balancecli.numerics.matrix_roots.rightmost`."""
-    args = (scaled.alpha, scaled.beta, scaled.p, scaled.d, scaled.ka)
-    if np.ndim(scaled.alpha) > np.ndim(scaled.tau):
-        from .matrix_roots import rightmost as matrix_rightmost
-
-        return matrix_rightmost(*args), np.ravel(scaled.tau), np.shape(scaled.tau)
-    return rightmost(*args), np.ravel(scaled.tau), np.shape(scaled.alpha)
 
 
 def rightmost(alpha, beta, p, d, ka, rounds: int = 3, fallback=None) -> Spectrum:
