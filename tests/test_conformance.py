@@ -174,7 +174,7 @@ def simulate_call(name: str, s, t_end: float, **kw):
 
 
 def smoke_t_end(s) -> float:
-    """Ten and a half delays (not a whole number: see INTERVAL_ENDS), or the config's end."""
+    """Ten and a half delays, or the config's end."""
     return min(s.t_end, 10.5 * s.system.values["tau"])
 
 
@@ -392,19 +392,12 @@ def whole_delays(tau: float, least: int = 10) -> float:
     return k * tau
 
 
-INTERVAL_ENDS = pytest.mark.xfail(strict=True, reason=(
-    "defect: integrate.rk4_by_interval (the numpy rk4 of batches <= 16: no numba, or a "
-    "model with rhs alone or dynamics that do not compile) leaves phi'' and the torque NaN "
-    "at the last sample when t_end is a whole number of delays -- the first sample of an "
-    "interval that is never run; the compiled kernel and rk4-steps give finite values"))
-
-
-@pytest.mark.parametrize("name", [pytest.param(n, marks=INTERVAL_ENDS)
-                                  if MODELS[n].joints == 1 else n
-                                  for n in declaring("simulate")])
+@pytest.mark.parametrize("name", declaring("simulate"))
 def test_a_run_of_whole_delays_on_the_numpy_path_is_as_declared(name):
     """The route of a machine without numba (and of a model declared by ``rhs``): the
-    starts of every simulation config up to a whole number of delays, as declared."""
+    starts of every simulation config up to a whole number of delays, as declared (the
+    numpy RK4 by delay intervals once left phi'' and the torque NaN at that last sample,
+    the first of an interval it does not run)."""
     for s in specs(name, "simulate"):
         with kernels.numpy_path():
             r = simulate_call(name, s, whole_delays(s.system.values["tau"]))

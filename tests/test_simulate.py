@@ -189,3 +189,20 @@ def test_all_fall_inside_the_last_interval():
     t_cut = float(np.nanmax(full.fall_time)) - 0.005
     s = simulate_reduced(**kw, t_end=t_cut, every=5)
     assert s.t.shape[0] == s.phi.shape[0]
+
+
+def test_the_last_sample_of_whole_delays_is_the_compiled_one():
+    """At a t_end of whole delays the numpy RK4 by intervals ends on the first sample of
+    an interval it does not run: its phi'' and torque come from the last interval's
+    stages and equal the compiled kernel's (they were NaN)."""
+    from balancecli.numerics import kernels
+
+    if kernels._numba() is None:
+        pytest.skip("numba is not installed")
+    b = balancecli.model("stick", l=0.32, tau=0.23, kp=10.2, kd=2.5, ka=0.1493, u_max=10.0)
+    fast = b.simulate(phi0=[0.05, 0.1], t_end=0.23 * 10)
+    with kernels.numpy_path():
+        slow = b.simulate(phi0=[0.05, 0.1], t_end=0.23 * 10)
+    assert np.isfinite(slow.ddtheta).all() and np.isfinite(slow.torque).all()
+    np.testing.assert_allclose(slow.ddtheta, fast.ddtheta, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(slow.torque, fast.torque, rtol=1e-9, atol=1e-12)

@@ -461,7 +461,15 @@ def rk4_by_interval(model, values, *, t_end, phi0, dphi0=0.0, geometric=True, de
                     np.where(dead, 0.0, prev[2]))
             r_guess = np.where(dead, 0.0, r_guess)
     if alive.any():
-        phi[n_int * N], dphi[n_int * N] = x0[:, 0], x0[:, 1]
+        end = n_int * N  # the first sample of an interval not run: its state, and its
+        phi[end], dphi[end] = x0[:, 0], x0[:, 1]  # control from the last interval's stages
+        if prev is not None:
+            u_end = control(*prev)[:, :1, :1]
+            p_end, d_end = x0[:, None, None, 0], x0[:, None, None, 1]
+            r_end = remainder(p_end, d_end, u_end) if geometric else 0.0 * u_end
+            ddphi[end] = (a[:, None, None] * p_end - b[:, None, None] * d_end + r_end
+                          - u_end)[:, 0, 0]
+            torque[end] = u_end[:, 0, 0]
     n = n_steps + 1
     late = fell_at > n_steps  # past t_end, inside the last interval: not within the run
     fell_at[late], status[late] = -1, OK
