@@ -90,24 +90,26 @@ def characteristic(s, C):
     Horner scheme with its derivative and one for g give both (a real s stays real)."""
     z = np.exp(-s)
     top = C.shape[1] - 1
-    value, slope, g = C[0, top] + 0.0 * z, 0.0 * z, 0.0 * z
-    zj = z
-    for j in range(1, C.shape[0]):
-        u = C[j, top] * zj
-        value = value + u
-        g = g + j * u
-        zj = zj * z
+    value, g = in_z(C, top, z)
+    slope = 0.0 * z
     for k in range(top - 1, -1, -1):
-        b, gk, zj = C[0, k] + 0.0 * z, 0.0 * z, z
-        for j in range(1, C.shape[0]):
-            u = C[j, k] * zj
-            b = b + u
-            gk = gk + j * u
-            zj = zj * z
+        b, gk = in_z(C, k, z)
         slope = slope * s + value
         value = value * s + b
         g = g * s + gk
     return value, slope - g
+
+
+@jit
+def in_z(C, k, z):
+    """b_k = sum_j C[j, k] z^j and g_k = sum_j j C[j, k] z^j, by Horner's scheme in z."""
+    last = C.shape[0] - 1
+    b = C[last, k] + 0.0 * z
+    g = last * C[last, k] + 0.0 * z
+    for j in range(last - 1, 0, -1):
+        b = b * z + C[j, k]
+        g = g * z + j * C[j, k]
+    return b * z + C[0, k], g * z
 
 
 @jit
@@ -232,19 +234,12 @@ def line_samples(sigma, C, h, level, j0, j1, cos_tab, sin_tab, work):
             c, sn = math.cos(w), math.sin(w)
         s = complex(sigma, w)
         z = complex(E * c, -E * sn)
-        # det Delta = sum_k s^k (sum_i C[i, k] z^i): one Horner scheme in s; the
-        # s^2m terms are Q = det(I + ka z)
-        D, zi = C[0, top] + 0j, z
-        for i in range(1, C.shape[0]):
-            D = D + C[i, top] * zi
-            zi = zi * z
+        # det Delta = sum_k s^k (sum_i C[i, k] z^i): one Horner scheme in s over
+        # Horner schemes in z; the s^2m terms are Q = det(I + ka z)
+        D = in_z(C, top, z)[0]
         Q = D
         for k in range(top - 1, -1, -1):
-            b, zi = C[0, k] + 0j, z
-            for i in range(1, C.shape[0]):
-                b = b + C[i, k] * zi
-                zi = zi * z
-            D = D * s + b
+            D = D * s + in_z(C, k, z)[0]
         F = D * Q.conjugate()
         i = j - j0
         re_D[i] = D.real
