@@ -68,14 +68,43 @@ def polynomial_det(E):
 
 def det_coefficients(alpha, beta, p, d, ka):
     """(c0, ..., cm): the coefficients (..., 2m + 1), ascending powers of s, of
-    det Delta(s) = sum_k ck(s) e^{-ks} (module doc)."""
+    det Delta(s) = sum_k ck(s) e^{-ks} (module doc), by Leibniz's formula; for two joints
+    by its closed form (:func:`_det_coefficients_2`, the fast path; tests hold the two
+    to each other)."""
     alpha, beta, p, d, ka = np.broadcast_arrays(*(np.asarray(x, dtype=float)
                                                   for x in (alpha, beta, p, d, ka)))
     eye = np.broadcast_to(np.eye(alpha.shape[-1]), alpha.shape)
-    X = np.stack([-alpha, beta, eye], -1)  # (..., m, m, 3): in s
-    Y = np.stack([p, d, ka], -1)
+    return pencil_coefficients(np.stack([-alpha, beta, eye], -1), np.stack([p, d, ka], -1))
+
+
+def pencil_coefficients(X, Y):
+    """(c0, ..., cm) of det(X(s) + Y(s) z) = sum_k ck(s) z^k for m x m matrices of
+    quadratics in s (..., m, m, 3), each ck (..., 2m + 1): Leibniz's formula, for m = 2 its
+    closed form (:func:`_det_coefficients_2`)."""
+    if X.shape[-2] == 2:
+        return _det_coefficients_2(X, Y)
     c = polynomial_det(np.stack([X, Y], -1))  # (..., 2m + 1, m + 1): in s, z
     return tuple(c[..., k] for k in range(c.shape[-1]))
+
+
+def _quadratic_product(a, b):
+    """Product of polynomials of degree 2 (coefficients ascending, last axis)."""
+    return np.stack([a[..., 0] * b[..., 0],
+                     a[..., 0] * b[..., 1] + a[..., 1] * b[..., 0],
+                     a[..., 0] * b[..., 2] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 0],
+                     a[..., 1] * b[..., 2] + a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 2]], -1)
+
+
+def _det_coefficients_2(X, Y):
+    """(c0, c1, c2) of det(X + Y z) for 2 x 2 matrices of quadratics in s (..., 2, 2, 3):
+    det X, tr(adj(X) Y) and det Y."""
+    mul = _quadratic_product
+    c0 = mul(X[..., 0, 0, :], X[..., 1, 1, :]) - mul(X[..., 0, 1, :], X[..., 1, 0, :])
+    c2 = mul(Y[..., 0, 0, :], Y[..., 1, 1, :]) - mul(Y[..., 0, 1, :], Y[..., 1, 0, :])
+    c1 = (mul(X[..., 1, 1, :], Y[..., 0, 0, :]) - mul(X[..., 0, 1, :], Y[..., 1, 0, :])
+          - mul(X[..., 1, 0, :], Y[..., 0, 1, :]) + mul(X[..., 0, 0, :], Y[..., 1, 1, :]))
+    return c0, c1, c2
 
 
 def _poly(c, s):
@@ -387,12 +416,18 @@ def _pencil(omega, M, B, S, Kp, Kd, Ka):
 def _z_on_axis(omega, M, B, S, Kp, Kd, Ka):
     """The m roots z of q(z) = det(A + C z) = 0 (:func:`_pencil`), sorted by modulus
     (..., m): lambda = i omega is a root at the delays with exp(-i omega tau) = z. q's
-    coefficients come from Leibniz's formula (:func:`polynomial_det`); its roots by the
-    quadratic formula for m <= 2, else as the eigenvalues of its companion matrix (a
-    zero leading coefficient, det C = 0, puts a root at infinity)."""
+    coefficients come from Leibniz's formula (:func:`polynomial_det`; for m = 2 its closed
+    form), its roots by the quadratic formula for m <= 2, else as the eigenvalues of its
+    companion matrix (a zero leading coefficient, det C = 0, puts a root at infinity)."""
     A, C = _pencil(omega, M, B, S, Kp, Kd, Ka)
-    q = polynomial_det(np.stack([A, C], -1)[..., None, :])[..., 0, :]  # (..., m + 1)
-    m = q.shape[-1] - 1
+    m = A.shape[-1]
+    if m == 2:  # the closed form: det A, tr(adj(A) C), det C
+        q = np.stack([A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0],
+                      A[..., 1, 1] * C[..., 0, 0] - A[..., 0, 1] * C[..., 1, 0]
+                      - A[..., 1, 0] * C[..., 0, 1] + A[..., 0, 0] * C[..., 1, 1],
+                      C[..., 0, 0] * C[..., 1, 1] - C[..., 0, 1] * C[..., 1, 0]], -1)
+    else:
+        q = polynomial_det(np.stack([A, C], -1)[..., None, :])[..., 0, :]  # (..., m + 1)
     with np.errstate(divide="ignore", invalid="ignore"):
         if m == 1:
             z = -q[..., :1] / q[..., 1:]
@@ -414,14 +449,12 @@ def _det_in_lambda(lam, tau, M, B, S, Kp, Kd, Ka):
     """det Delta(lambda, tau) and its partial derivatives in lambda and tau, from the
     coefficients of det(X(lambda) + Y(lambda) z) = sum_k ck(lambda) z^k, z = e^{-lambda
     tau}: d/dtau = sum_k -k lambda ck z^k, d/dlambda = sum_k (ck' - k tau ck) z^k."""
-    X = np.stack([S, B, M], -1)
-    Y = np.stack([Kp, Kd, Ka], -1)
-    c = polynomial_det(np.stack([X, Y], -1).astype(complex))  # (2m + 1, m + 1)
+    c = pencil_coefficients(np.stack([S, B, M], -1), np.stack([Kp, Kd, Ka], -1))
     value = d_lam = d_tau = 0j
     z = np.exp(-lam * tau)
-    for k in range(c.shape[-1]):
-        ck, dck = np.polynomial.polynomial.polyval(lam, c[:, k]), \
-            np.polynomial.polynomial.polyval(lam, np.polynomial.polynomial.polyder(c[:, k]))
+    for k, coefficients in enumerate(c):
+        ck = np.polynomial.polynomial.polyval(lam, coefficients)
+        dck = np.polynomial.polynomial.polyval(lam, np.polynomial.polynomial.polyder(coefficients))
         value += ck * z**k
         d_lam += (dck - k * tau * ck) * z**k
         d_tau += -k * lam * ck * z**k
