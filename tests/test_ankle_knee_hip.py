@@ -251,3 +251,21 @@ def test_the_compiled_engine_is_the_numpy_one_for_three_joints():
     ok = fast.status == roots.OK
     assert ok.sum() > n // 2 and len(set(fast.n_unstable[ok])) > 1
     np.testing.assert_allclose(fast.root[ok], slow.root[ok], rtol=1e-9)
+
+
+def test_the_two_joint_closed_forms_are_the_general_route():
+    """Two joints keep closed forms (det X, tr(adj X Y), det Y; the pencil's quadratic in
+    z): the fast paths of Leibniz's formula and of the companion matrix."""
+    rng = np.random.default_rng(4)
+    X, Y = rng.normal(size=(50, 2, 2, 3)), rng.normal(size=(50, 2, 2, 3))
+    fast = matrix_roots.pencil_coefficients(X, Y)
+    general = matrix_roots.polynomial_det(np.stack([X, Y], -1))
+    for k in range(3):
+        np.testing.assert_allclose(fast[k], general[..., k], rtol=1e-12, atol=1e-13)
+    mats = [rng.normal(size=(2, 2)) for _ in range(6)]
+    omega = rng.uniform(0.1, 5, 20)
+    z = matrix_roots._z_on_axis(omega, *mats)
+    A, C = matrix_roots._pencil(omega, *mats)
+    for zw, a, c in zip(z, A, C):
+        companion = np.sort_complex(np.linalg.eigvals(-np.linalg.solve(c, a)))
+        np.testing.assert_allclose(np.sort_complex(zw), companion, rtol=1e-10)
