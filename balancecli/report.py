@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import html
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +66,89 @@ th { background: #eee; } td.noted { background: #f4c7c3; } tr.paper td { backgro
 
 def _text(value) -> str:
     return value.decode() if isinstance(value, bytes) else str(value)
+
+
+GREEK = ("alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota",
+         "kappa", "lambda", "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "upsilon", "phi",
+         "chi", "psi", "omega", "Gamma", "Delta", "Theta", "Lambda", "Xi", "Pi", "Sigma",
+         "Phi", "Psi", "Omega")
+MATH_SYMBOLS = {**{g: f"&{g};" for g in GREEK}, "varphi": "&phi;", "vartheta": "&theta;",
+                "varepsilon": "&epsilon;", "pm": "&plusmn;", "mp": "&#8723;", "geq": "&ge;",
+                "ge": "&ge;", "leq": "&le;", "le": "&le;", "neq": "&ne;", "to": "&rarr;",
+                "infty": "&infin;", "times": "&times;", "cdot": "&middot;", "approx": "&asymp;",
+                "sim": "&sim;", "max": "max", "min": "min", "ln": "ln", "exp": "exp",
+                "det": "det", "Re": "Re", "Im": "Im", "sin": "sin", "cos": "cos"}
+"""TeX control words of titles (matplotlib mathtext) and their HTML entities."""
+ACCENTS = {"dot": "&#775;", "ddot": "&#776;", "hat": "&#770;", "bar": "&#772;",
+           "tilde": "&#771;", "vec": "&#8407;"}
+"""Accents, as combining characters after their letter."""
+
+
+def _math_html(tex: str) -> str:
+    """One mathtext formula (without its dollars) as HTML: Greek letters and symbols as
+    entities, subscripts and superscripts as <sub>/<sup>, accents as combining marks,
+    \\mathrm{..} and braces dropped; anything else shown as written (escaped)."""
+    out, i = [], 0
+
+    def group(j: int) -> tuple[str, int]:  # the argument at tex[j]: {...} or one token
+        while j < len(tex) and tex[j] == " ":
+            j += 1
+        if j < len(tex) and tex[j] == "{":
+            depth, k = 1, j + 1
+            while k < len(tex) and depth:
+                depth += {"{": 1, "}": -1}.get(tex[k], 0)
+                k += 1
+            return _math_html(tex[j + 1:k - 1]), k
+        if j < len(tex) and tex[j] == "\\":
+            m = re.match(r"\\([A-Za-z]+|.)", tex[j:])
+            assert m is not None
+            return _math_html(m.group(0)), j + len(m.group(0))
+        return (html.escape(tex[j]), j + 1) if j < len(tex) else ("", j)
+
+    while i < len(tex):
+        c = tex[i]
+        if c == "\\":
+            m = re.match(r"\\([A-Za-z]+|.)", tex[i:])
+            assert m is not None
+            word, i = m.group(1), i + len(m.group(0))
+            if word in ACCENTS:
+                arg, i = group(i)
+                out.append(arg + ACCENTS[word])
+            elif word in ("mathrm", "mathit", "mathbf", "text", "operatorname"):
+                arg, i = group(i)
+                out.append(arg)
+            elif word in MATH_SYMBOLS:
+                out.append(MATH_SYMBOLS[word])
+            elif word in (",", ";", ":", "!", " "):
+                out.append("&thinsp;" if word != "!" else "")
+            else:
+                out.append(html.escape(word))
+        elif c in "_^":
+            arg, i = group(i + 1)
+            tag = "sub" if c == "_" else "sup"
+            out.append(f"<{tag}>{arg}</{tag}>")
+        elif c in "{}":
+            i += 1
+        else:
+            out.append(html.escape(c))
+            i += 1
+    return "".join(out)
+
+
+def title_html(text: str) -> str:
+    """A title of a config (mathtext between dollars, as the figures show it) as HTML:
+    '$K_{a,11}$' -> 'K<sub>a,11</sub>'; an escaped dollar stays a dollar."""
+    parts = re.split(r"(?<!\\)\$", text)
+    if len(parts) % 2 == 0:  # unbalanced dollars: no formula, shown as written
+        return html.escape(text.replace(r"\$", "$"))
+    return "".join(_math_html(p) if k % 2 else html.escape(p.replace(r"\$", "$"))
+                   for k, p in enumerate(parts))
+
+
+def title_plain(text: str) -> str:
+    """The title as plain text (for an image's alt text): the HTML of
+    :func:`title_html` without its tags, its entities resolved."""
+    return html.unescape(re.sub(r"<[^>]+>", "", title_html(text)))
 
 
 def _command(attrs) -> str:
@@ -143,7 +227,8 @@ def _item(config: Path, root: Path, out_dir: Path) -> tuple[str, bool]:
                 f"(in the checkout: <code>make {html.escape(target)}</code>; config "
                 f'<a href="{html.escape(rel_cfg)}">{html.escape(str(name))}.yaml</a>)'
                 f"</p>"), False
-    title = html.escape(_text(attrs.get("title", name)))
+    raw_title = _text(attrs.get("title", name))
+    title = title_html(raw_title)
     parts = [f'<h3 id="{html.escape(str(name).replace("/", "-"))}">{title}</h3>',
              f"<p>Made by <code>{html.escape(_command(attrs))}</code> from "
              f'<a href="{html.escape(rel_cfg)}">{html.escape(str(name))}.yaml</a> '
@@ -153,7 +238,7 @@ def _item(config: Path, root: Path, out_dir: Path) -> tuple[str, bool]:
     png = h5.with_suffix(".png")
     if png.is_file():
         parts.append(f'<p><img src="{html.escape(os.path.relpath(png, out_dir))}" '
-                     f'alt="{title}" loading="lazy"></p>')
+                     f'alt="{html.escape(title_plain(raw_title))}" loading="lazy"></p>')
     else:
         parts.append(f'<p class="missing">no figure: <code>balance plot '
                      f"{html.escape(str(h5.relative_to(root)))}</code></p>")

@@ -131,3 +131,36 @@ def test_another_configs_result_at_its_name_is_not_shown_as_its_own(project, tmp
     item = (root / "r.html").read_text().split('id="zhang2018-fig3"')[1].split("<h3")[0]
     assert "it holds a balance hopf result, not this chart config&#x27;s" in item
     assert "Made by" not in item and "balance chart configs/zhang2018/fig3.yaml" in item
+
+
+def test_a_mathtext_title_is_written_as_html(project, tmp_path):
+    """The heading of anklehip/hopf showed its title's raw mathtext ('$K_{a,11}$'): the
+    page writes a formula as HTML (sub- and superscripts, Greek letters) and the image's
+    alt text as plain text."""
+    import h5py
+
+    root = tmp_path / "p"
+    shutil.copytree(project, root)
+    with h5py.File(root / "outputs" / "zhang2018" / "table2.h5", "a") as fh:
+        fh.attrs["title"] = ("Ankle-hip model: Hopf points and periodic orbits along the "
+                             "ankle's $K_{a,11}$ ($\\tau_c$, $\\dot\\theta_1$, s$^{-1}$)")
+    result = CliRunner().invoke(main, ["report", "--root", str(root), "-o",
+                                       str(root / "r.html")], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    item = (root / "r.html").read_text().split('id="zhang2018-table2"')[1].split("</h3>")[0]
+    assert "$" not in item and "\\" not in item and "{" not in item, item
+    assert ("ankle&#x27;s K<sub>a,11</sub> (&tau;<sub>c</sub>, &theta;&#775;<sub>1</sub>, "
+            "s<sup>-1</sup>)") in item
+    page = (root / "r.html").read_text()
+    (alt,) = re.findall(r'<img src="[^"]*table2\.png" alt="([^"]*)"', page)
+    assert alt == "Ankle-hip model: Hopf points and periodic orbits along the ankle&#x27;s " \
+                  "Ka,11 (\u03c4c, \u03b8\u03071, s-1)"
+
+
+def test_title_html_keeps_plain_text_and_escapes():
+    from balancecli.report import title_html
+
+    assert title_html("a <b> & c") == "a &lt;b&gt; &amp; c"
+    assert title_html("costs $5") == "costs $5"  # one dollar: no formula
+    assert title_html(r"an escaped \$ and $|A| \geq 1$") == "an escaped $ and |A| &ge; 1"
+    assert title_html(r"$\mathrm{Re}\,\lambda$") == "Re&thinsp;&lambda;"
