@@ -18,7 +18,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import patheffects  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
+from matplotlib.transforms import IdentityTransform  # noqa: E402
 from scipy import ndimage  # noqa: E402
 
 from . import models  # noqa: E402
@@ -32,6 +34,13 @@ plt.rcParams.update({
 })
 
 STATUS_DISAGREE = 2
+FLAGGED_STYLE: dict[str, Any] = {"ls": "none", "marker": "x", "color": "red", "ms": 3.0,
+                                 "mew": 0.8, "zorder": 4}
+"""Points where the root finders disagree: small red crosses over everything else, in the
+chart and its key alike."""
+UNDEFINED_HATCH = "xxxx"
+"""The hatching of points with no verdict (|A| >= 1): fine enough that the key's small
+swatch shows the pattern, not a scrap of one cross."""
 MIN_LABEL_DEPTH = 6  # grid cells from a domain's edge to its label: skip slivers
 
 
@@ -102,9 +111,126 @@ def _omega_marks(ax, omega, x, y, rx, rate_units: str) -> None:
             continue
         ax.plot(rx, yi, "o", ms=2.5, color="k")
         units = "" if rate_units == "1" else f" {rate_units}"
-        ax.annotate(rf"$\omega$ = {wi:.3g}{units}", (rx, yi), xytext=(-3, 2),
-                    textcoords="offset points", fontsize=6.5, ha="right", va="bottom",
-                    path_effects=[patheffects.withStroke(linewidth=2.2, foreground="white")])
+        label = ax.annotate(rf"$\omega$ = {wi:.3g}{units}", (rx, yi), xytext=(-3, 2),
+                            textcoords="offset points", fontsize=6.5, ha="right",
+                            va="bottom", path_effects=[patheffects.withStroke(
+                                linewidth=2.2, foreground="white")])
+        _movable(label, CORNER_OFFSETS, drop=True)
+
+
+CORNER_OFFSETS = (((-3, 2), "right", "bottom"), ((-3, -2), "right", "top"),
+                  ((3, 2), "left", "bottom"), ((3, -2), "left", "top"),
+                  ((-3, 0.5), "right", "bottom"), ((-3, -0.5), "right", "top"),
+                  ((3, 0.5), "left", "bottom"), ((3, -0.5), "left", "top"),
+                  ((-3, 7), "right", "bottom"), ((-3, -7), "right", "top"),
+                  ((3, 7), "left", "bottom"), ((3, -7), "left", "top"))
+"""Where a label may sit beside its point (offset in points, alignment): the four
+corners, then hugging the point's height (where the points are close), then a little
+further up or down."""
+
+
+def _movable(text, candidates, drop: bool = False) -> None:
+    """Mark an annotation as free to take any of ``candidates`` ((offset in points, ha,
+    va), the first preferred): :func:`_place_labels` picks, once the layout is final,
+    the one clear of the other texts and the lines of its axes. With ``drop``, a label
+    that finds no place clear of the other texts is left out rather than written over
+    them (its point stays marked)."""
+    text._balance_candidates = tuple(candidates)  # noqa: SLF001
+    text._balance_drop = drop  # noqa: SLF001
+
+
+def _line_pixels(ax, renderer, step: float = 2.0) -> np.ndarray:
+    """The lines of ``ax`` (curves, axis lines; not single markers) as display points at
+    most ``step`` pixels apart: what a label should not be written over."""
+    del renderer
+    chunks = []
+    for line in ax.lines:
+        if not line.get_visible() or line.get_linestyle() in ("None", "none", ""):
+            continue
+        xy = line.get_transform().transform(np.column_stack(line.get_data()).astype(float))
+        if len(xy) < 2:
+            continue
+        seg = np.diff(xy, axis=0)
+        start = xy[:-1]
+        whole = np.isfinite(seg).all(axis=1)  # a NaN breaks the line: no segment there
+        seg, start = seg[whole], start[whole]
+        n = np.minimum(np.maximum(1, np.ceil(np.hypot(*seg.T) / step)), 2000).astype(int)
+        t = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)  # 0 .. n-1 per segment
+        chunks.append(np.repeat(start, n, axis=0)
+                      + np.repeat(seg, n, axis=0) * (t / np.repeat(n, n))[:, None])
+    return np.concatenate(chunks) if chunks else np.empty((0, 2))
+
+
+def _gap(box, points) -> np.ndarray:
+    """The distance of each display point (n, 2) from a display box (0 inside it)."""
+    dx = np.maximum.reduce([box.x0 - points[:, 0], points[:, 0] - box.x1, 0 * points[:, 0]])
+    dy = np.maximum.reduce([box.y0 - points[:, 1], points[:, 1] - box.y1, 0 * points[:, 1]])
+    return np.hypot(dx, dy)
+
+
+def _overlap(a, b) -> float:
+    """The area two display boxes share (0 if apart)."""
+    w = min(a.x1, b.x1) - max(a.x0, b.x0)
+    h = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return max(w, 0.0) * max(h, 0.0)
+
+
+def _place_labels(fig) -> None:
+    """Give each movable label (:func:`_movable`) the position, among its candidates,
+    that overlaps the fewest other texts, stays inside its axes and covers the fewest
+    line pixels; the first candidate wins ties. Run once the layout is final."""
+    movable = [(ax, t) for ax in fig.axes for t in ax.texts
+               if getattr(t, "_balance_candidates", None)]
+    if not movable:
+        return
+    fig.draw_without_rendering()
+    renderer = fig.canvas.get_renderer()
+    lines = {id(ax): _line_pixels(ax, renderer) for ax in {id(a): a for a, _ in movable}.values()
+             } if movable else {}
+    axes_of = {id(ax): ax for ax, _ in movable}
+    dots = {k: np.array([xy for line in ax.lines if line.get_visible()
+                         and line.get_linestyle() in ("None", "none", "")
+                         for xy in line.get_transform().transform(
+                             np.column_stack(line.get_data()).astype(float))]).reshape(-1, 2)
+            for k, ax in axes_of.items()}
+    placed: dict[int, list] = {k: [t.get_window_extent(renderer) for t in ax.texts
+                                   if t.get_visible() and t.get_text()
+                                   and not getattr(t, "_balance_candidates", None)]
+                               for k, ax in axes_of.items()}
+    for ax, text in movable:
+        frame = ax.get_window_extent(renderer)
+        best, best_score, best_crowd = None, np.inf, 0.0
+        pts = lines[id(ax)]
+        for rank, (offset, ha, va) in enumerate(text._balance_candidates):  # noqa: SLF001
+            text.set_position(offset)
+            text.set_ha(ha)
+            text.set_va(va)
+            box = text.get_window_extent(renderer)
+            outside = (box.width * box.height) - _overlap(box, frame)
+            crowd = sum(_overlap(box, other) for other in placed[id(ax)])
+            own = ax.transData.transform(text.xy)
+            near = dots[id(ax)]
+            near = near[np.hypot(*(near - own).T) > 1.0] if len(near) else near
+            # another point's marker as near to the label as its own makes it ambiguous
+            if len(near) and _gap(box, near).min() < _gap(box, own[None])[0] + 0.5:
+                crowd += 50.0
+            if len(near):  # and markers under it hide them
+                crowd += 20.0 * int((_gap(box, near) == 0).sum())
+            inside = ((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1) & (pts[:, 1] > box.y0)
+                      & (pts[:, 1] < box.y1)).sum() if len(pts) else 0
+            if text._balance_drop and inside > 0.25 * box.width * 72 / fig.dpi:  # noqa: SLF001
+                crowd += 1.0  # struck through by a line along much of it: better left out
+            score = 1e4 * outside + 1e3 * crowd + 10 * inside + rank
+            if score < best_score:
+                best, best_score, best_crowd = (offset, ha, va), score, crowd
+        assert best is not None
+        text.set_position(best[0])
+        text.set_ha(best[1])
+        text.set_va(best[2])
+        if best_crowd > 0 and text._balance_drop:  # noqa: SLF001
+            text.set_visible(False)
+            continue
+        placed[id(ax)].append(text.get_window_extent(renderer))
 
 
 def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
@@ -173,24 +299,27 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
         if f"taylor_{xn}" in main:
             ax.plot(main[f"taylor_{xn}"][k], main[f"taylor_{yn}"][k], "k--", lw=0.9)
         bad = g["status"][at] == STATUS_DISAGREE
-        if bad.any():
+        if bad.any():  # above the shading and the lines, each point visible
             jj, ii = np.nonzero(bad)
-            ax.plot(X[ii], Y[jj], ".", color="r", ms=1.5, alpha=0.7, zorder=1)
+            ax.plot(X[ii], Y[jj], **FLAGGED_STYLE)
         if plot["counts"]:
             n_unst = g["n_unstable"][at]
             if f"dcurve_{xn}" not in main and (n_unst >= 0).any():
                 # without D-curves the domains' edges are the count's level lines
-                top = int(n_unst.max())
-                if top > 0:
-                    ax.contour(X, Y, np.where(n_unst >= 0, n_unst, np.nan),
-                               levels=np.arange(top) + 0.5, colors="0.35", linewidths=0.6)
+                # one line per edge, the outline of each count's domains (level lines of
+                # the count at every half integer drew two or more lines along an edge
+                # where a root pair crosses and the count changes by 2)
+                counts = np.unique(n_unst[n_unst >= 0])
+                for value in counts if counts.size > 1 else ():
+                    ax.contour(X, Y, np.where(n_unst >= 0, n_unst == value, np.nan),
+                               levels=[0.5], colors="0.35", linewidths=0.6)
             _label_domains(ax, X, Y, n_unst)
         if plot["style"] == "decay" and not plot["counts"] and not stable[v][at].all():
             _label_unstable(ax, X, Y, ~stable[v][at])
         undefined = g["status"][at] >= 3  # |A| = 1 or |A| > 1: no verdict
         if undefined.any():
             hatched = ax.contourf(X, Y, undefined.astype(float), levels=[0.5, 1.5],
-                                  colors="none", hatches=["xx"])
+                                  colors="none", hatches=[UNDEFINED_HATCH])
             hatched.set_edgecolor("0.6")
             hatched.set_linewidth(0)
         if v == 0:
@@ -200,10 +329,17 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
                     ax.add_patch(plt.Rectangle((w[0], w[2]), w[1] - w[0], w[3] - w[2],
                                                fill=False, ls="--", lw=1.2, ec="tab:blue"))
                     if (w[1] - w[0]) < 0.05 * (X[-1] - X[0]):  # a speck: point at it
-                        ax.annotate("zoom", (w[1], w[3]), xytext=(14, 14),
-                                    textcoords="offset points", color="tab:blue", fontsize=7,
-                                    arrowprops={"arrowstyle": "->", "color": "tab:blue",
-                                                "lw": 0.8})
+                        pointer = ax.annotate("zoom", (w[1], w[3]), xytext=(14, 14),
+                                              textcoords="offset points", color="tab:blue",
+                                              fontsize=7, arrowprops={
+                                                  "arrowstyle": "->", "color": "tab:blue",
+                                                  "lw": 0.8}, path_effects=[
+                                                  patheffects.withStroke(
+                                                      linewidth=2.2, foreground="white")])
+                        _movable(pointer, [((dx, dy), "left" if dx > 0 else "right",
+                                            "bottom" if dy > 0 else "top")
+                                           for dx, dy in ((14, 14), (14, -14), (-14, 14),
+                                                          (-14, -14), (24, 4), (24, -4))])
         for m in spec["markers"]:
             ax.plot(m["x"], m["y"], "o", color="crimson", ms=4)
             ax.annotate(safe_text(m["label"]), (m["x"], m["y"]), xytext=(4, 4),
@@ -227,8 +363,7 @@ def plot_chart(h5_path: str | os.PathLike, png_path: str | os.PathLike) -> Path:
     if plot["style"] == "decay" and mappable is not None:
         cb = fig.colorbar(mappable, ax=axes, shrink=0.9, ticks=levels)
         cb.set_label(rf"decay rate $-\max\,\mathrm{{Re}}\,\lambda$ [{rate_units}]")
-    if attrs.get("title"):
-        fig.suptitle(_mathtext(attrs["title"]), fontsize=10)
+    _suptitle(fig, attrs, 10)
     return _save(fig, png_path)
 
 
@@ -262,14 +397,39 @@ def _chart_key(fig, main, xn: str, plot, spec, flagged: bool, undefined_any: boo
         handles.append(plt.Rectangle((0, 0), 1, 1, fill=False, ls="--", ec="tab:blue",
                                      label="zoom window"))
     if undefined_any:
-        handles.append(plt.Rectangle((0, 0), 1, 1, fc="white", hatch="xx", ec="0.6", lw=0,
-                                     label=r"$|A| \geq 1$: no stable upright (undefined)"))
+        # edged (the hatched region is not) so that the swatch reads as a box, not a
+        # clipped scrap of crosses
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="white", hatch=UNDEFINED_HATCH, ec="0.6",
+                                     lw=0.6, label=r"$|A| \geq 1$: no stable upright (undefined)"))
     if flagged:
-        handles.append(plt.Line2D([], [], ls="none", marker=".", color="r", ms=4, alpha=0.7,
+        handles.append(plt.Line2D([], [], **FLAGGED_STYLE,
                                   label="flagged: root finders disagree (status 2)"))
-    if len(handles) > 1 or (handles and (spec.get("taylor") or undefined_any)):
+    if len(handles) > 1 or (handles and (spec.get("taylor") or undefined_any or flagged)):
         fig.legend(handles=handles, loc="outside lower center", ncol=len(handles),
                    frameon=False)
+
+
+def _suptitle(fig, attrs, fontsize: float) -> None:
+    """The config's title above the figure, in mathtext, broken into lines (between
+    words, never inside a formula) where it is wider than the figure."""
+    if not attrs.get("title"):
+        return
+    text = _mathtext(attrs["title"])
+    title = fig.suptitle(text, fontsize=fontsize)
+    renderer = fig.canvas.get_renderer()
+    room = 0.96 * fig.bbox.width
+    if title.get_window_extent(renderer).width <= room:
+        return
+    words = re.findall(r"(?:\$[^$]*\$|[^\s$])+", text)
+    lines: list[str] = []
+    for word in words:
+        trial = f"{lines[-1]} {word}" if lines else word
+        title.set_text(trial)
+        if lines and title.get_window_extent(renderer).width <= room:
+            lines[-1] = trial
+        else:
+            lines.append(word)
+    title.set_text("\n".join(lines))
 
 
 def _mathtext(text: str) -> str:
@@ -281,7 +441,12 @@ def _mathtext(text: str) -> str:
         text = re.sub(rf"(?<![A-Za-z\\$]){raw}(_[A-Za-z0-9]+)?(?![A-Za-z])", symbol, text)
     text = re.sub(r"\b1/s\^2\b", "s$^{-2}$", text)
     text = re.sub(r"\b1/s\b", "s$^{-1}$", text)
-    return safe_text(re.sub(r"\bka\b", "$k_a$", text))
+    for raw, tex in (("ka", "k_a"), ("kp", "k_p"), ("kd", "k_d")):  # the 2013 gains
+        text = re.sub(rf"(?<![\\$])\b{raw}\b", f"${tex}$", text)
+    # a one-letter quantity given a value ('A = 0.6', 'l = 0.32 m'), as in the panels
+    text = re.sub(r"(?<![\w$\\.{])([AabJlm])(?= = )", r"$\1$", text)
+    text = re.sub(r"(?<=versus )A(?![\w$])", "$A$", text)  # 'tau_c versus A'
+    return safe_text(text)
 
 
 def safe_text(text: str) -> str:
@@ -301,6 +466,7 @@ def _save(fig, png_path) -> Path:
     out = Path(png_path)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp.png")
+    _place_labels(fig)
     fig.savefig(tmp)
     plt.close(fig)
     os.replace(tmp, out)
@@ -334,9 +500,32 @@ MARKERS = "osD^vpP*"
 
 
 def _label(ax, xy, text, color, **kw) -> None:
-    ax.annotate(text, xy, fontsize=7, color=color, textcoords="offset points",
-                bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.85},
-                **kw)
+    """A curve's value at its end: beside the end, on the side clear of other labels and
+    markers (placed once the layout is final)."""
+    label = ax.annotate(text, xy, fontsize=7, color=color, textcoords="offset points",
+                        bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none",
+                              "alpha": 0.85}, **kw)
+    _movable(label, [((-2, 2), "right", "bottom"), ((2, 2), "left", "bottom"),
+                     ((-3, -1), "right", "top"), ((3, -1), "left", "top")])
+
+
+def _normal_form_to(tau, amp, tc, far, t_nf, a_nf, top):
+    """The normal-form samples ``t_nf, a_nf`` with the point at distance ``far`` from
+    ``tc`` added, on the side where the branch goes: its squared amplitude (linear in
+    tau for the law sqrt(kappa (tau - tau_c))) interpolated between the stored samples."""
+    ok = np.isfinite(amp) & (amp > 0)
+    if not ok.any() or far <= 0:
+        return t_nf, a_nf
+    side = np.sign(np.mean(tau[ok] - tc))
+    dist = np.r_[0.0, np.abs(tau[ok] - tc)]
+    sq = np.r_[0.0, amp[ok] ** 2]
+    order = np.argsort(dist)
+    if far > dist[order][-1] or np.any(np.isclose(np.abs(t_nf - tc), far)):
+        return t_nf, a_nf
+    end = np.sqrt(np.interp(far, dist[order], sq[order]))
+    if end > top:
+        return t_nf, a_nf
+    return np.r_[t_nf, tc + side * far], np.r_[a_nf, end]
 
 
 def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
@@ -367,6 +556,9 @@ def _amplitude_diagram(ax, data, attrs, x, short, h5_path) -> None:
             if reach.size:  # the normal form only as far (in tau) as the orbits go
                 far = np.max(np.abs(reach - tc))
                 t_nf, a_nf = t_nf[np.abs(t_nf - tc) <= far], a_nf[np.abs(t_nf - tc) <= far]
+                # and up to there exactly, between its samples: a short branch (closer to
+                # tau_c than one step of the tau grid) drew no curve and no label at all
+                t_nf, a_nf = _normal_form_to(data["tau"], y, tc, far, t_nf, a_nf, top)
             for k, st in ((1, STABLE_STYLE), (0, UNSTABLE_STYLE)):
                 m = inside & (stable == k)
                 if m.any():
@@ -435,15 +627,17 @@ def plot_hopf(h5_path, png_path) -> Path:
         a1.set_ylim(bottom=0)
         to_x = x[-1] / data[attrs["sweep"]][-1] if short == "A" else 1.0  # Ka -> A = Ka/J
         for i, d in enumerate(np.atleast_1d(attrs.get("degenerate", []))):
+            name = "$A$" if short == "A" else safe_text(short or "x")
             a1.axvline(d * to_x, color="0.5", ls=":", lw=1,
-                       label=f"sense switches ({short or 'x'} = {d * to_x:.4g})" if i == 0
+                       label=f"sense switches ({name} = {d * to_x:.4g})" if i == 0
                        else None)
-        a1.legend(frameon=False, loc="upper left")
+        # above the axes: inside, the rising tau_c line and the switch ran through it
+        a1.legend(frameon=False, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2,
+                  borderaxespad=0.2, fontsize=7)
         a2.plot(x, data["f_c"], "k-")
         a2.set_ylabel(r"$\omega_c/2\pi$ [Hz]")
         a2.set_xlabel(xlabel)
-    if attrs.get("title"):
-        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
+    _suptitle(fig, attrs, 9)
     return _save(fig, png_path)
 
 
@@ -513,11 +707,14 @@ def plot_tau_crit(h5_path, png_path) -> Path:
                       for s, c in zip(data["system"], data["case"])]
             y = np.arange(len(labels))
             ax.barh(y, data["tau_crit"], color="0.6", label="closed form")
-            ax.plot(data["tau_crit_numeric"], y, "k|", ms=10, label="gains search")
+            if np.isfinite(data["tau_crit_numeric"]).any():  # a key only for what is drawn
+                ax.plot(data["tau_crit_numeric"], y, "k|", ms=10, label="gains search")
             ax.set_yticks(y, labels, fontsize=6)
             ax.invert_yaxis()
             ax.set_xlabel(r"critical delay $\tau_\mathrm{crit}$ [s]")
-            ax.legend(frameon=False, fontsize=7)
+            # above the bars (the longest may reach the right edge), not over them
+            ax.legend(frameon=False, fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 1.0),
+                      ncol=2, borderaxespad=0.2)
         elif g == "switches":
             t = np.concatenate([[0.0], data["tau"]])
             n = np.concatenate([[data["n_unstable"][0] - 2 * data["direction"][0]]
@@ -527,8 +724,12 @@ def plot_tau_crit(h5_path, png_path) -> Path:
             ax.set_xlim(0, tau_max)
             ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.set_ylim(bottom=-0.2)
-            for k in np.nonzero(n == 0)[0]:  # the stable intervals
-                ax.axvspan(t[k], t[k + 1] if k + 1 < t.size else tau_max, color="0.88", lw=0)
+            for i, k in enumerate(np.nonzero(n == 0)[0]):  # the stable intervals
+                ax.axvspan(t[k], t[k + 1] if k + 1 < t.size else tau_max, color="0.88", lw=0,
+                           label="stable (no unstable roots)" if i == 0 else None)
+            if (n == 0).any():  # above the axes: the step may reach any corner
+                ax.legend(frameon=False, fontsize=7, loc="lower right",
+                          bbox_to_anchor=(1.0, 1.0), borderaxespad=0.2)
             ax.set_xlabel(r"feedback delay $\tau$ [s]")
             ax.set_ylabel("unstable roots [1]")
         else:
@@ -541,8 +742,7 @@ def plot_tau_crit(h5_path, png_path) -> Path:
             ax.set_xlabel(axis_label(model_of(attrs), "physical", name))
             ax.set_ylabel(r"critical delay $\tau_c$ [s]")
             ax.legend(frameon=False)
-    if attrs.get("title"):
-        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
+    _suptitle(fig, attrs, 9)
     return _save(fig, png_path)
 
 
@@ -550,6 +750,19 @@ COLOURS = ("k", "crimson", "tab:blue", "tab:green", "tab:orange", "tab:purple", 
 """Trajectories in order: black, red (2018 fig. 7's caption), then the usual cycle."""
 ARROWS = 3
 """The largest jumps of phi'' in the zoom window are pointed at (2013 fig. 6's arrows)."""
+
+
+SEGMENT_STYLES: tuple[Any, ...] = (":", "--", (0, (6, 1.5, 1, 1.5, 1, 1.5)), (0, (9, 2.5)),
+                                   (0, (1, 3)), (0, (4, 1.5, 4, 1.5, 1, 1.5)))
+"""The body segments' line styles from the feet up, the top one (the trunk) solid; '-.' is
+left to the fall angle."""
+
+
+def segment_styles(k: int) -> list[Any]:
+    """A distinct line style for each of ``k`` segments: the top one solid, the others
+    from :data:`SEGMENT_STYLES`, then dashes of growing length."""
+    below = [*SEGMENT_STYLES, *((0, (2.0 + j, 2.0, 1.0, 2.0 + 0.5 * j)) for j in range(k))]
+    return [*below[:k - 1], "-"] if k else []
 
 
 def plot_joint_simulate(h5_path, png_path) -> Path:
@@ -590,15 +803,22 @@ def plot_joint_simulate(h5_path, png_path) -> Path:
     if extra:
         seg = model.segment_angles(data["theta"][:, :n])
         ax = axes[0, m]
+        styles = segment_styles(seg.shape[-1])
         for j in range(n):
-            for i, style in zip(range(seg.shape[-1]), (":", "-")):
-                ax.plot(t, seg[:, j, i], style, lw=0.9, color=COLOURS[j])
+            for i, style in enumerate(styles):
+                ax.plot(t, seg[:, j, i], ls=style, lw=0.9, color=COLOURS[j])
         for sign in (-1, 1):
             ax.axhline(sign * attrs["fall_angle"], color="0.45", lw=0.8, ls="-.")
         ax.axhline(0, color="0.7", lw=0.4)
-        ax.set_title("from the vertical: " + ", ".join(
-            f"{s} ({'dotted' if i == 0 else 'solid'})" for i, s in enumerate(model.segments)),
-            fontsize=8)
+        ax.set_title("segment angles from the vertical", fontsize=8)
+        # each segment its own line style, said by a key (in the first trajectory's
+        # colour) in the empty panel below, where it covers no curve
+        segment_key = axes[1, m].legend(
+            handles=[plt.Line2D([], [], ls=style, lw=0.9, color=COLOURS[0], label=name)
+                     for name, style in zip(model.segments, styles)],
+            loc="upper center", ncol=len(styles), fontsize=7, frameon=False,
+            handlelength=3.0, title="segment angles", title_fontsize=7)
+        axes[1, m].add_artist(segment_key)
         ax.set_ylabel("segment angle [rad]")
         ax.set_xlabel("time $t$ [s]")
         ax.tick_params(labelbottom=True)
@@ -610,13 +830,17 @@ def plot_joint_simulate(h5_path, png_path) -> Path:
     if any(np.isfinite(float(values.get(s, np.inf))) for s in model.limits):
         handles.append(plt.Line2D([], [], color="0.45", lw=0.8, ls="--"))
         labels.append("actuator limits")
-    if np.isfinite(data["fall_time"][:n]).any():
-        handles.append(plt.Line2D([], [], color="0.3", lw=0.8, ls=":"))
-        labels.append("falls (dotted vertical lines)")
-    fig.legend(handles, labels, loc="outside lower center", ncol=1, frameon=False,
-               fontsize=7)
-    if attrs.get("title"):
-        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
+    fallen = np.nonzero(np.isfinite(data["fall_time"][:n]))[0]
+    if fallen.size:  # keyed in the colour of the first that falls (each in its own)
+        handles.append(plt.Line2D([], [], color=COLOURS[int(fallen[0])], lw=0.8, ls=":"))
+        labels.append("falls (dotted vertical lines, each its trajectory's colour)")
+    if extra:  # in the empty panel under the segments' rather than below the figure
+        axes[1, m].legend(handles, labels, loc="lower center", ncol=1, frameon=False,
+                          fontsize=7)
+    else:
+        fig.legend(handles, labels, loc="outside lower center", ncol=1, frameon=False,
+                   fontsize=7)
+    _suptitle(fig, attrs, 9)
     return _save(fig, png_path)
 
 
@@ -667,7 +891,7 @@ def plot_simulate(h5_path, png_path) -> Path:
                      1.15 * np.max(np.abs(data["phi0"][:n])))
             axes[0, col].set_ylim(-up, up)
             if col == 0:  # and show the falls whole in an inset
-                inset = axes[0, 0].inset_axes([0.74, 0.52, 0.24, 0.44])
+                inset = _inset_below_its_title(axes[0, 0], [0.72, 0.52, 0.24, 0.44])
                 for j in range(n):
                     inset.plot(t, data["phi"][:, j], lw=0.7, color=COLOURS[j])
                 inset.axhline(0, color="0.6", lw=0.4)
@@ -682,11 +906,16 @@ def plot_simulate(h5_path, png_path) -> Path:
                     ax.axvline(ft, color=COLOURS[j], ls=":", lw=0.8)
                 x0, x1 = axes[-1, col].get_xlim() if col else (t[0], t[-1])
                 left = ft < x0 + 0.5 * (x1 - x0)  # the text on the side with room
-                axes[0, col].annotate(f"falls, t = {ft:.2f} s", (ft, 1.0),
-                                      xytext=(3 if left else -3, -3),
+                # at the top of the angle panel, or at its foot where the inset (upper
+                # right) would hide it
+                foot = col == 0 and bool(axes[0, 0].child_axes)
+                axes[0, col].annotate(f"falls, t = {ft:.2f} s", (ft, 0.0 if foot else 1.0),
+                                      xytext=(3 if left else -3, 3 if foot else -3),
                                       xycoords=("data", "axes fraction"),
                                       textcoords="offset points", ha="left" if left else "right",
-                                      va="top", fontsize=7, color=COLOURS[j])
+                                      va="bottom" if foot else "top", fontsize=7,
+                                      color=COLOURS[j], path_effects=[patheffects.withStroke(
+                                          linewidth=2.2, foreground="white")])
         axes[-1, col].set_xlabel("time $t$ [s]")
         axes[-1, col].set_xlim(*(zoom if col else (t[0], t[-1])))
     handles, labels = axes[0, 0].get_legend_handles_labels()
@@ -710,9 +939,53 @@ def plot_simulate(h5_path, png_path) -> Path:
         axes[0, 1].set_title(f"zoom: {zoom[0]:g} to {zoom[1]:g} s", fontsize=8)
         for ax in axes[:, 0]:
             ax.axvspan(*zoom, color="tab:blue", alpha=0.08, lw=0)
-    if attrs.get("title"):
-        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
+    _suptitle(fig, attrs, 9)
     return _save(fig, png_path)
+
+
+INSET_TITLE_ROOM = 11.0
+"""Points between the top of the parent axes and an inset's frame: its title (5.5 pt,
+padded 2 pt) is written there, inside the parent's frame, not across it."""
+
+
+def _inset_below_its_title(ax, bounds):
+    """An inset of ``ax`` at ``bounds`` (axes fraction: x0, y0, width, height) whose top
+    is lowered, whatever the size the layout gives ``ax``, so that its title stays
+    inside ``ax``."""
+    inset = ax.inset_axes(bounds)
+    x0, y0, w, h = bounds
+
+    def locate(_inset, renderer):
+        from matplotlib.transforms import Bbox
+
+        box = ax.get_position(original=False)
+        room = INSET_TITLE_ROOM / 72 / ax.figure.get_figheight()  # figure fraction
+        top = min(box.y0 + (y0 + h) * box.height, box.y1 - room)
+        bottom = box.y0 + y0 * box.height
+        return Bbox.from_bounds(box.x0 + x0 * box.width, bottom, w * box.width,
+                                max(top - bottom, 0.2 * h * box.height))
+    inset.set_axes_locator(locate)
+    ax.add_artist(_Backdrop(inset))
+    return inset
+
+
+class _Backdrop(Rectangle):
+    """A white card behind an inset with its title and tick labels, so that the
+    parent's curves and lines do not run through them."""
+
+    def __init__(self, inset) -> None:
+        super().__init__((0, 0), 1, 1, fc="white", ec="none", zorder=inset.get_zorder() - 0.1,
+                         transform=IdentityTransform())
+        self._inset = inset
+        self.set_in_layout(False)
+
+    def draw(self, renderer) -> None:
+        box = self._inset.get_tightbbox(renderer)
+        if box is not None:
+            pad = 1.5 * self.figure.dpi / 72
+            self.set_bounds(box.x0 - pad, box.y0 - pad, box.width + 2 * pad,
+                            box.height + 2 * pad)
+            super().draw(renderer)
 
 
 def _limit_text(model, limit: float) -> str:
@@ -732,9 +1005,11 @@ def _point_at_jumps(ax, t, y) -> None:
     jump = step / np.maximum(around, 1e-300)
     typical = np.median(step[step > 0])
     picked: list[int] = []
-    for k in np.argsort(jump)[::-1]:
-        if jump[k] < 4 or step[k] < max(2 * typical, 0.1 * step.max()) or \
-                len(picked) == ARROWS:
+    # the largest of the jumps (not the most isolated: a small step between two tiny ones
+    # is isolated too, and was pointed at before the large jumps a reader sees)
+    is_jump = (jump >= 4) & (step >= max(2 * typical, 0.1 * step.max()))
+    for k in np.argsort(np.where(is_jump, step, -1.0))[::-1]:
+        if not is_jump[k] or len(picked) == ARROWS:
             break
         if all(abs(t[k] - t[p]) > 0.03 * (t[-1] - t[0]) for p in picked):
             picked.append(int(k))
@@ -835,8 +1110,7 @@ def plot_basin(h5_path, png_path) -> Path:
                     else x[-1])
         a2.set_ylim(bottom=0)
         a2.legend(frameon=False, fontsize=7)
-    if attrs.get("title"):
-        fig.suptitle(_mathtext(attrs["title"]), fontsize=9)
+    _suptitle(fig, attrs, 9)
     return _save(fig, png_path)
 
 

@@ -36,12 +36,15 @@ SMALL = {
     "zhang2018/fig7": ["--set", "simulate.t_end=12.0"],
     "insperger2013/fig6": ["--set", "simulate.t_end=4.0", "--set", "plot.zoom=[2.0, 3.0]"],
     "zhang2018/switches": [],
+    "stick/chart-l-tau": ["--set", "chart.x.num=25", "--set", "chart.y.num=19"],
+    "anklekneehip/push": ["--set", "simulate.t_end=2.0"],
     "zhang2018/basin-tau-A": ["--set", "basin.x.num=5", "--set", "basin.y.num=3", "--set",
                               "basin.perturbation.tol=0.005", "--set", "basin.horizon=30",
                               "--set", "basin.compare_orbits.y=0.4"],
 }
 COMMAND = {"fig4": "hopf", "table2": "hopf", "fig6": "hopf", "fig7": "simulate",
-           "switches": "tau-crit", "basin-tau-A": "basin"}
+           "switches": "tau-crit", "basin-tau-A": "basin", "chart-l-tau": "chart",
+           "push": "simulate"}
 
 
 def command_of(name: str) -> str:
@@ -212,3 +215,184 @@ def test_a_basin_map_tells_its_three_outcomes_apart(tmp_path):
         assert (fh["critical_size"][()][st == 1] == 0).all()
         assert (fh["critical_size"][()][st == 6] > 0.02).all()
         assert "bounded_sway" in fh["status"].attrs["flag_meanings"].split()
+
+
+def _renderer(fig):
+    """The figure laid out as saved, and its renderer (a closed figure gets a canvas)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    if not hasattr(fig.canvas, "get_renderer"):
+        FigureCanvasAgg(fig)
+    fig.draw_without_rendering()
+    return fig.canvas.get_renderer()
+
+
+def _texts(ax):
+    """The visible, non-empty texts written in ``ax`` (labels, annotations, counts)."""
+    return [t for t in ax.texts if t.get_visible() and t.get_text().strip()]
+
+
+def _overlap(a, b) -> float:
+    w = min(a.x1, b.x1) - max(a.x0, b.x0)
+    h = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return max(w, 0.0) * max(h, 0.0)
+
+
+@pytest.mark.parametrize("name", list(SMALL))
+def test_no_text_is_written_over_another(figures, name):
+    """2013 fig. 3's omega labels (and the domain counts beside them), the fall times, the
+    zoom pointer: no two texts of an axes share pixels, none leaves its axes or the
+    figure, none lies under an inset."""
+    fig = figures[name]
+    renderer = _renderer(fig)
+    page = fig.bbox
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        frame = ax.get_window_extent(renderer)
+        boxes = [(t.get_text(), t.get_window_extent(renderer)) for t in _texts(ax)]
+        for i, (text, box) in enumerate(boxes):
+            assert page.x0 - 1 <= box.x0 and box.x1 <= page.x1 + 1, (name, text)
+            assert page.y0 - 1 <= box.y0 and box.y1 <= page.y1 + 1, (name, text)
+            assert _overlap(box, frame) >= 0.99 * box.width * box.height, (name, text)
+            for other, obox in boxes[i + 1:]:
+                assert _overlap(box, obox) < 1.0, (name, text, other)
+            for inset in ax.child_axes:
+                assert _overlap(box, inset.get_tightbbox(renderer)) < 1.0, (name, text)
+
+
+@pytest.mark.parametrize("name", ["zhang2018/fig7", "stick/chart-l-tau"])
+def test_inset_titles_and_legends_inside(figures, name):
+    """An inset's title lies inside its parent's frame (it was struck through by it); the
+    legends lie inside the figure, and a hatched key swatch is a box with its edge (the
+    hatch alone read as a clipped scrap)."""
+    fig = figures[name]
+    renderer = _renderer(fig)
+    for ax in fig.axes:
+        for inset in ax.child_axes:
+            title = inset.title.get_window_extent(renderer)
+            frame = ax.get_window_extent(renderer)
+            assert frame.y0 <= title.y0 and title.y1 <= frame.y1 - 1, (name, title, frame)
+            assert frame.x0 <= title.x0 and title.x1 <= frame.x1, (name, title, frame)
+    legends = list(_legends(fig))
+    assert legends, name
+    for leg in legends:
+        box = leg.get_window_extent(renderer)
+        assert fig.bbox.x0 <= box.x0 and box.x1 <= fig.bbox.x1, name
+        assert fig.bbox.y0 <= box.y0 and box.y1 <= fig.bbox.y1, name
+        for handle in leg.legend_handles:
+            if getattr(handle, "get_hatch", lambda: None)():
+                assert handle.get_linewidth() > 0 and len(handle.get_hatch()) >= 3, name
+
+
+def test_each_body_segment_has_its_own_line_style(figures):
+    """A body of three segments: shanks, thighs and trunk each drawn in a style of its own
+    (two of them shared 'solid' before), and a key names them."""
+    from balancecli.plotting import segment_styles
+
+    fig = figures["anklekneehip/push"]
+    (ax,) = [a for a in fig.axes if a.get_title().startswith("segment angles")]
+    black = [ln for ln in ax.lines if same_color(ln.get_color(), "k")
+             and len(ln.get_xdata()) > 2]
+    patterns = {(ln.get_linestyle(), tuple(ln._dash_pattern[1] or ())) for ln in black}
+    assert len(black) == 3 and len(patterns) == 3, patterns
+    (key,) = [leg for leg in _legends(fig) if leg.get_title().get_text() == "segment angles"]
+    assert [t.get_text() for t in key.get_texts()] == ["shanks", "thighs", "trunk"]
+    for k in range(1, 12):
+        styles = [str(x) for x in segment_styles(k)]
+        assert len(set(styles)) == k and styles[-1] == "-" and "-." not in styles
+
+
+def test_flagged_points_are_seen_and_keyed(figures):
+    """2013 fig. 8: points where the root finders disagree (near the corner kp = kd = a,
+    where lambda = 0 is a double root) are drawn over the shading and lines, as large
+    as their key says, and the key names them."""
+    fig = figures["insperger2013/fig8"]
+    marks = [ln for ax in fig.axes for ln in ax.lines if ln.get_marker() == "x"
+             and same_color(ln.get_color(), "red")]
+    assert marks, "no flagged points at 41 x 31 (expected at the corner of panel (i))"
+    top = max(a.get_zorder() for ax in fig.axes for a in [*ax.collections, *ax.lines]
+              if a not in marks)
+    assert all(m.get_zorder() > top and m.get_markersize() >= 2.5 for m in marks)
+    texts = [t.get_text() for leg in _legends(fig) for t in leg.get_texts()]
+    assert any("status 2" in t for t in texts), texts
+
+
+def test_count_lines_are_single(figures):
+    """Without D-curves a chart outlines the domains of each unstable count once: a count
+    jumping by 2 (a root pair) drew two level lines along one edge before."""
+    from matplotlib.contour import ContourSet
+
+    fig = figures["stick/chart-l-tau"]
+    lines = [c for ax in fig.axes for c in ax.collections
+             if isinstance(c, ContourSet) and not c.filled
+             and same_color(c.get_edgecolor()[0], "0.35")]
+    assert lines and all(list(c.levels) == [0.5] for c in lines)
+
+
+def test_a_long_title_is_broken_to_fit_the_figure():
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(3.0, 2.0))
+    plotting._suptitle(fig, {"title": "Ankle-knee-hip model: stability over the delay and "
+                                      "the ankle's $K_{p,11}$, tau = 0.04 s"}, 10)
+    box = fig._suptitle.get_window_extent(_renderer(fig))
+    assert box.width <= fig.bbox.width and "\n" in fig._suptitle.get_text()
+    assert "$K_{p,11}$" in fig._suptitle.get_text()  # never broken inside a formula
+    plt.close(fig)
+
+
+def test_omega_labels_stay_apart_beside_their_own_points(tmp_path, monkeypatch):
+    """2013 fig. 3 over a taller window (the crossings of the kp = a line, 5.4 apart in kd,
+    closer on the page): the omega labels shown do not overlap one another nor the
+    counts, each is nearer its own point than any other, and none is struck through by a
+    D-curve; labels with no such place are left out, their points stay marked."""
+    captured = {}
+    real = plotting._save
+
+    def keep(fig, png):
+        captured["fig"] = fig
+        return real(fig, png)
+    monkeypatch.setattr(plotting, "_save", keep)
+    result = CliRunner().invoke(main, ["chart", str(CONFIGS / "insperger2013/fig3.yaml"), "-o",
+                                       str(tmp_path / "f3.h5"), "-q", "-j", "1",
+                                       "--set", "chart.x.num=9", "--set", "chart.y.num=7",
+                                       "--set", "chart.y.start=-45", "--set",
+                                       "chart.y.stop=45"], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    fig = captured["fig"]
+    renderer = _renderer(fig)
+    ax = fig.axes[0]
+    omega = [t for t in _texts(ax) if "omega" in t.get_text()]
+    dots = np.array([ax.transData.transform(np.column_stack(ln.get_data())[0])
+                     for ln in ax.lines if ln.get_marker() == "o"])
+    assert len(omega) >= 4 and len(dots) >= len(omega)  # any crowded ones left out
+    boxes = [t.get_window_extent(renderer) for t in omega]
+    others = [t.get_window_extent(renderer) for t in _texts(ax) if t not in omega]
+    curve = plotting._line_pixels(ax, renderer)
+    for t, box in zip(omega, boxes):
+        assert all(_overlap(box, b) < 1.0 for b in boxes if b is not box), t.get_text()
+        assert all(_overlap(box, b) < 1.0 for b in others), t.get_text()
+        def gap(p, box=box):  # from the label's box to a point
+            return np.hypot(max(box.x0 - p[0], 0, p[0] - box.x1),
+                            max(box.y0 - p[1], 0, p[1] - box.y1))
+        own = gap(ax.transData.transform(t.xy))
+        assert all(gap(p) >= own for p in dots), t.get_text()
+        struck = ((curve[:, 0] > box.x0) & (curve[:, 0] < box.x1) & (curve[:, 1] > box.y0)
+                  & (curve[:, 1] < box.y1)).sum()
+        assert struck <= 3, (t.get_text(), struck)
+
+
+@pytest.mark.parametrize("name", list(SMALL))
+def test_no_key_is_drawn_over_a_curve(figures, name):
+    """A key inside an axes sits where no line runs (2018 fig. 4's key covered its tau_c
+    line and the switch's marker line)."""
+    fig = figures[name]
+    renderer = _renderer(fig)
+    for ax in fig.axes:
+        for leg in [c for c in ax.get_children() if isinstance(c, matplotlib.legend.Legend)]:
+            box = leg.get_window_extent(renderer)
+            pts = plotting._line_pixels(ax, renderer)
+            under = ((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1) & (pts[:, 1] > box.y0)
+                     & (pts[:, 1] < box.y1)).sum() if len(pts) else 0
+            assert under <= 5, (name, [t.get_text() for t in leg.get_texts()], under)
