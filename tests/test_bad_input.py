@@ -286,6 +286,13 @@ BOUNDS = [
     # a traceback: the matrix crossings' frequency scale overflowed (OverflowError)
     ("tau-crit", AH_SW, ["switches.parameters.Kd=[[8.31e302, 2.26e302], [2.26e302, 8.5e301]]"],
      "switches.parameters: the model cannot be evaluated at these values (OverflowError"),
+    # the same overflow was a task's one-line error after the run had started (exit 1)
+    ("hopf", AH_HOPF, ["parameters.B=1e299"], "parameters: the model cannot be evaluated at "
+     "these values (OverflowError: the frequency scale of the crossings, 4.76e+298 rad/s"),
+    ("hopf", AH_HOPF, ["hopf.sweep={name: 'Kd[1,1]', values: [831, 1e300]}"],
+     "hopf.sweep: the model cannot be evaluated at these values (OverflowError"),
+    ("tau-crit", AH_CD, ["switches.parameters.B=1e299"],
+     "switches.parameters: the model cannot be evaluated at these values (OverflowError"),
 ]
 CASES += BOUNDS
 
@@ -337,7 +344,7 @@ def _check(tmp_path, monkeypatch, command, config: Path, overrides, expected):
 
 FAST = {0, 6, 10, 29, 52, 58, 66, 82, 96, 110, 122, 125, 131, 146} | {
     CASES.index(WRONG_KEY[0]), CASES.index(NUMERICAL[0]), CASES.index(NUMERICAL[5]),
-    CASES.index(BOUNDS[0]), CASES.index(BOUNDS[2])}
+    CASES.index(BOUNDS[0]), CASES.index(BOUNDS[2]), CASES.index(BOUNDS[-3])}
 """The sample of CASES that ``make test`` runs (one per subcommand and class)."""
 
 

@@ -235,6 +235,7 @@ def hopf_spec(raw: Any) -> HopfSpec:
     system = _system(model, raw, "", need=model.body + model.gains + model.limits,
                      allow_missing=swept)
     _check_gain_ranges(model, system, sweep, "hopf.sweep", "")
+    check_crossing_scale(model, system, sweep, "hopf.sweep", "")
     if sat not in swept and system.values.get(sat, 1.0) <= 0:
         raise ConfigError(f"parameters.{sat}", model.saturation_message())
     branch_tau, branch_num, amplitude_max, orbits = None, 0, None, None
@@ -351,9 +352,32 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
         if sweep is None:
             check_switches(model, switches.values, tau_max, "switches.tau_max",
                            "switches.parameters")
+        else:
+            check_crossing_scale(model, switches, sweep, "switches.sweep", "switches.")
     title = title_of(raw)
     return TauCritSpec(title, systems, ka, numeric, switches, tau_max, sweep, critical,
                        model.name)
+
+
+def check_crossing_scale(model, system: System, sweep: Axis | None, sweep_key: str,
+                         params: str) -> None:
+    """A model of several joints: its crossings (the Hopf points, the switches) are found
+    in units of a frequency scale of the equation, whose square overflows at damping of
+    1e300 (a task's OverflowError in balance hopf and in a tau-crit sweep): a
+    ConfigError at the fixed parameters, or at the sweep if they alone pass, as
+    :func:`check_switches` refuses it. The whole sweep at once (the scale of stacked
+    matrices is their largest)."""
+    if model.joints == 1:
+        return
+    from ..numerics import analyses
+
+    p = dict(system.values)
+    if sweep is not None:
+        model.set_parameter(p, sweep.name, sweep.values)
+    with evaluating(f"{params}parameters"), np.errstate(all="ignore"):
+        analyses.frequency_scale(model, system.values)
+    with evaluating(sweep_key if sweep else f"{params}parameters"), np.errstate(all="ignore"):
+        analyses.frequency_scale(model, p)
 
 
 def check_switch_count(omega, tau_max: float, path: str) -> None:

@@ -121,6 +121,16 @@ def matrices(model, v: Values) -> tuple[Any, Any, Any, Any, Any, Any]:
     return np.eye(model.joints), b, -a, P, D, A
 
 
+def frequency_scale(model, v: Values) -> float:
+    """The frequency scale [rad/s] in whose units the crossings of a model of several
+    joints are found (:func:`.matrix_roots._frequency_scale`), the largest over the
+    points of ``v`` (arrays: a whole sweep at once); OverflowError where its square is
+    beyond the floats."""
+    from . import matrix_roots
+
+    return matrix_roots._frequency_scale(*matrices(model, v))[0]
+
+
 def crossing_frequencies(model, v: Values) -> np.ndarray:
     """Every frequency [rad/s] at which a root crosses the imaginary axis for some delay
     (scalar parameters): the closed form of one joint (corrected 2018 eq. 3.10), the

@@ -537,16 +537,25 @@ def crossing_frequencies(M, B, S, Kp, Kd, Ka) -> tuple[np.ndarray, np.ndarray]:
             np.array([b for _, b in found], dtype=int))
 
 
+MAX_FREQUENCY_SCALE = float(np.sqrt(np.finfo(float).max))
+"""rad/s: the largest frequency scale whose square (that of S and Kp) is a float."""
+
+
 def _frequency_scale(M, B, S, Kp, Kd, Ka):
     """(sigma, the matrices in units of sigma): with omega = sigma nu, lambda = sigma l
     and tau = t / sigma the equation keeps its form with B, Kd / sigma and S, Kp /
     sigma^2 (the roots z = e^{-lambda tau} do not change), whose coefficients are of
     order one however large the gains: the crossing polynomial has powers up to 16 of
-    them, which overflow from gains of about 1e38."""
+    them, which overflow from gains of about 1e38. Matrices stacked over points (...,
+    m, m) with one M give the largest sigma of them all. OverflowError beyond
+    :data:`MAX_FREQUENCY_SCALE` (a damping of 1e300)."""
     mats = [np.asarray(x, dtype=float) for x in (M, B, S, Kp, Kd, Ka)]
     m = np.abs(mats[0]).max()
     sigma = float(max(1.0, *(np.sqrt(np.abs(x).max() / m) for x in (mats[2], mats[3])),
                       *(np.abs(x).max() / m for x in (mats[1], mats[4]))))
+    if not sigma <= MAX_FREQUENCY_SCALE:
+        raise OverflowError(f"the frequency scale of the crossings, {sigma:.3g} rad/s, is "
+                            f"beyond {MAX_FREQUENCY_SCALE:.3g}")
     return sigma, [mats[0], mats[1] / sigma, mats[2] / sigma**2, mats[3] / sigma**2,
                    mats[4] / sigma, mats[5]]
 
