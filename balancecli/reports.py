@@ -65,6 +65,41 @@ def tau_crit(spec: TauCritSpec, res: dict[str, Any]) -> str:
 
 
 
+SIGNIFICANT = 6
+"""Significant digits at most of a number that its column's fixed format cannot show."""
+
+
+def cell(x: float, width: int, decimals: int | None = None, digits: int = SIGNIFICANT,
+         first: bool = False) -> str:
+    """``x`` right-aligned in a column ``width`` characters wide, a space at least before
+    it (unless the column is the ``first`` of its line), so that it never runs into the
+    cell on its left: with ``decimals`` in fixed point where that fits and shows a
+    significant digit, else in %g with as many significant digits as fit, at most
+    ``digits`` (-1e+300 needs 7 characters, nan 3)."""
+    x, room = float(x), width if first else width - 1
+    if decimals is not None:
+        text = f"{x:.{decimals}f}"
+        if len(text) <= room and (x == 0 or not np.isfinite(x) or abs(x) >= 10.0**-decimals):
+            return text.rjust(width)
+    for n in range(digits, 0, -1):
+        text = f"{x:.{n}g}"
+        if len(text) <= room:
+            break
+    return text.rjust(width)
+
+
+def _swept(x: float) -> str:
+    """The swept value, the first column of a line (8 wide, 4 significant digits)."""
+    return cell(x, 8, digits=4, first=True)
+
+
+def _deviation(ours: float, printed: float) -> str:
+    """' (+0.1%)': ours from a printed value, relative; beyond 1000 % only its side (the
+    cell keeps the room for the printed value)."""
+    dev = 100 * (ours - printed) / abs(printed) if printed else np.nan
+    return f" ({dev:+.1f}%)" if not abs(dev) >= 1000 else f" ({'>+' if dev > 0 else '<-'}999%)"
+
+
 def agreement_limit(r: dict, tol: float) -> tuple[float, float]:
     """(|tau - tau_c| [s], amplitude [rad]) up to which the normal-form amplitude stays
     within ``tol`` (relative) of the continued orbits from the Hopf point on (NaN: not
@@ -88,7 +123,7 @@ def orbit_table(results: list[dict], xs, label: str, scale: float) -> list[str]:
         n = r["tau"].size
         st = orbits.STATUS_TEXT[int(r["status"])]
         if not n:
-            lines.append(f"{x * scale:8.4g}{0:8d}{'':>20}{'':>15}{'':>8}{'':>22}   {'':>50}{st}")
+            lines.append(f"{_swept(x * scale)}{0:8d}{'':>20}{'':>15}{'':>8}{'':>22}   {'':>50}{st}")
             continue
         folds = ", ".join(f"({t:.5f}, {a:.4f})" for t, a in zip(r["fold_tau"], r["fold_amplitude"]))
         lim = [agreement_limit(r, tol) for tol in (0.01, 0.1)]
@@ -96,7 +131,7 @@ def orbit_table(results: list[dict], xs, label: str, scale: float) -> list[str]:
                            f"{d * 1e3:.2g} ms ({a:.3g} rad)" for d, a in lim)
         stable = int(np.sum(r["n_unstable"] == 0))
         span = f"{r['tau'].min():.4f}-{r['tau'].max():.4f}"
-        lines.append(f"{x * scale:8.4g}{n:8d}{span:>20}"
+        lines.append(f"{_swept(x * scale)}{n:8d}{span:>20}"
                      f"{np.max(r['amplitude']):15.4f}{f'{stable}/{n}':>8}{folds or '-':>22}   "
                      f"{agree:<50}{st}")
     return lines
@@ -107,26 +142,27 @@ def hopf(spec: HopfSpec, res: dict[str, Any]) -> str:
     name = spec.sweep.name if spec.sweep else "point"
     xs = res["A"] if "A" in res else (spec.sweep.values if spec.sweep else (0.0,))
     label, scale = ("A", 1.0) if "A" in res else (name, 1.0)
-    cols = [("tau_c", "tau_c [s]", "{:.5f}"), ("f_c", "f_c [Hz]", "{:.4f}"),
-            ("re_gamma_scaled", "Re gamma [1/s]", "{:.4f}"),
-            ("re_delta_g", "Re Delta_g", "{:.5f}"), ("re_delta_s", "Re Delta_s", "{:.3f}"),
-            ("re_delta", "Re Delta", "{:.3f}")]
+    cols = [("tau_c", "tau_c [s]", 5), ("f_c", "f_c [Hz]", 4),
+            ("re_gamma_scaled", "Re gamma [1/s]", 4),
+            ("re_delta_g", "Re Delta_g", 5), ("re_delta_s", "Re Delta_s", 3),
+            ("re_delta", "Re Delta", 3)]
     pub = spec.published
-    head = [f"{label:>8}"] + [f"{c[1]:>18}" for c in cols] + [f"{'sense':>7}"]
+    w = 18  # every number column; 8 for the sweep value, 7 for the sense
+    head = [f"{label:>8}"] + [f"{c[1]:>{w}}" for c in cols] + [f"{'sense':>7}"]
     lines = ["".join(head)]
     for i, x in enumerate(xs):
-        row = [f"{x * scale:8.4g}"] + [f"{c[2].format(res[c[0]][i]):>18}" for c in cols]
+        row = [_swept(x * scale)] + [cell(res[key][i], w, dec) for key, _, dec in cols]
         row.append(f"{['undef', 'super', 'sub'][int(res['sense'][i])]:>7}")
         lines.append("".join(row))
         if pub:
             prow = [f"{'paper':>8}"]
-            for key, _, fmt in cols:
+            for key, _, dec in cols:
                 if key in pub:
                     p = float(pub[key][i])
-                    dev = (res[key][i] - p) / abs(p) if p else np.nan
-                    prow.append(f"{fmt.format(p) + f' ({100 * dev:+.1f}%)':>18}")
+                    dev = _deviation(float(res[key][i]), p)
+                    prow.append(f"{cell(p, w - len(dev), dec).strip() + dev:>{w}}")
                 else:
-                    prow.append(f"{'':>18}")
+                    prow.append(f"{'':>{w}}")
             prow.append(f"{pub['sense'][i] if 'sense' in pub else '':>7}")
             lines.append("".join(prow))
     if pub.get("source"):

@@ -526,6 +526,54 @@ def test_a_check_without_a_key_names_its_section(monkeypatch):
     assert str(err.value) == "parameters: a body of no shape"
 
 
+HOPF_COLUMNS = (8,) + (18,) * 6 + (7,)
+"""The widths of balance hopf's table: the swept value, six numbers, the sense."""
+
+
+def _assert_in_columns(lines: list[str]) -> None:
+    """Every line of a table exactly as wide as its header, and a space at the start of
+    every cell after the first: no cell runs into its neighbour."""
+    starts = [sum(HOPF_COLUMNS[:k]) for k in range(1, len(HOPF_COLUMNS))]
+    for line in lines:
+        assert len(line) == sum(HOPF_COLUMNS), line
+        assert all(line[k] == " " for k in starts), line
+
+
+def test_the_hopf_table_keeps_its_columns_at_extreme_values(tmp_path):
+    """balance hopf at Kp = 1e50 printed numbers of 30 to 50 digits, ours and the
+    deviations from print, that ran into each other (and 2e-48 s as 0.00000): every
+    cell stays in its column, the numbers in %g where the fixed format cannot show
+    them; also at 1e+300, -1e-300, nan and inf, ours and printed."""
+    import dataclasses
+
+    import numpy as np
+
+    from balancecli import reports
+    from balancecli.config.fields import read_yaml
+    from balancecli.jobs import hopf
+
+    result = CliRunner().invoke(main, ["hopf", str(CONFIGS / f"{T2}.yaml"), "-o",
+                                       str(tmp_path / "t.h5"), "--no-plot", "-j", "1",
+                                       "--set", "parameters.Kp=1e50"], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    _assert_in_columns(lines[:11])  # the header, five rows and the paper's five
+    assert lines[1].split()[:3] == ["0", "2e-48", "2.05468e+23"], lines[1]
+    assert "(>+999%)" in lines[2]
+
+    spec = hopf.load_spec(read_yaml(CONFIGS / f"{T2}.yaml")[1])
+    extreme = np.array([1e300, -1e-300, np.nan, -np.inf, -123456789.123])
+    keys = ("tau_c", "f_c", "re_gamma_scaled", "re_delta_g", "re_delta_s", "re_delta")
+    res = {"A": -extreme, "sense": np.array([0, 1, 2, 0, 1]), "degenerate": [],
+           "method_difference": np.full(5, np.nan),
+           **{k: np.roll(extreme, i) for i, k in enumerate(keys)}}
+    printed = {**spec.published, **{k: list(np.roll(-extreme, i)) for i, k in enumerate(keys)}}
+    text = reports.hopf(dataclasses.replace(spec, published=printed), res)
+    _assert_in_columns(text.splitlines()[:11])
+    assert reports.cell(-1e300, 8) == " -1e+300" and reports.cell(0.1401, 18, 5).strip() == \
+        "0.14010"
+
+
 def _unstable_by_decimal(a, b, P, D, A) -> int:
     """Roots of (1+A) l^2 + (b+D) l + (P-a) with positive real part, independently: the
     coefficients as exact decimals, the roots by the cancellation-free quadratic formula
