@@ -12,6 +12,7 @@ links its images and configs by relative paths, so the folder can be moved or se
 from __future__ import annotations
 
 import html
+import json
 import os
 from pathlib import Path
 
@@ -118,6 +119,56 @@ def _job_of(config: Path) -> str:
     return next((JOB_OF_SECTION[k] for k in sections if k in JOB_OF_SECTION), "JOB")
 
 
+MISSING = object()
+"""A key that one of two specs lacks."""
+
+
+def _first_difference(ours, theirs, path: str = ""):
+    """(key path, our value, theirs) at the first difference between two JSON values
+    (MISSING where one lacks the key), or None if they are the same (compared as JSON
+    text, so that NaN equals NaN)."""
+    if isinstance(ours, dict) and isinstance(theirs, dict):
+        for key in [*ours, *(k for k in theirs if k not in ours)]:
+            found = _first_difference(ours.get(key, MISSING), theirs.get(key, MISSING),
+                                      f"{path}{key}.")
+            if found is not None:
+                return found
+        return None
+    if ours is MISSING or theirs is MISSING or \
+            json.dumps(ours, sort_keys=True) != json.dumps(theirs, sort_keys=True):
+        return path.rstrip("."), ours, theirs
+    return None
+
+
+def _brief(value) -> str:
+    text = "nothing" if value is MISSING else json.dumps(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _made_from_another(config: Path, job: str, attrs) -> str:
+    """Why a result of the config's job is not this config's: the spec it stores (what
+    the run computed) differs from the one the config gives now (it was made with
+    ``--set``, or copied from another config's output). "" if they agree, or if either
+    cannot be had (a config that no longer loads, a file without a spec)."""
+    from .jobs import JOBS
+
+    if job not in JOBS or "spec" not in attrs:
+        return ""
+    try:
+        stored = json.loads(_text(attrs["spec"]))
+        ours = json.loads(json.dumps(JOBS[job].load_spec(read_yaml(config)[1]).to_dict()))
+    except (ConfigError, ValueError, TypeError):
+        return ""
+    if isinstance(ours, dict) and "title" in ours:  # last: a key of the numbers says more
+        ours["title"] = ours.pop("title")
+    found = _first_difference(ours, stored)
+    if found is None:
+        return ""
+    key, mine, theirs = found
+    return (f"it was made from another config: its {key or 'spec'} is {_brief(theirs)}, "
+            f"this config gives {_brief(mine)}")
+
+
 def _item(config: Path, root: Path, out_dir: Path) -> tuple[str, bool]:
     """The HTML of one config's item, and whether its result is there and readable."""
     rel_cfg = os.path.relpath(config, out_dir)
@@ -132,11 +183,18 @@ def _item(config: Path, root: Path, out_dir: Path) -> tuple[str, bool]:
         attrs, table = None, f"{type(exc).__name__}: {str(exc).splitlines()[0][:200]}"
     job = _job_of(config)
     made_by = _text(attrs.get("job", "")) if attrs is not None else ""
-    if made_by and job != "JOB" and made_by != job:  # another config's result at its name
-        attrs, table = None, f"it holds a balance {made_by} result, not this {job} config's"
+    other = ""  # why the result at its name is another config's
+    if made_by and job != "JOB" and made_by != job:
+        other = f"it holds a balance {made_by} result, not this {job} config's"
+    elif attrs is not None:
+        other = _made_from_another(config, job, attrs)
+    if other:
+        attrs = None
     if attrs is None:  # the command, from the project folder (the checkout or examples)
         command = f"balance {job} configs/{name}.yaml"
-        why = (f"its result {html.escape(h5.name)} cannot be read ({html.escape(table)}), "
+        why = (f"its result {html.escape(h5.name)} is not this config's "
+               f"({html.escape(other)}), so it is made again by" if other else
+               f"its result {html.escape(h5.name)} cannot be read ({html.escape(table)}), "
                f"so it is made again by" if table else "not made yet:")
         return (f'<h3 id="{html.escape(target)}">{html.escape(str(name))}</h3>'
                 f'<p class="missing">{why} <code>{html.escape(command)}</code> '

@@ -43,9 +43,13 @@ def test_examples_write_a_folder_where_the_configs_and_the_report_run(tmp_path, 
     assert written == EXAMPLES
     assert all((folder / rel).read_bytes() == (ROOT / rel).read_bytes() for rel in EXAMPLES)
 
-    monkeypatch.chdir(folder)  # as a user would: run a config there, then the report
-    result = balance("chart", "configs/zhang2018/fig3.yaml", "-q", "--set", "chart.x.num=21",
-                     "--set", "chart.y.num=11", "--set", "chart.panels.values=[0.6]")
+    monkeypatch.chdir(folder)  # as a user would: edit a config, run it, then the report
+    mine = folder / "configs" / "zhang2018" / "fig3.yaml"  # (a result made with --set is
+    text = mine.read_text()  # another config's: the report lists it as to be made again)
+    mine.write_text(text.replace("num: 401}", "num: 21}", 1).replace("num: 401}", "num: 11}", 1)
+                    .replace("values: [-0.2, 0.0, 0.2, 0.4, 0.6, 0.8]", "values: [0.6]"))
+    assert mine.read_text().count("num: 21}") == 1 and "values: [0.6]" in mine.read_text()
+    result = balance("chart", "configs/zhang2018/fig3.yaml", "-q")
     assert result.exit_code == 0, result.output
     assert (folder / "outputs" / "zhang2018" / "fig3.h5").is_file()
     result = balance("report")

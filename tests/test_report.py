@@ -16,15 +16,19 @@ from balancecli.cli import main
 
 from .conftest import CONFIGS, ROOT
 
-MADE = {"zhang2018/fig3": ("chart", ["--set", "chart.x.num=31", "--set", "chart.y.num=21"]),
-        "zhang2018/table2": ("hopf", [])}
+MADE = {"zhang2018/fig3": ("chart", []), "zhang2018/table2": ("hopf", [])}
 
 
 @pytest.fixture(scope="module")
 def project(tmp_path_factory) -> Path:
-    """A project folder with every config, the errata, and two results made."""
+    """A project folder with every config, the errata, and two results made (the chart
+    on a grid of 31 x 21, set in its config: a result made with --set is another
+    config's)."""
     root = tmp_path_factory.mktemp("project")
     shutil.copytree(CONFIGS, root / "configs")
+    fig3 = root / "configs" / "zhang2018" / "fig3.yaml"
+    fig3.write_text(fig3.read_text().replace("num: 401}", "num: 31}", 1)
+                    .replace("num: 401}", "num: 21}", 1))
     (root / "docs").mkdir()
     shutil.copy(ROOT / "docs" / "deviations.md", root / "docs")
     for name, (command, extra) in MADE.items():
@@ -131,3 +135,40 @@ def test_another_configs_result_at_its_name_is_not_shown_as_its_own(project, tmp
     item = (root / "r.html").read_text().split('id="zhang2018-fig3"')[1].split("<h3")[0]
     assert "it holds a balance hopf result, not this chart config&#x27;s" in item
     assert "Made by" not in item and "balance chart configs/zhang2018/fig3.yaml" in item
+
+
+def _item_of(root: Path, config: str, *extra: str) -> str:
+    """The report's item of ``config`` (``paper/figure``), after ``balance report``."""
+    result = CliRunner().invoke(main, ["report", "--root", str(root), "-o",
+                                       str(root / "r.html"), *extra], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    target = config.replace("/", "-")
+    return (root / "r.html").read_text().split(f'id="{target}"')[1].split("<h3")[0]
+
+
+def test_a_result_made_from_another_config_is_not_shown_as_its_own(project, tmp_path):
+    """A result of the same job made from a different config was shown as the config's
+    own (issue 21): copied from another config's output name, or made with --set into
+    the config's default output. Each is listed as to be made again, naming the first
+    key of the spec where they differ, and the result that matches is still shown."""
+    root = tmp_path / "p"
+    shutil.copytree(project, root)
+    out = root / "outputs"
+    (out / "insperger2013").mkdir()
+    for suffix in (".h5", ".png", ".txt"):  # 2018 fig. 3's chart as 2013 fig. 3's
+        shutil.copy(out / "zhang2018" / f"fig3{suffix}", out / "insperger2013" / f"fig3{suffix}")
+    item = _item_of(root, "insperger2013/fig3")
+    assert ("its result fig3.h5 is not this config's (it was made from another config: "
+            "its form is &quot;zhang2018&quot;, this config gives &quot;insperger2013&quot;)"
+            ) in item
+    assert "Made by" not in item and "balance chart configs/insperger2013/fig3.yaml" in item
+    assert "Made by" in _item_of(root, "zhang2018/fig3")  # its own result, as before
+
+    result = CliRunner().invoke(main, ["chart", str(root / "configs" / "zhang2018" / "fig3.yaml"),
+                                       "-o", str(out / "zhang2018" / "fig3.h5"), "-q",
+                                       "--no-plot", "--set", "chart.y.num=11"],
+                                prog_name="balance")
+    assert result.exit_code == 0, result.output
+    item = _item_of(root, "zhang2018/fig3")
+    assert ("(it was made from another config: its y.num is 11, this config gives 21), so it "
+            "is made again by <code>balance chart configs/zhang2018/fig3.yaml</code>") in item
