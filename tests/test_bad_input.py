@@ -662,6 +662,49 @@ def test_one_long_task_is_estimated_first(tmp_path, overrides):
     assert kept == (["task-scan-099.npz"] if not overrides else ["task-0000000.npz"])
 
 
+@pytest.mark.parametrize("command, config, overrides", [
+    ("tau-crit", CRIT, ["stabilisability.systems=[asai2009]", "stabilisability.ka=[0.99]"]),
+    ("basin", AH_BASIN, ["basin.x.num=20"]),  # 500 points: one task of half a minute
+])
+def test_a_long_first_task_is_estimated_before_it_starts(tmp_path, command, config, overrides):
+    """A run whose tasks are each long was estimated only after its first task (minutes
+    for a tau-crit row at ka = 0.99), or never when it has one task (issue 21): the job's
+    probe estimates it before any task runs (here refusing it), in a small part of the
+    time it says the run takes."""
+    import time
+
+    from balancecli import runner
+    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.jobs import JOBS, run
+
+    job = JOBS[command]
+    spec = job.load_spec(apply_overrides(read_yaml(CONFIGS / f"{config}.yaml")[1], overrides))
+    seen = []
+
+    def refuse(est):
+        seen.append(est)
+        raise runner.TooLarge("refused")
+    t0 = time.process_time()
+    with pytest.raises(runner.TooLarge):
+        run(job, spec, tmp_path / "out.h5", config_text="", command="", jobs=1,
+            executor=runner.SerialExecutor(), progress=False, on_estimate=refuse)
+    spent = time.process_time() - t0
+    assert len(seen) == 1 and seen[0].tasks == 1 and spent < seen[0].seconds / 3, \
+        (spent, seen)
+    assert not list((tmp_path / "out.h5.partial").glob("task-*.npz"))
+
+
+def test_a_map_of_short_tasks_is_estimated_from_a_whole_task():
+    """The one-joint maps' tasks take a second: the probe leaves their estimate to the
+    runner, which times a whole task while the workers start (more exact)."""
+    from balancecli.config.fields import read_yaml
+    from balancecli.jobs import basin
+
+    spec = basin.load_spec(read_yaml(CONFIGS / f"{BASIN}.yaml")[1])
+    basin.prepare(spec)
+    assert basin.probe(spec, 2) is None
+
+
 @pytest.mark.parametrize("config", [SW, AH_SW])
 def test_the_pieces_of_a_scan_are_the_whole_scan(config):
     """The switches of the scan's pieces, concatenated, are those of the whole scan."""

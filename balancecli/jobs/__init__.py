@@ -12,7 +12,8 @@ A job module defines
     the science of one task: a dict of numpy arrays (pure, picklable, any process);
 ``probe(spec, workers)`` (optional)
     the :class:`balancecli.runner.Estimate` of a run whose tasks may each be long (the
-    runner estimates only runs of many tasks), from a short piece of its work, or None;
+    runner's own estimate comes only after a whole task), from a short piece of its
+    work, before the run starts; or None, and the runner estimates from a task;
 ``prepare(spec)`` (optional)
     load what every task needs (the compiled kernels) once, before the worker
     processes are forked, so that they inherit it;
@@ -58,8 +59,9 @@ def run(job: ModuleType, spec, out_path: str | os.PathLike, *, config_text: str,
     Under the output's lock (:func:`balancecli.runner.output_lock`): finished tasks are
     checkpointed beside the output (``<out>.partial/``), so an interrupted run started
     again with the same spec resumes; the checkpoint is removed once the file is
-    complete. A large run is first estimated from one task and refused if it would not
-    fit (``on_estimate`` sees the estimate first; it may raise too).
+    complete. A run is estimated (by the job's probe before it starts, else by the
+    runner from one task) and refused if it would not fit (``on_estimate`` sees the
+    estimate first; it may raise too).
     """
     def check(est: runner.Estimate) -> None:
         if on_estimate is not None:
@@ -70,19 +72,20 @@ def run(job: ModuleType, spec, out_path: str | os.PathLike, *, config_text: str,
         removed = runner.remove_stale_temporaries(out_path)
         prov = h5io.provenance()
         todo = job.tasks(spec)
-        first = job.probe(spec, jobs) if hasattr(job, "probe") else None
-        if first is not None:  # a long run in few tasks: estimated before it starts
-            check(first)
-        if hasattr(job, "prepare"):
+        if hasattr(job, "prepare"):  # first: a probe's timing leaves out the loading
             try:
                 job.prepare(spec)
             except Exception as exc:  # as a task's failure: one line naming what failed
                 raise runner.TaskError(f"preparing the {job.NAME} run failed: "
                                        f"{type(exc).__name__}: {exc}") from exc
+        first = job.probe(spec, jobs) if hasattr(job, "probe") else None
+        if first is not None:  # long tasks: estimated before the run starts, once
+            check(first)
         store, computed = runner.run_job(job.solve, spec, todo, out_path,
                                          version=prov["balance_version"], jobs=jobs,
                                          resume=resume, progress=progress, executor=executor,
-                                         desc=job.NAME, on_estimate=check,
+                                         desc=job.NAME,
+                                         on_estimate=check if first is None else None,
                                          copies=getattr(job, "ASSEMBLY_COPIES",
                                                         runner.ASSEMBLY_COPIES))
         groups, extra, summary = job.assemble(spec, lambda task: store.load(task.key))

@@ -30,7 +30,8 @@ runner.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -40,7 +41,7 @@ from ..config.analysis import PERTURBATIONS
 from ..h5io import Group, Variable, index_dimension
 from ..models import forms
 from ..numerics import analyses, integrate, roots
-from ..runner import RangeTask, range_tasks
+from ..runner import Estimate, RangeTask, estimate, range_tasks
 
 NAME = "basin"
 TITLE = "critical perturbation"
@@ -61,6 +62,15 @@ TAIL = 0.05
 lean (near tau_c a sway settles slowly: at A = 0, tau = 0.145 s it is within 3 % of its
 limit after 60 s and 1e-5 after 180 s)."""
 POINTS_PER_TASK = 512
+PROBE_SHARE = 30
+"""The probe (:func:`probe`) runs the first task over 1/30 of the horizon: a point's work
+is its trajectories' steps, and it runs about as many trajectories whatever the horizon
+(the ankle-hip map's first task: 0.9 s, extrapolated 28 s, whole 30 s; the 2018 map's:
+0.04 s, 1.3 s and 0.5 s, whose trajectories settle early)."""
+PROBE_ABOVE = 10.0
+"""s: a first task that the probe extrapolates to more CPU time than this is estimated
+from the probe, before the run starts; a shorter one, as before, from the whole task
+(more exact: a trajectory that settles stops early, which a short horizon cannot show)."""
 
 
 SETTLED = 1e-6
@@ -235,6 +245,23 @@ def prepare(spec: BasinSpec) -> None:
     kernels (see :mod:`balancecli.jobs`). A model of several joints has no kernels yet."""
     if spec.model_object().joints == 1:
         grid_points(spec, RangeTask(0, 1))
+
+
+def probe(spec: BasinSpec, workers: int) -> Estimate | None:
+    """The estimate of a map whose first task is long (a model of several joints, a long
+    horizon: minutes before the runner's own estimate), before it starts: its first grid
+    task over 1/:data:`PROBE_SHARE` of the horizon, timed by its CPU time and extrapolated
+    to the horizon and to every task; None where the task is short (:data:`PROBE_ABOVE`)."""
+    todo = tasks(spec)
+    first = next(t for t in todo if isinstance(t, RangeTask))
+    short = replace(spec, horizon=spec.horizon / PROBE_SHARE)
+    grid_points(short, RangeTask(0, 1))  # not timed: the first call builds the model's terms
+    t0 = time.process_time()
+    part = grid_points(short, first)
+    seconds = (time.process_time() - t0) * PROBE_SHARE
+    if seconds <= PROBE_ABOVE:
+        return None
+    return estimate(part, seconds, 0, len(todo), len(todo), workers)
 
 
 def solve(spec: BasinSpec, task: RangeTask | OrbitTask) -> dict[str, np.ndarray]:

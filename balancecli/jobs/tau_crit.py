@@ -21,6 +21,7 @@ One task per preset, one for the switches and one for the sweep, through the run
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,7 +30,7 @@ import numpy as np
 from ..config import TauCritSpec, tau_crit_spec
 from ..h5io import Group, Variable, index_dimension
 from ..numerics import analyses, crossings, matrix_roots, stabilisability
-from ..runner import RangeTask, range_tasks
+from ..runner import Estimate, RangeTask, estimate, range_tasks
 
 NAME = "tau-crit"
 TITLE = "critical delays"
@@ -42,6 +43,10 @@ SCAN_TASKS = 100
 (:func:`crossings.switches_numeric`): a long scan (tau_max = 100 s takes the ankle-hip
 model about an hour, the count at 100 s 0.8 s a delay) is estimated from its last piece,
 the slowest, before the rest runs, and resumes piece by piece."""
+SEARCHES_PER_CHECK = 2 * 4 * 17 + 12
+"""Gains searches (:func:`stabilisability.stabilisable` at one value of a) that one
+numerical check of a stabilisability row makes: the 4 rounds of 17 of a_crit_numeric
+and of :func:`tau_crit_numeric`, and the latter's doubling of the delay (about 12)."""
 SWEEP_POINTS_PER_TASK = (100, 5)
 """Sweep points per task for one joint and for several (whose points take seconds
 each: a crossing search and a scan per point), so that a long sweep is estimated."""
@@ -63,6 +68,29 @@ class Task:
     def calibrates(self) -> bool:
         """The runner times the last piece of the scan (the longest delays, the slowest)."""
         return self.part == "scan" and self.index == SCAN_TASKS - 1
+
+
+def probe(spec: TauCritSpec, workers: int) -> Estimate | None:
+    """The estimate of the stabilisability rows before they run: a row's gains searches
+    take from a second to many minutes, by ka (at 0.99 one search takes about 100 times
+    as long as at 0.9). One search per numerically checked case of the first preset, at
+    a = a_crit (where the searches narrow), timed by its CPU time and multiplied by
+    :data:`SEARCHES_PER_CHECK`; None without numerical checks, or with switches (the
+    runner times the slowest piece of their scan)."""
+    if not spec.systems or not spec.numeric or spec.switches is not None:
+        return None
+    _, beta = _scaled(spec.model_object(), spec.systems[0].values,
+                      spec.systems[0].values["tau"])
+    stabilisability.stabilisable(1.0, 0.0, 0.0)  # not timed: the kernels load
+    t0 = time.process_time()
+    for _, ka, damped, _ in cases(spec):
+        if ka != 1.0:  # the limits ka -> 1 have no numerical check
+            b = float(beta) if damped else 0.0
+            stabilisability.stabilisable(stabilisability.a_crit(b, ka), b, ka)
+    seconds = (time.process_time() - t0) * SEARCHES_PER_CHECK
+    todo = tasks(spec)
+    row = {k: np.zeros(len(cases(spec))) for k in ROWS}
+    return estimate(row, seconds, 0, len(todo), len(todo), workers)
 
 
 def tasks(spec: TauCritSpec) -> list[Task | RangeTask]:
@@ -141,14 +169,17 @@ def cases(spec: TauCritSpec):
     return out
 
 
+ROWS = ("a", "b", "a_crit", "a_crit_numeric", "tau_crit", "tau_crit_numeric", "critical")
+"""The variables of a system's stabilisability rows, one value per case."""
+
+
 def stabilisability_rows(spec: TauCritSpec, i: int) -> dict[str, np.ndarray]:
     """The rows of system i: closed forms and numerical checks (the limits ka -> 1 have
     no numerical check: the gains search needs |ka| < 1)."""
     model, sys = spec.model_object(), spec.systems[i]
     v = sys.values
     lin = model.linear(v)
-    rows: dict[str, list] = {k: [] for k in ("a", "b", "a_crit", "a_crit_numeric", "tau_crit",
-                                             "tau_crit_numeric", "critical")}
+    rows: dict[str, list] = {k: [] for k in ROWS}
     a, b = _scaled(model, v, v["tau"])
     for _, ka, damped, _ in cases(spec):
         bb = float(b) if damped else 0.0
