@@ -255,7 +255,7 @@ def probe(spec: BasinSpec, workers: int) -> Estimate | None:
     todo = tasks(spec)
     first = next(t for t in todo if isinstance(t, RangeTask))
     short = replace(spec, horizon=spec.horizon / PROBE_SHARE)
-    grid_points(short, RangeTask(0, 1))  # not timed: the first call builds the model's terms
+    grid_points(short, RangeTask(0, 1))  # not timed: the first call pays for imports, caches
     t0 = time.process_time()
     part = grid_points(short, first)
     seconds = (time.process_time() - t0) * PROBE_SHARE
