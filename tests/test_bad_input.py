@@ -286,6 +286,13 @@ BOUNDS = [
     # a traceback: the matrix crossings' frequency scale overflowed (OverflowError)
     ("tau-crit", AH_SW, ["switches.parameters.Kd=[[8.31e302, 2.26e302], [2.26e302, 8.5e301]]"],
      "switches.parameters: the model cannot be evaluated at these values (OverflowError"),
+    # the same overflow was a task's one-line error after the run had started (exit 1)
+    ("hopf", AH_HOPF, ["parameters.B=1e299"], "parameters: the model cannot be evaluated at "
+     "these values (OverflowError: the frequency scale of the crossings, 4.76e+298 rad/s"),
+    ("hopf", AH_HOPF, ["hopf.sweep={name: 'Kd[1,1]', values: [831, 1e300]}"],
+     "hopf.sweep: the model cannot be evaluated at these values (OverflowError"),
+    ("tau-crit", AH_CD, ["switches.parameters.B=1e299"],
+     "switches.parameters: the model cannot be evaluated at these values (OverflowError"),
 ]
 CASES += BOUNDS
 
@@ -337,7 +344,7 @@ def _check(tmp_path, monkeypatch, command, config: Path, overrides, expected):
 
 FAST = {0, 6, 10, 29, 52, 58, 66, 82, 96, 110, 122, 125, 131, 146} | {
     CASES.index(WRONG_KEY[0]), CASES.index(NUMERICAL[0]), CASES.index(NUMERICAL[5]),
-    CASES.index(BOUNDS[0]), CASES.index(BOUNDS[2])}
+    CASES.index(BOUNDS[0]), CASES.index(BOUNDS[2]), CASES.index(BOUNDS[-3])}
 """The sample of CASES that ``make test`` runs (one per subcommand and class)."""
 
 
@@ -519,6 +526,54 @@ def test_a_check_without_a_key_names_its_section(monkeypatch):
     assert str(err.value) == "parameters: a body of no shape"
 
 
+HOPF_COLUMNS = (8,) + (18,) * 6 + (7,)
+"""The widths of balance hopf's table: the swept value, six numbers, the sense."""
+
+
+def _assert_in_columns(lines: list[str]) -> None:
+    """Every line of a table exactly as wide as its header, and a space at the start of
+    every cell after the first: no cell runs into its neighbour."""
+    starts = [sum(HOPF_COLUMNS[:k]) for k in range(1, len(HOPF_COLUMNS))]
+    for line in lines:
+        assert len(line) == sum(HOPF_COLUMNS), line
+        assert all(line[k] == " " for k in starts), line
+
+
+def test_the_hopf_table_keeps_its_columns_at_extreme_values(tmp_path):
+    """balance hopf at Kp = 1e50 printed numbers of 30 to 50 digits, ours and the
+    deviations from print, that ran into each other (and 2e-48 s as 0.00000): every
+    cell stays in its column, the numbers in %g where the fixed format cannot show
+    them; also at 1e+300, -1e-300, nan and inf, ours and printed."""
+    import dataclasses
+
+    import numpy as np
+
+    from balancecli import reports
+    from balancecli.config.fields import read_yaml
+    from balancecli.jobs import hopf
+
+    result = CliRunner().invoke(main, ["hopf", str(CONFIGS / f"{T2}.yaml"), "-o",
+                                       str(tmp_path / "t.h5"), "--no-plot", "-j", "1",
+                                       "--set", "parameters.Kp=1e50"], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    _assert_in_columns(lines[:11])  # the header, five rows and the paper's five
+    assert lines[1].split()[:3] == ["0", "2e-48", "2.05468e+23"], lines[1]
+    assert "(>+999%)" in lines[2]
+
+    spec = hopf.load_spec(read_yaml(CONFIGS / f"{T2}.yaml")[1])
+    extreme = np.array([1e300, -1e-300, np.nan, -np.inf, -123456789.123])
+    keys = ("tau_c", "f_c", "re_gamma_scaled", "re_delta_g", "re_delta_s", "re_delta")
+    res = {"A": -extreme, "sense": np.array([0, 1, 2, 0, 1]), "degenerate": [],
+           "method_difference": np.full(5, np.nan),
+           **{k: np.roll(extreme, i) for i, k in enumerate(keys)}}
+    printed = {**spec.published, **{k: list(np.roll(-extreme, i)) for i, k in enumerate(keys)}}
+    text = reports.hopf(dataclasses.replace(spec, published=printed), res)
+    _assert_in_columns(text.splitlines()[:11])
+    assert reports.cell(-1e300, 8) == " -1e+300" and reports.cell(0.1401, 18, 5).strip() == \
+        "0.14010"
+
+
 def _unstable_by_decimal(a, b, P, D, A) -> int:
     """Roots of (1+A) l^2 + (b+D) l + (P-a) with positive real part, independently: the
     coefficients as exact decimals, the roots by the cancellation-free quadratic formula
@@ -605,6 +660,49 @@ def test_one_long_task_is_estimated_first(tmp_path, overrides):
     kept = sorted(p.name for p in (tmp_path / "out.h5.partial").glob("task-*.npz"))
     assert len(seen) == 1 and seen[0].tasks > 4 and len(kept) == 1
     assert kept == (["task-scan-099.npz"] if not overrides else ["task-0000000.npz"])
+
+
+@pytest.mark.parametrize("command, config, overrides", [
+    ("tau-crit", CRIT, ["stabilisability.systems=[asai2009]", "stabilisability.ka=[0.99]"]),
+    ("basin", AH_BASIN, ["basin.x.num=20"]),  # 500 points: one task of half a minute
+])
+def test_a_long_first_task_is_estimated_before_it_starts(tmp_path, command, config, overrides):
+    """A run whose tasks are each long was estimated only after its first task (minutes
+    for a tau-crit row at ka = 0.99), or never when it has one task (issue 21): the job's
+    probe estimates it before any task runs (here refusing it), in a small part of the
+    time it says the run takes."""
+    import time
+
+    from balancecli import runner
+    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.jobs import JOBS, run
+
+    job = JOBS[command]
+    spec = job.load_spec(apply_overrides(read_yaml(CONFIGS / f"{config}.yaml")[1], overrides))
+    seen = []
+
+    def refuse(est):
+        seen.append(est)
+        raise runner.TooLarge("refused")
+    t0 = time.process_time()
+    with pytest.raises(runner.TooLarge):
+        run(job, spec, tmp_path / "out.h5", config_text="", command="", jobs=1,
+            executor=runner.SerialExecutor(), progress=False, on_estimate=refuse)
+    spent = time.process_time() - t0
+    assert len(seen) == 1 and seen[0].tasks == 1 and spent < seen[0].seconds / 3, \
+        (spent, seen)
+    assert not list((tmp_path / "out.h5.partial").glob("task-*.npz"))
+
+
+def test_a_map_of_short_tasks_is_estimated_from_a_whole_task():
+    """The one-joint maps' tasks take a second: the probe leaves their estimate to the
+    runner, which times a whole task while the workers start (more exact)."""
+    from balancecli.config.fields import read_yaml
+    from balancecli.jobs import basin
+
+    spec = basin.load_spec(read_yaml(CONFIGS / f"{BASIN}.yaml")[1])
+    basin.prepare(spec)
+    assert basin.probe(spec, 2) is None
 
 
 @pytest.mark.parametrize("config", [SW, AH_SW])
