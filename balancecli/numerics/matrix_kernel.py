@@ -223,9 +223,10 @@ def line_samples(sigma, C, h, level, j0, j1, cos_tab, sin_tab, work):
     """det Delta and F = det Delta conj(det(I + ka e^-s)) at s = sigma + i j h,
     j = j0..j1: rows re D, im D, re F, im F of ``work`` from column 0."""
     E = math.exp(-sigma)
-    top = C.shape[1] - 1
+    top, m = C.shape[1] - 1, C.shape[0] - 1
     re_D, im_D, re_F, im_F = work[0], work[1], work[2], work[3]
     tabled = level < cos_tab.shape[0] and j1 < cos_tab.shape[1]
+    zp = np.empty(m + 1, dtype=np.complex128)  # the powers of z at one sample
     for j in range(j0, j1 + 1):
         w = j * h
         if tabled:
@@ -234,12 +235,20 @@ def line_samples(sigma, C, h, level, j0, j1, cos_tab, sin_tab, work):
             c, sn = math.cos(w), math.sin(w)
         s = complex(sigma, w)
         z = complex(E * c, -E * sn)
-        # det Delta = sum_k s^k (sum_i C[i, k] z^i): one Horner scheme in s over
-        # Horner schemes in z; the s^2m terms are Q = det(I + ka z)
-        D = in_z(C, top, z)[0]
+        # det Delta = sum_k s^k (sum_i C[i, k] z^i): one Horner scheme in s over the
+        # powers of z, made once a sample; the s^2m terms are Q = det(I + ka z)
+        zp[1] = z
+        for i in range(2, m + 1):
+            zp[i] = zp[i - 1] * z
+        D = C[0, top] + C[1, top] * z
+        for i in range(2, m + 1):
+            D = D + C[i, top] * zp[i]
         Q = D
         for k in range(top - 1, -1, -1):
-            D = D * s + in_z(C, k, z)[0]
+            b = C[0, k] + C[1, k] * z
+            for i in range(2, m + 1):
+                b = b + C[i, k] * zp[i]
+            D = D * s + b
         F = D * Q.conjugate()
         i = j - j0
         re_D[i] = D.real
