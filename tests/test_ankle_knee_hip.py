@@ -127,11 +127,12 @@ def test_modal_gains_decouple_into_one_joint_equations(c, d, k, tau):
     assert abs(sp3.root[0] - lead) <= 1e-9 * (1 + abs(lead))
     # the switches too: the first is the first of the three modes'
     first = min(crossings.first_crossing(ai, 0.0, c * ai, d, k)[0] for ai in a)
-    sw = MODEL_SWITCHES(v, 0.3)
+    sw = switches_of(v, 0.3)
     assert sw.tau.size and abs(sw.tau[0] - first) <= 1e-9 * first
 
 
-def MODEL_SWITCHES(v, tau_max):
+def switches_of(v, tau_max):
+    """The stability switches of the ankle-knee-hip model at ``v``."""
     from balancecli.numerics import analyses
 
     return analyses.critical_delays(MODEL, v, tau_max)
@@ -161,7 +162,7 @@ def test_general_gains_against_the_generator(gains, tau):
 
 def test_switches_hold_against_the_certified_count():
     v = MODEL.resolve({**BODY, **GENERAL[0]})
-    sw = MODEL_SWITCHES(v, 0.12)
+    sw = switches_of(v, 0.12)
     assert sw.tau.size >= 3
     edges = np.concatenate([[0.0], sw.tau, [0.12]])
     mids = 0.5 * (edges[1:] + edges[:-1])[1:]

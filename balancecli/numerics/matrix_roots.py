@@ -445,26 +445,20 @@ def _z_on_axis(omega, M, B, S, Kp, Kd, Ka):
     return np.take_along_axis(z, np.argsort(np.abs(z), axis=-1), -1)
 
 
-def _det_in_lambda(lam, tau, M, B, S, Kp, Kd, Ka):
-    """det Delta(lambda, tau) and its partial derivatives in lambda and tau, from the
-    coefficients of det(X(lambda) + Y(lambda) z) = sum_k ck(lambda) z^k, z = e^{-lambda
-    tau}: d/dtau = sum_k -k lambda ck z^k, d/dlambda = sum_k (ck' - k tau ck) z^k."""
-    c = pencil_coefficients(np.stack([S, B, M], -1), np.stack([Kp, Kd, Ka], -1))
-    value = d_lam = d_tau = 0j
-    z = np.exp(-lam * tau)
-    for k, coefficients in enumerate(c):
-        ck = np.polynomial.polynomial.polyval(lam, coefficients)
-        dck = np.polynomial.polynomial.polyval(lam, np.polynomial.polynomial.polyder(coefficients))
-        value += ck * z**k
-        d_lam += (dck - k * tau * ck) * z**k
-        d_tau += -k * lam * ck * z**k
-    return value, d_lam, d_tau
-
-
 def _tendency(omega, tau, M, B, S, Kp, Kd, Ka):
     """d lambda / d tau at the root lambda = i omega (implicit function theorem on
-    det Delta(lambda, tau) = 0)."""
-    _, d_lam, d_tau = _det_in_lambda(1j * omega, tau, M, B, S, Kp, Kd, Ka)
+    det Delta(lambda, tau) = sum_k ck(lambda) z^k = 0, z = e^{-lambda tau}, the ck of
+    :func:`pencil_coefficients`): d/dtau = sum_k -k lambda ck z^k and d/dlambda =
+    sum_k (ck' - k tau ck) z^k."""
+    lam = 1j * omega
+    z = np.exp(-lam * tau)
+    d_lam = d_tau = 0j
+    P = np.polynomial.polynomial
+    for k, c in enumerate(pencil_coefficients(np.stack([S, B, M], -1),
+                                              np.stack([Kp, Kd, Ka], -1))):
+        ck = P.polyval(lam, c)
+        d_lam += (P.polyval(lam, P.polyder(c)) - k * tau * ck) * z**k
+        d_tau += -k * lam * ck * z**k
     return -d_tau / d_lam
 
 
