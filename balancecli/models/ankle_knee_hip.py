@@ -116,15 +116,30 @@ class AnkleKneeHip(Body):
         return np.cumsum(theta, axis=-1)
 
     def mass_matrix(self, theta, v):
-        mu, _ = levers(v)
-        phi = self.segment_angles(theta)
-        M = mu * np.cos(phi[..., :, None] - phi[..., None, :])
-        return LOWER.T @ M @ LOWER
+        return chain_mass_matrix(theta, levers(v)[0])
 
     def forces(self, theta, dtheta, v):
         mu, s = levers(v)
-        phi, dphi = self.segment_angles(theta), self.segment_angles(dtheta)
-        h = np.sum(mu * np.sin(phi[..., :, None] - phi[..., None, :]) * dphi[..., None, :]**2,
-                   axis=-1)
-        g = np.asarray(v.get("g", G_STANDARD))[..., None]
-        return ((g * s * np.sin(phi) - h)[..., None, :] @ LOWER)[..., 0, :]
+        return chain_forces(theta, dtheta, mu, s, v.get("g", G_STANDARD))
+
+    def accelerations(self, theta, dtheta, torque, v):
+        """The generic solve with the chain's levers made once (the integrators call this
+        at every stage; :func:`levers` is a third of its cost)."""
+        mu, s = levers(v)
+        M = chain_mass_matrix(theta, mu)
+        rhs = chain_forces(theta, dtheta, mu, s, v.get("g", G_STANDARD)) + torque
+        return np.linalg.solve(M, rhs[..., None])[..., 0]
+
+
+def chain_mass_matrix(theta, mu):
+    """M(theta) = L^T [mu_jk cos(phi_j - phi_k)] L (module doc)."""
+    phi = np.cumsum(theta, axis=-1)
+    return LOWER.T @ (mu * np.cos(phi[..., :, None] - phi[..., None, :])) @ LOWER
+
+
+def chain_forces(theta, dtheta, mu, s, g):
+    """Q = L^T (g s_j sin phi_j - sum_k mu_jk sin(phi_j - phi_k) phi_k'^2) (module doc)."""
+    phi, dphi = np.cumsum(theta, axis=-1), np.cumsum(dtheta, axis=-1)
+    h = np.sum(mu * np.sin(phi[..., :, None] - phi[..., None, :]) * dphi[..., None, :]**2,
+               axis=-1)
+    return ((np.asarray(g)[..., None] * s * np.sin(phi) - h)[..., None, :] @ LOWER)[..., 0, :]
