@@ -26,7 +26,8 @@ from .config import ConfigError
 from .config import analysis as _spec
 from .config import fields as _fields
 from .models import forms
-from .numerics import analyses, roots
+from .numerics import analyses
+from .numerics.spectrum import roots
 
 
 class SimulationResult(NamedTuple):
@@ -224,7 +225,7 @@ class BoundModel:
 
         ``dt`` [s] is rounded to divide tau (default tau/50); ``deadzone`` = (phi_s,
         dphi_s, ddphi_s) thresholds [rad, rad/s, rad/s^2]; ``fall_angle`` [rad] in (0, pi/2];
-        ``method`` one of ``balancecli.numerics.integrate.METHODS``. A model of several
+        ``method`` one of ``balancecli.numerics.integration.integrate.METHODS``. A model of several
         joints takes ``theta0`` (joints last; a batch along the leading axes) and
         ``dtheta0`` (a push) instead of ``phi0``, and runs the full equations by RK4
         (``geometric``, ``method`` and ``deadzone`` are the one-joint models'). The
@@ -247,7 +248,7 @@ class BoundModel:
             s = m.simulate(v, t_end=sim["t_end"], theta0=th, dtheta0=dth,
                            fall_angle=sim["fall_angle"], steps_per_delay=steps)
             return _result(s.t, s.theta, s.dtheta, s.ddtheta, s.torque, s.fall_time, s.status)
-        from .numerics import integrate
+        from .numerics.integration import integrate
 
         s = integrate.simulate(m, v, t_end=sim["t_end"], phi0=starts["phi0"],
                                geometric=sim["geometric"], deadzone=starts["deadzone"],
@@ -357,13 +358,14 @@ def status(*, a, P, D, A=0.0, tau, b=0.0):
 def critical_delays(*, a, P, D, A=0.0, b=0.0, tau_max):
     """Every stability switch in the delay up to ``tau_max`` [s] for fixed gains.
 
-    Scalars in the 2018 parameters. Returns :class:`balancecli.numerics.crossings.Switches`:
+    Scalars in the 2018 parameters. Returns
+    :class:`balancecli.numerics.spectrum.crossings.Switches`:
     the crossing delays ``tau`` [s], frequencies ``omega`` [rad/s], the ``direction``
     (+1: a pair crosses to the right as tau grows) and ``n_unstable`` just after each
     switch (corrected 2018 eqs. 3.8-3.16, with damping). ``tau_max`` at most
     MAX_TAU_SCAN, as ``switches.tau_max``.
     """
-    from .numerics import crossings
+    from .numerics.spectrum import crossings
 
     bound = model(form="zhang2018", a=a, b=b, P=P, D=D, A=A)
     _check.scalars(bound.model, bound.params, "critical_delays")
@@ -377,7 +379,7 @@ def hopf(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka, alpha):
     """The first Hopf point of the saturated PDA model and its normal form.
 
     Physical parameters (J [kg m^2], mgl [N m], k_t [N m/rad], b_t [N m s/rad], Kp, Kd,
-    Ka, alpha [N m]), arrays broadcast. Returns :class:`balancecli.numerics.normal_form.
+    Ka, alpha [N m]), arrays broadcast. Returns :class:`balancecli.numerics.bifurcation.normal_form.
     HopfPoint` with ``tau_c`` [s], ``omega_c`` [rad/s], ``gamma`` (complex d lambda/d tau
     [1/s^2]), ``re_gamma_scaled``, ``re_delta_g``, ``re_delta_s``, ``re_delta`` (2018
     table 2 convention), ``sense`` and ``amplitude_coefficient`` kappa [rad^2/s]:
@@ -393,7 +395,7 @@ def simulate(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka=0.0, tau, alpha=np.inf, phi0, t
     Physical parameters; array-valued ``phi0`` or gains run a batch (all with the one
     delay ``tau``). ``dt`` [s] is rounded so that it divides tau (default tau/50).
     ``deadzone`` = (phi_s, dphi_s, ddphi_s). Returns :class:`SimulationResult`; see
-    :meth:`BoundModel.simulate` and :mod:`balancecli.numerics.integrate`.
+    :meth:`BoundModel.simulate` and :mod:`balancecli.numerics.integration.integrate`.
     """
     return model(J=J, mgl=mgl, k_t=k_t, b_t=b_t, Kp=Kp, Kd=Kd, Ka=Ka, tau=tau,
                  alpha=alpha).simulate(phi0=phi0, t_end=t_end, dt=dt, deadzone=deadzone,
@@ -409,7 +411,8 @@ def continue_orbits(*, J, mgl, k_t, b_t=0.0, Kp, Kd, Ka, alpha, parameter="tau",
     the fixed delay ``tau``; range in N m s^2/rad). Full nonlinear equation (tanh, sin),
     Fourier collocation with pseudo-arclength continuation, Floquet multipliers by
     piecewise Chebyshev collocation of the monodromy operator
-    (:mod:`balancecli.numerics.orbits`). Returns :class:`balancecli.numerics.orbits.Branch`:
+    (:mod:`balancecli.numerics.bifurcation.orbits`). Returns
+    :class:`balancecli.numerics.bifurcation.orbits.Branch`:
     arrays ``tau`` (or ``p``) [s], ``period`` [s], ``amplitude`` (max|phi|) and
     ``amplitude_h1`` [rad], ``multipliers``, ``n_unstable``, ``stable``, accuracy checks,
     ``folds`` and a ``status``.

@@ -14,7 +14,7 @@ import numpy as np
 from .config import BasinSpec, ChartSpec, HopfSpec, JointSimulateSpec, SimulateSpec, TauCritSpec
 from .config.analysis import PERTURBATIONS
 from .jobs.hopf import AGREEMENT_TOL
-from .numerics import orbits
+from .numerics.bifurcation import orbits
 from .numerics.flags import BasinStatus, BranchStatus, SimulationStatus, SpectrumStatus
 
 

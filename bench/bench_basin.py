@@ -21,7 +21,7 @@ import numpy as np
 from balancecli import h5io
 from balancecli.config import basin_spec, load
 from balancecli.jobs import basin
-from balancecli.numerics import integrate
+from balancecli.numerics.integration import integrate
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "zhang2018" / "basin-tau-A.yaml"

@@ -4,7 +4,7 @@ Figures, all measured in this run on this machine:
 
 1. Baseline: a straightforward per-point method of the same accuracy, one dense
    eigenvalue problem per grid point (Chebyshev collocation of the infinitesimal
-   generator, balancecli.numerics.generator, 20 nodes, then Newton polish), on a random
+   generator, balancecli.numerics.spectrum.generator, 20 nodes, then Newton polish), on a random
    sample of the 2018 fig. 3 grid (401 x 401 per panel, six panels); the eigenvalue
    problem alone is timed too (a floor for any such baseline). The chart engine (the
    compiled kernel) is timed on the whole grid, serially, and the numpy engine on a
@@ -38,7 +38,8 @@ from threadpoolctl import threadpool_limits
 
 from balancecli.config import load_chart
 from balancecli.jobs import chart
-from balancecli.numerics import generator, kernels, roots
+from balancecli.numerics.engines import kernels
+from balancecli.numerics.spectrum import generator, roots
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG3 = ROOT / "configs" / "zhang2018" / "fig3.yaml"
@@ -118,7 +119,7 @@ def serial_engine(spec) -> float:
 
 def two_joint(quick: bool, tmpd: Path) -> list[str]:
     """Section 5 of the module doc."""
-    from balancecli.numerics import matrix_roots
+    from balancecli.numerics.spectrum import matrix_roots
 
     n = 101 if quick else 401
     one = ["--set", "chart.panels=null", "--set", f"chart.x.num={n}",

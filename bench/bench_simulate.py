@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from balancecli import models
-from balancecli.numerics import integrate
+from balancecli.numerics.integration import integrate
 
 ROOT = Path(__file__).resolve().parents[1]
 SAT = dict(g=10.0, k=471 / 60, b=0.0, P=20.0, D=200 / 60, A=0.6, tau=0.2, sat=4.0)
@@ -69,7 +69,7 @@ def jitcdde_run(solver, tol, t_end, phi0=0.05):
 
 def numpy_path(fn):
     """Run ``fn`` on the numpy path (the kernels switched off), as before issue 14."""
-    from balancecli.numerics import kernels
+    from balancecli.numerics.engines import kernels
 
     with kernels.numpy_path():
         return fn()

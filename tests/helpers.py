@@ -42,7 +42,9 @@ def assert_same_h5(a, b) -> None:
 # -- the single-link model in the reduced (per J) terms the tests were written in -------
 
 from balancecli import models  # noqa: E402
-from balancecli.numerics import analyses, integrate, orbits  # noqa: E402
+from balancecli.numerics import analyses  # noqa: E402
+from balancecli.numerics.bifurcation import orbits  # noqa: E402
+from balancecli.numerics.integration import integrate  # noqa: E402
 
 SINGLE_LINK = models.get("single-link")
 

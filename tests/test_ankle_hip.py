@@ -17,7 +17,7 @@ import pytest
 
 import balancecli
 from balancecli.models import ankle_hip as ah
-from balancecli.numerics import generator, matrix_roots, roots
+from balancecli.numerics.spectrum import generator, matrix_roots, roots
 
 BODY = {**ah.winter(70.0, 1.75), "g": 9.81}
 
@@ -276,7 +276,7 @@ def physical(v):
 def test_modal_switches_are_those_of_the_two_single_link_equations():
     """Kp = c G0, Kd = d M0, Ka = k M0: the crossing delays of det Delta are those of
     the two modes' single-link equations (closed forms, corrected 2018 eqs. 3.8-3.16)."""
-    from balancecli.numerics import crossings
+    from balancecli.numerics.spectrum import crossings
 
     M0, G0 = ah.mass_matrix(0.0, BODY), ah.gravity_stiffness(BODY)
     mu = np.linalg.eigvals(np.linalg.solve(M0, G0)).real
@@ -372,7 +372,7 @@ def test_a_root_cluster_at_a_short_delay_is_not_counted_unstable():
     misled the axis count into 2 unstable roots, status ok, where every root is stable
     (the generator's count, and the switches: the first is at 4.2 ms). Both engines now
     give the generator's count or flag the point."""
-    from balancecli.numerics import kernels
+    from balancecli.numerics.engines import kernels
 
     v = {**BODY, "Kp": np.array([[1578.06, 66.57], [66.57, 2229.94]]),
          "Kd": np.diag([197.91, 748.88]), "Ka": np.diag([2.439, 1.4706])}
@@ -418,7 +418,7 @@ def test_critical_delay_is_the_first_mode_to_lose_stability():
     """Modal gains: tau_c of the two-joint body is the smaller of the two modes'
     closed-form critical delays (corrected 2018 eqs. 3.11-3.16); beyond it the certified
     engine finds a pair in the right half-plane, before it none."""
-    from balancecli.numerics import crossings
+    from balancecli.numerics.spectrum import crossings
 
     M0, G0 = ah.mass_matrix(0.0, BODY), ah.gravity_stiffness(BODY)
     mu = np.linalg.eigvals(np.linalg.solve(M0, G0)).real

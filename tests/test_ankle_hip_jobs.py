@@ -24,7 +24,7 @@ import balancecli
 from balancecli.cli import main
 from balancecli.config import ConfigError, chart_spec, tau_crit_spec
 from balancecli.models import ankle_hip as ah
-from balancecli.numerics import crossings, matrix_roots, scans
+from balancecli.numerics.spectrum import crossings, matrix_roots, scans
 
 from .conftest import CONFIGS
 
@@ -279,7 +279,7 @@ def test_the_numerical_cubic_part_is_the_hand_expansion():
 def test_the_matrix_normal_form_of_one_joint_is_the_closed_form():
     """hopf_matrix with 1 x 1 matrices and the single-link model's cubic part equals the
     closed forms of 2018 eqs. 3.13-3.16, 4.7, 4.8 (gamma, Delta, kappa) at random points."""
-    from balancecli.numerics import normal_form as nf
+    from balancecli.numerics.bifurcation import normal_form as nf
 
     sl = balancecli.models.get("single-link")
     rng = np.random.default_rng(3)
@@ -383,8 +383,9 @@ def test_the_orbit_code_for_joints_is_the_scalar_code_for_one():
     """The single-link model written as a one-joint JointSystem: on an orbit of its branch
     the residual, the Jacobian and the Floquet multipliers of the vector code equal the
     scalar code's."""
-    from balancecli.numerics import analyses, orbits
-    from balancecli.numerics.actuator import saturated
+    from balancecli.numerics import analyses
+    from balancecli.numerics.bifurcation import orbits
+    from balancecli.numerics.feedback.actuator import saturated
 
     sl = balancecli.models.get("single-link")
     v = {"J": 60.0, "mgl": 600.0, "k_t": 471.0, "Kp": 1200.0, "Kd": 200.0, "Ka": 0.0,
@@ -400,7 +401,7 @@ def test_the_orbit_code_for_joints_is_the_scalar_code_for_one():
                             lambda th, dth, c: tuple(x[..., None, None] for x in ms.partials(
                                 th[..., 0], dth[..., 0], saturated(c[..., 0], ms.s))))
     # the partial in c is df/du times u'(c): the JointSystem's f takes c itself
-    from balancecli.numerics.actuator import saturated_slope
+    from balancecli.numerics.feedback.actuator import saturated_slope
 
     def partials(th, dth, c):
         f_th, f_dth, f_u = ms.partials(th[..., 0], dth[..., 0], saturated(c[..., 0], ms.s))
@@ -426,7 +427,7 @@ def _ankle_branch(points=12):
 
 
 def test_the_joint_jacobian_is_the_derivative_of_the_residual():
-    from balancecli.numerics import orbits
+    from balancecli.numerics.bifurcation import orbits
 
     model, v, br = _ankle_branch(6)
     pt = br.points[-1]
@@ -448,7 +449,7 @@ def test_the_continued_orbits_of_the_ankle_hip_model():
     amplitude's relaxation (2 % of 1 - |mu|); the trivial one is 1 (1e-8); and a
     simulation of the full equations from a point of the orbit stays on it: after 30 s
     its ankle and hip amplitudes and its period are the branch's (1e-3)."""
-    from balancecli.numerics import orbits
+    from balancecli.numerics.bifurcation import orbits
 
     model, v, br = _ankle_branch()
     hp = _hopf_point(v)
@@ -478,7 +479,8 @@ def test_an_undamped_mode_counts_where_a_small_delay_moves_it():
     """Without damping (Kd = B = 0) the delay-free roots lie on the imaginary axis; a
     small delay moves them right (as for the pure P controller of one joint), so the
     count as tau -> 0+ is that of the certified engine at a short delay, not 0."""
-    from balancecli.numerics import analyses, roots
+    from balancecli.numerics import analyses
+    from balancecli.numerics.spectrum import roots
 
     model = balancecli.models.get("ankle-hip")
     v = model.resolve({**BODY, **GAINS, "Kd": 0.0})

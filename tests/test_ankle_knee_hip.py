@@ -20,7 +20,7 @@ import pytest
 from balancecli import models
 from balancecli.models import ankle_hip, joints
 from balancecli.models.ankle_knee_hip import AnkleKneeHip
-from balancecli.numerics import crossings, matrix_roots, roots
+from balancecli.numerics.spectrum import crossings, matrix_roots, roots
 
 MODEL = models.get("ankle-knee-hip")
 BODY = MODEL.resolve(MODEL.presets["winter70"])
@@ -234,7 +234,7 @@ def test_the_model_has_every_analysis_and_the_preset():
 def test_the_compiled_engine_is_the_numpy_one_for_three_joints():
     """The compiled matrix kernel serves any m: identical verdicts to the numpy engine
     on points around the configs' controller (stable and unstable, several delays)."""
-    from balancecli.numerics import kernels
+    from balancecli.numerics.engines import kernels
 
     if kernels._numba() is None:
         pytest.skip("numba is not installed")

@@ -214,7 +214,8 @@ def test_the_messages_are_the_configs():
 def test_valid_calls_keep_their_numbers():
     """The checks change no valid call: the shortcuts and BoundModel agree with the
     numerics called directly."""
-    from balancecli.numerics import crossings, integrate
+    from balancecli.numerics.integration import integrate
+    from balancecli.numerics.spectrum import crossings
 
     sw = balancecli.critical_delays(a=2.15, P=20.0, D=3.3, A=0.4, tau_max=2.0)
     ref = crossings.stability_switches(2.15, 0.0, 20.0, 3.3, 0.4, 2.0)
@@ -235,7 +236,8 @@ def test_extreme_scales_are_status_flags_not_exceptions():
     Both raised (ArithmeticError, LinAlgError) before."""
     import warnings
 
-    from balancecli.numerics import crossings, orbits
+    from balancecli.numerics.bifurcation import orbits
+    from balancecli.numerics.spectrum import crossings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -263,7 +265,7 @@ def test_huge_gains_are_flagged_or_refused():
     polynomial (LinAlgError) or gave 1e24 switches (a MemoryError)."""
     import warnings
 
-    from balancecli.numerics import kernels
+    from balancecli.numerics.engines import kernels
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -297,7 +299,7 @@ def test_extreme_valid_values_give_flags_not_warnings():
     'no crossing' (it is at tau_c = Kd/Kp, flagged degenerate: no cubic term computes)."""
     import warnings
 
-    from balancecli.numerics import crossings
+    from balancecli.numerics.spectrum import crossings
 
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
@@ -333,7 +335,7 @@ def test_the_closed_forms_scale():
     the law of units: omega(a s^2, b s, P s^2, D s) = s omega, gamma = s^2 gamma (here s =
     2^400, where a^2 - P^2 and omega^3 overflowed), and far from the gains' neighbours
     the frequency is sqrt(P / (1 + A)) (F's terms in P alone)."""
-    from balancecli.numerics import crossings
+    from balancecli.numerics.spectrum import crossings
 
     a, b, P, D, A = 2.15, 0.7, 20.0, 3.3, 0.4
     s = 2.0**400

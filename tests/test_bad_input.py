@@ -600,7 +600,7 @@ def test_the_delay_free_count_holds_at_extreme_damping(tmp_path, b_t):
     Kp = 1e300 a real part of 5e7 1/s beside |root| = 1e149 was taken for 0."""
     from balancecli.config.fields import apply_overrides, read_yaml
     from balancecli.jobs import tau_crit
-    from balancecli.numerics import crossings
+    from balancecli.numerics.spectrum import crossings
 
     sets = [f"switches.parameters.b_t={b_t!r}"]
     spec = tau_crit.load_spec(apply_overrides(read_yaml(CONFIGS / f"{SW}.yaml")[1], sets))
@@ -712,7 +712,7 @@ def test_the_pieces_of_a_scan_are_the_whole_scan(config):
 
     from balancecli.config.fields import read_yaml
     from balancecli.jobs import tau_crit
-    from balancecli.numerics import scans
+    from balancecli.numerics.spectrum import scans
 
     spec = tau_crit.load_spec(read_yaml(CONFIGS / f"{config}.yaml")[1])
     model = spec.model_object()

@@ -229,7 +229,7 @@ def test_stopping_settled_trajectories_leaves_every_verdict():
         np.testing.assert_array_equal(with_stop[k], full[k], err_msg=k)
     assert {basin.OK, basin.UNSTABLE} <= set(full["status"].tolist())
 
-    from balancecli.numerics import integrate
+    from balancecli.numerics.integration import integrate
     lean = np.array([0.001, 0.01, 0.05])
     run = dict(t_end=60.0, phi0=lean, steps_per_delay=10, method="rk4-steps")
     fast = {**M_POINT, "tau": 0.12, "Ka": 6.0}  # decays at 0.5 /s
@@ -241,7 +241,7 @@ def test_stopping_settled_trajectories_leaves_every_verdict():
     assert np.all(np.abs(ref.phi[:n][stopped]) < 10 * basin.SETTLED)
     assert np.all(np.abs(ref.phi[n:]) < 10 * basin.SETTLED)
     np.testing.assert_array_equal(s.phi[~stopped], ref.phi[:n][~stopped])
-    from balancecli.numerics import kernels
+    from balancecli.numerics.engines import kernels
     with kernels.numpy_path():  # the numpy path stops them at the same step
         s_np = integrate.simulate(SINGLE_LINK, fast, settle=basin.SETTLED, **run)
     np.testing.assert_array_equal(np.isnan(s_np.phi), np.isnan(s.phi))

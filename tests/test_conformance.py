@@ -46,17 +46,12 @@ from balancecli.jobs import basin
 from balancecli.models import forms
 from balancecli.models.base import COMPLEX_STEP, Linear, Model, Parameter, Scaled
 from balancecli.models.joints import Body
-from balancecli.numerics import (
-    analyses,
-    crossings,
-    integrate,
-    kernels,
-    matrix_roots,
-    roots,
-    stabilisability,
-)
-from balancecli.numerics.actuator import saturated as actuator
-from balancecli.numerics.normal_form import HopfPoint, matrix_characteristic
+from balancecli.numerics import analyses
+from balancecli.numerics.bifurcation.normal_form import HopfPoint, matrix_characteristic
+from balancecli.numerics.engines import kernels
+from balancecli.numerics.feedback.actuator import saturated as actuator
+from balancecli.numerics.integration import integrate
+from balancecli.numerics.spectrum import crossings, matrix_roots, roots, stabilisability
 
 from .conftest import CONFIGS
 

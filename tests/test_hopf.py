@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 
 import balancecli
 from balancecli.models.single_link import paper_closed_form
-from balancecli.numerics import crossings, stabilisability
-from balancecli.numerics import normal_form as nf
 from balancecli.numerics.analyses import hopf_generic
+from balancecli.numerics.bifurcation import normal_form as nf
+from balancecli.numerics.spectrum import crossings, stabilisability
 
 from .helpers import SINGLE_LINK, hopf_point, simulate_reduced
 
@@ -148,7 +148,7 @@ def test_status_flags():
 def test_switches_closed_vs_tracking():
     """All switches up to 3 s for a damped system, both ways, and regained stability."""
     from balancecli.jobs.tau_crit import intervals
-    from balancecli.numerics.scans import switches_numeric
+    from balancecli.numerics.spectrum.scans import switches_numeric
 
     a, b, P, D, A = 2.15, 0.3, 20.0, 200 / 60, 0.6
     sw = balancecli.critical_delays(a=a, b=b, P=P, D=D, A=A, tau_max=3.0)

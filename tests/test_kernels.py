@@ -1,4 +1,4 @@
-"""The compiled kernels (balancecli.numerics.kernels) against the numpy path they replace.
+"""The compiled kernels (balancecli.numerics.engines.kernels) against the numpy path they replace.
 
 The simulation kernel runs the same stage-aligned RK4 on the method of steps, one trajectory at a
 time; the numpy path runs it vectorised over the batch (or by whole delay intervals for
@@ -18,7 +18,9 @@ from balancecli import models
 from balancecli.config import load_chart
 from balancecli.jobs import chart
 from balancecli.models.base import Model
-from balancecli.numerics import generator, integrate, kernels, roots
+from balancecli.numerics.engines import kernels
+from balancecli.numerics.integration import integrate
+from balancecli.numerics.spectrum import generator, roots
 
 from .conftest import CONFIGS
 
@@ -245,7 +247,8 @@ def test_the_kernel_cache_follows_the_reference_constants(tmp_path):
 
     before = kernels._constants_tag()
     for name in kernels.TAGGED_SOURCES:
-        shutil.copy(Path(kernels.__file__).parent / f"{name}.py", tmp_path)
+        (tmp_path / name).parent.mkdir(exist_ok=True)
+        shutil.copy(Path(kernels.__file__).parents[1] / f"{name}.py", tmp_path / f"{name}.py")
     assert kernels._constants_tag(tmp_path) == before
     source = tmp_path / "tolerances.py"
     source.write_text(source.read_text().replace("NEUTRAL_TOL = 1e-12", "NEUTRAL_TOL = 0.5"))
@@ -257,7 +260,7 @@ def test_the_kernel_cache_follows_the_reference_constants(tmp_path):
 
 def both_matrix_engines(*mats):
     """The compiled and the numpy :func:`matrix_roots.rightmost` at the same points."""
-    from balancecli.numerics import matrix_roots
+    from balancecli.numerics.spectrum import matrix_roots
 
     compiled = matrix_roots.rightmost(*mats)
     with kernels.numpy_path():
@@ -292,7 +295,7 @@ def test_the_compiled_two_joint_engine_on_hard_points():
     near the delay-free ones; some points need the generator round, which the numpy path
     takes for the kernel), neutral radii near and beyond 1, rank-one and zero ka."""
     from balancecli.models import ankle_hip as ah
-    from balancecli.numerics import matrix_roots as mr
+    from balancecli.numerics.spectrum import matrix_roots as mr
 
     model = models.get("ankle-hip")
     rng = np.random.default_rng(15)

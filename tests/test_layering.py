@@ -7,6 +7,7 @@ import ast
 from pathlib import Path
 
 import balancecli
+from balancecli import numerics
 
 PACKAGE = Path(balancecli.__file__).parent
 IO_AND_UI = {"click", "yaml", "h5py", "matplotlib", "tqdm", "multiprocessing", "concurrent",
@@ -28,15 +29,15 @@ def imports(path: Path) -> set[str]:
             names |= {a.name if a.name.startswith("balancecli") else a.name.split(".")[0]
                       for a in node.names}
         elif isinstance(node, ast.ImportFrom):
-            if node.level == 0:
-                mod = node.module or ""
-                names.add(mod if mod.startswith("balancecli") else mod.split(".")[0])
+            mod = node.module or ""
+            if node.level == 0 and not mod.startswith("balancecli"):
+                names.add(mod.split(".")[0])
                 continue
-            base = here[:len(here) - node.level + 1]
-            if node.module:
-                names.add(".".join(base + node.module.split(".")))
-            else:
-                names |= {".".join(base + [a.name]) for a in node.names}
+            if node.level:
+                mod = ".".join(here[:len(here) - node.level + 1] + ([mod] if mod else []))
+            if node.module:  # (``from . import x`` imports x, not the package's body)
+                names.add(mod)
+            names |= {f"{mod}.{a.name}" for a in node.names}  # a module or a name in one
     return names
 
 
@@ -92,7 +93,8 @@ def test_each_dependency_has_one_home():
 
 
 def module_name(path: Path) -> str:
-    """balancecli.numerics.roots for .../numerics/roots.py; a package for its __init__."""
+    """balancecli.numerics.spectrum.roots for .../numerics/spectrum/roots.py; a package for
+    its __init__."""
     parts = ["balancecli", *path.relative_to(PACKAGE).with_suffix("").parts]
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
@@ -152,3 +154,36 @@ def test_the_circle_finder_finds_a_circle():
 def test_no_import_circle():
     """The package's modules import each other without a circle, lazy imports included."""
     assert circles(import_graph()) == []
+
+
+def test_the_package_imports_only_paths_that_exist():
+    """Inside the package every import names a module of today's layout (or a name in
+    one): the 0.6.0 paths that still import through the alias are for users only."""
+    modules = {module_name(p) for p in FILES}
+    for path in FILES:
+        for n in imports(path):
+            if not n.startswith("balancecli"):
+                continue
+            head = n
+            while head not in modules and "." in head:
+                head = head.rpartition(".")[0]
+            rest = n[len(head) + 1:]
+            assert head in modules and "." not in rest, (path, n)
+            if head == "balancecli.numerics":
+                assert rest not in numerics.MOVED, (path, n)
+
+
+def test_the_old_numerics_paths_import_the_same_modules():
+    """Each flat 0.6.0 path (balancecli.numerics.roots ...) is the module at its new
+    path, with a DeprecationWarning naming it (CHANGELOG.md)."""
+    import importlib
+    import sys
+    import warnings
+
+    for old, package in numerics.MOVED.items():
+        new = importlib.import_module(f"balancecli.numerics.{package}.{old}")
+        sys.modules.pop(f"balancecli.numerics.{old}", None)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            assert importlib.import_module(f"balancecli.numerics.{old}") is new
+        assert any(f"{package}.{old}" in str(w.message) for w in caught), old

@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from balancecli.numerics import generator, integrate, orbits
+from balancecli.numerics.bifurcation import orbits
+from balancecli.numerics.integration import integrate
+from balancecli.numerics.spectrum import generator
 
 from .helpers import SINGLE_LINK, hopf_branch, hopf_point, system
 

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import balancecli
-from balancecli.numerics import dcurves, generator, roots
+from balancecli.numerics.spectrum import dcurves, generator, roots
 
 TOL = 1e-10  # root accuracy promised by docs/models.md section 5
 

@@ -1,6 +1,6 @@
 """The rules written once -- the status flags (numerics/flags.py), the RK4 tableau
-(numerics/tableau.py) and the PDA control law (numerics/control.py) -- against the values
-they always had and against exact results."""
+(numerics/integration/tableau.py) and the PDA control law
+(numerics/feedback/control.py) -- against the values they always had and against exact results."""
 
 from __future__ import annotations
 
@@ -10,17 +10,10 @@ import numpy as np
 import pytest
 
 from balancecli.jobs import basin
-from balancecli.numerics import (
-    actuator,
-    control,
-    crossings,
-    flags,
-    integrate,
-    integrate_joints,
-    kernels,
-    orbits,
-    roots,
-)
+from balancecli.numerics import flags
+from balancecli.numerics.bifurcation import orbits
+from balancecli.numerics.engines import kernels
+from balancecli.numerics.feedback import actuator, control
 from balancecli.numerics.flags import (
     BasinStatus,
     BranchStatus,
@@ -29,7 +22,9 @@ from balancecli.numerics.flags import (
     SpectrumStatus,
     Stability,
 )
-from balancecli.numerics.tableau import DENOMINATOR, NODES, WEIGHTS
+from balancecli.numerics.integration import integrate, integrate_joints
+from balancecli.numerics.integration.tableau import DENOMINATOR, NODES, WEIGHTS
+from balancecli.numerics.spectrum import crossings, roots
 
 WRITTEN = {
     SpectrumStatus: "ok boundary methods_disagree neutral_degenerate neutral_unstable",

@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 import balancecli
 from balancecli.cli import main
-from balancecli.numerics import integrate
+from balancecli.numerics.integration import integrate
 
 from .helpers import simulate_reduced
 
@@ -195,7 +195,7 @@ def test_the_last_sample_of_whole_delays_is_the_compiled_one():
     """At a t_end of whole delays the numpy RK4 by intervals ends on the first sample of
     an interval it does not run: its phi'' and torque come from the last interval's
     stages and equal the compiled kernel's (they were NaN)."""
-    from balancecli.numerics import kernels
+    from balancecli.numerics.engines import kernels
 
     if kernels._numba() is None:
         pytest.skip("numba is not installed")

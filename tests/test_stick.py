@@ -13,7 +13,9 @@ import balancecli
 from balancecli import models
 from balancecli.jobs import tau_crit
 from balancecli.models.stick import Stick
-from balancecli.numerics import analyses, crossings, integrate, stabilisability
+from balancecli.numerics import analyses
+from balancecli.numerics.integration import integrate
+from balancecli.numerics.spectrum import crossings, stabilisability
 
 STICK = models.get("stick")
 G = 9.81
@@ -138,7 +140,7 @@ def test_generic_routes_equal_the_single_link_fast_paths():
     """The base class's generic remainder, complex-step partials and numerical cubic part
     against the single-link model's exact overrides (as scipy.stats checks _ppf)."""
     from balancecli.models.base import Model
-    from balancecli.numerics.normal_form import orbit_samples
+    from balancecli.numerics.bifurcation.normal_form import orbit_samples
 
     sl = models.get("single-link")
     v = dict(J=60.0, mgl=600.0, k_t=471.0, b_t=1.0, Kp=1200.0, Kd=200.0, Ka=36.0, alpha=15.0)

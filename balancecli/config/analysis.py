@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .. import models
-from ..numerics.integrate import METHODS
+from ..numerics.integration.integrate import METHODS
 from .fields import (
     Axis,
     Boolean,
@@ -173,7 +173,8 @@ def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str
 
 @dataclass(frozen=True)
 class OrbitOptions:
-    """``hopf.branches.numerical``: continuation of the orbits (balancecli.numerics.orbits)."""
+    """``hopf.branches.numerical``: continuation of the orbits
+    (balancecli.numerics.bifurcation.orbits)."""
 
     points: int = 50  # about this many points cover the plotted box
     samples: int = 33  # initial phases per period (doubled as needed)

@@ -6,7 +6,7 @@ bounds its basin of attraction. Here, at every point of a grid over two paramete
 critical size of a perturbation -- a constant lean phi0 on [-tau, 0], a push (upright
 history, initial angular velocity v0) or an external torque pulse of given duration --
 is found by bisection on the size, with the full nonlinear model (for the single-link
-model eq. 2.6 of the 2018 paper; :mod:`balancecli.numerics.integrate`) integrated to a
+model eq. 2.6 of the 2018 paper; :mod:`balancecli.numerics.integration.integrate`) integrated to a
 horizon: a trajectory "falls" when
 |phi| passes the fall angle (or stops being finite) before the horizon.
 
@@ -40,8 +40,9 @@ from ..config import BasinSpec, basin_spec
 from ..config.analysis import PERTURBATIONS
 from ..h5io import Group, Variable, index_dimension
 from ..models import forms
-from ..numerics import analyses, integrate
+from ..numerics import analyses
 from ..numerics.flags import BasinStatus, CrossingStatus, cf_attributes, meanings
+from ..numerics.integration import integrate
 from ..runner import Estimate, RangeTask, estimate, range_tasks
 
 NAME = "basin"

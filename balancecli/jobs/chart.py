@@ -2,8 +2,8 @@
 
 At every grid point: the rightmost characteristic root, the spectral abscissa (never
 better than the neutral chain allows), the number of unstable roots and a status flag,
-from :func:`balancecli.numerics.roots.rightmost`; in the plane of the P and D gains also
-the D-subdivision curves (:mod:`balancecli.numerics.dcurves`). Spec -> tasks -> solve
+from :func:`balancecli.numerics.spectrum.roots.rightmost`; in the plane of the P and D gains also
+the D-subdivision curves (:mod:`balancecli.numerics.spectrum.dcurves`). Spec -> tasks -> solve
 -> assemble (:mod:`balancecli.jobs`); the grid streams into the file block by block.
 """
 
@@ -17,8 +17,9 @@ import numpy as np
 from ..config import ChartSpec, chart_spec
 from ..h5io import Group, Variable
 from ..models import Scaled, forms
-from ..numerics import analyses, dcurves
+from ..numerics import analyses
 from ..numerics.flags import SpectrumStatus, cf_attributes
+from ..numerics.spectrum import dcurves
 
 NAME = "chart"
 TITLE = "stability chart"

@@ -21,8 +21,10 @@ import numpy as np
 
 from ..config import HopfSpec, hopf_spec
 from ..h5io import Group, Variable, index_dimension
-from ..numerics import analyses, crossings, orbits, scans
+from ..numerics import analyses
+from ..numerics.bifurcation import orbits
 from ..numerics.flags import BranchStatus, CrossingStatus, Stability, cf_attributes
+from ..numerics.spectrum import crossings, scans
 from ..runner import RangeTask, range_tasks
 
 NAME = "hopf"

@@ -1,6 +1,6 @@
 """``balance simulate``: time histories for a batch of initial leans (spec -> tasks ->
-solve -> assemble), for any model. Numerics in :mod:`balancecli.numerics.integrate`;
-for a model of several joints in :mod:`balancecli.numerics.integrate_joints` through
+solve -> assemble), for any model. Numerics in :mod:`balancecli.numerics.integration.integrate`;
+for a model of several joints in :mod:`balancecli.numerics.integration.integrate_joints` through
 the model's ``simulate`` (variables theta, dtheta, ddtheta and torque with a joint
 dimension)."""
 
@@ -14,8 +14,8 @@ import numpy as np
 
 from ..config import JointSimulateSpec, SimulateSpec, simulate_spec
 from ..h5io import Group, Variable
-from ..numerics import integrate
 from ..numerics.flags import SimulationStatus, cf_attributes
+from ..numerics.integration import integrate
 from ..runner import Estimate, RangeTask, estimate, range_tasks
 
 NAME = "simulate"

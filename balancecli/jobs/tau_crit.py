@@ -2,17 +2,17 @@
 
 - Stabilisability (Insperger et al. 2013, eqs. 4.1-4.12) for presets: a, b, a_crit and
   tau_crit for PD and PDA, undamped and damped, in closed form, each confirmed by a
-  search over the gains (:func:`balancecli.numerics.stabilisability.stabilisable`); with
+  search over the gains (:func:`balancecli.numerics.spectrum.stabilisability.stabilisable`); with
   ``critical: <parameter>`` also the critical value of a body parameter at the preset's
   delay (e.g. the shortest stick that can be balanced), by root finding on a(p) = a_crit.
 - For fixed gains: every stability switch up to tau_max from the corrected closed forms
-  (:func:`balancecli.numerics.crossings.stability_switches`) and, independently, from a
+  (:func:`balancecli.numerics.spectrum.crossings.stability_switches`) and, independently, from a
   scan of the certified unstable count in tau refined by bisection; the stability
   intervals.
 - Optionally tau_c and omega_c along a sweep of one parameter (closed form and root
   tracking).
 - A model of several joints (the ankle-hip model) has switches and sweeps: the crossings
-  of det Delta (:func:`balancecli.numerics.matrix_roots.stability_switches`) and,
+  of det Delta (:func:`balancecli.numerics.spectrum.matrix_roots.stability_switches`) and,
   independently, the scan of the certified count (:func:`scans.switches_numeric`,
   :func:`scans.critical_delay_scan`).
 
@@ -29,7 +29,8 @@ import numpy as np
 
 from ..config import TauCritSpec, tau_crit_spec
 from ..h5io import Group, Variable, index_dimension
-from ..numerics import analyses, crossings, matrix_roots, scans, stabilisability
+from ..numerics import analyses
+from ..numerics.spectrum import crossings, matrix_roots, scans, stabilisability
 from ..runner import Estimate, RangeTask, estimate, range_tasks
 
 NAME = "tau-crit"

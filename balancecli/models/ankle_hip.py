@@ -30,7 +30,7 @@ per unit of M0 this is the matrix form of Insperger et al. 2013 eq. (A1),
 
 beta = tau M0^-1 B, alpha = tau^2 M0^-1 (G0 - K), p = tau^2 M0^-1 Kp, d = tau M0^-1 Kd,
 ka = M0^-1 Ka (:func:`scaled_matrices`); its roots are those of det Delta(s)
-(:mod:`balancecli.numerics.matrix_roots`) and its neutral chains lie at
+(:mod:`balancecli.numerics.spectrum.matrix_roots`) and its neutral chains lie at
 Re s = ln |kappa| for the eigenvalues kappa of ka.
 
 This module is the only place these equations are written; :class:`AnkleHipBody` is the

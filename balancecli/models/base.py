@@ -74,7 +74,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..numerics.actuator import saturated
+from ..numerics.feedback.actuator import saturated
 
 Values = Mapping[str, Any]
 
@@ -180,7 +180,7 @@ class Model:
     joints: int = 1
     """Degrees of freedom: 1, or m > 1 for a model whose linearisation is a matrix
     equation (its :class:`Linear` holds m x m matrices normalised by the mass matrix;
-    :mod:`balancecli.numerics.matrix_roots`)."""
+    :mod:`balancecli.numerics.spectrum.matrix_roots`)."""
     parameter_forms: tuple[str, ...] = ("physical", "zhang2018", "insperger2013")
     """The parameter forms a chart of the model may be given in (:mod:`.forms`): the
     reduced forms are those of the scalar class only."""
@@ -221,7 +221,7 @@ class Model:
     """The right-hand side as a scalar function ``dynamics(phi, dphi, u, p)`` -> phi'' of
     plain arithmetic and numpy functions (a staticmethod), p the sequence of
     :meth:`dynamics_parameters`: numpy runs it on arrays, numba compiles it for the
-    kernels (:mod:`balancecli.numerics.kernels`). Declare it, or :meth:`rhs` itself."""
+    kernels (:mod:`balancecli.numerics.engines.kernels`). Declare it, or :meth:`rhs` itself."""
 
     def dynamics_parameters(self, v: Values, geometric: bool = True):
         """The parameters p of :attr:`dynamics` at ``v`` (arrays broadcast)."""
@@ -404,8 +404,8 @@ class Model:
 
     def simulate(self, v: Values, **options):
         """A model of several joints: its time histories (keywords of
-        :func:`balancecli.numerics.integrate_joints.simulate`); one joint runs through
-        :func:`balancecli.numerics.integrate.simulate` instead."""
+        :func:`balancecli.numerics.integration.integrate_joints.simulate`); one joint runs through
+        :func:`balancecli.numerics.integration.integrate.simulate` instead."""
         raise NotImplementedError
 
     def control_output(self, u, v: Values):

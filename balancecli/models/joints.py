@@ -14,10 +14,10 @@ fall. Everything else is derived here, for any m:
   -dQ/dtheta' at rest by the complex step (Q is analytic and real on the reals, so the
   step is exact to rounding), per unit of M0 (:meth:`JointModel.linear`): the matrix
   form of Insperger, Milton & Stepan 2013 eq. (A1) whose roots are those of det Delta
-  (:mod:`balancecli.numerics.matrix_roots`);
+  (:mod:`balancecli.numerics.spectrum.matrix_roots`);
 * the controller, delayed PDA feedback through m x m gain matrices, and the actuator,
   a tanh saturation per joint with passive stiffness K and damping B
-  (:func:`balancecli.numerics.integrate_joints.torques`):
+  (:func:`balancecli.numerics.integration.integrate_joints.torques`):
   T_i = -alpha_i tanh([Kp theta + Kd theta' + Ka theta'']_i(t - tau) / alpha_i)
   - [K theta + B theta']_i;
 * the full right-hand side, its cubic part for the Hopf normal form, simulations and
@@ -222,10 +222,10 @@ def simulate(body: Body, v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf,
              steps_per_delay=50, every=1):
     """The full nonlinear equations from the constant history theta = theta0 on [-tau, 0)
     (joints last), theta'(0) = dtheta0, by the stage-aligned RK4 of
-    :func:`balancecli.numerics.integrate_joints.simulate`. A trajectory falls when a
+    :func:`balancecli.numerics.integration.integrate_joints.simulate`. A trajectory falls when a
     segment angle (:meth:`Body.segment_angles`) passes ``fall_angle``. Parameters ``v``
     (gains whole or by entries): scalars, or arrays of the batch's shape."""
-    from ..numerics import integrate_joints
+    from ..numerics.integration import integrate_joints
 
     m = len(body.joints)
     v = {**body.defaults, **v}
@@ -322,7 +322,7 @@ class JointModel(Model):
         theta' + Ka theta'')(t - tau) the control argument per unit of M0 (so that the
         linear part is a theta - b theta' - c, :meth:`linear`); ``saturated=False``:
         linear actuators. Joints last; complex arguments allowed."""
-        from ..numerics.integrate_joints import torques
+        from ..numerics.integration.integrate_joints import torques
 
         m, body = self.joints, self.plant
         v = {**body.defaults, **v}
@@ -338,8 +338,8 @@ class JointModel(Model):
 
     def cubic(self, v: Values, saturated: bool = True):
         """(theta, theta', c) -> the cubic Taylor part of :meth:`joint_rhs`, numerically
-        (:func:`balancecli.numerics.normal_form.cubic_part`)."""
-        from ..numerics.normal_form import cubic_part
+        (:func:`balancecli.numerics.bifurcation.normal_form.cubic_part`)."""
+        from ..numerics.bifurcation.normal_form import cubic_part
 
         F = self.joint_rhs(v, saturated)
         return lambda theta, dtheta, c: cubic_part(F, theta, dtheta, c)

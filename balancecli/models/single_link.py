@@ -182,7 +182,7 @@ class SingleLink(Model):
     def hopf_closed_form(self, v: Values):
         """Corrected 2018 closed forms (eqs. 3.8-3.16, 4.7, 4.8, with damping): the cubic
         part is -(g/6) phi^3 + (s^2/3) c^3."""
-        from ..numerics import normal_form
+        from ..numerics.bifurcation import normal_form
 
         lin = self.linear(v)
         g = mgl_of(v) / np.asarray(v["J"], dtype=float)

@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from . import crossings, matrix_roots, normal_form, orbits, roots
-from .normal_form import HopfPoint
+from .bifurcation import normal_form, orbits
+from .bifurcation.normal_form import HopfPoint
+from .spectrum import crossings, matrix_roots, roots
 
 Values = Mapping[str, Any]
 
@@ -32,7 +33,7 @@ def rightmost_of(scaled) -> tuple[roots.Spectrum, np.ndarray, tuple]:
     :class:`balancecli.models.Scaled`): the spectrum (flat), the delays (flat) to turn
     scaled exponents into physical ones, and the shape of the points. Matrices
     (..., m, m) with delays (...) (a model of m > 1 joints) go to the engine of the
-    matrix equation, :func:`balancecli.numerics.matrix_roots.rightmost`."""
+    matrix equation, :func:`balancecli.numerics.spectrum.matrix_roots.rightmost`."""
     args = (scaled.alpha, scaled.beta, scaled.p, scaled.d, scaled.ka)
     if np.ndim(scaled.alpha) > np.ndim(scaled.tau):
         return matrix_roots.rightmost(*args), np.ravel(scaled.tau), np.shape(scaled.tau)
@@ -136,7 +137,7 @@ def frequency_scale(model, v: Values) -> float:
     joints are found (:func:`.matrix_roots._frequency_scale`), the largest over the
     points of ``v`` (arrays: a whole sweep at once); OverflowError where its square is
     beyond the floats."""
-    from . import matrix_roots
+    from .spectrum import matrix_roots
 
     return matrix_roots._frequency_scale(*matrices(model, v))[0]
 

@@ -32,7 +32,7 @@ class SpectrumStatus(IntEnum):
 
 class CrossingStatus(IntEnum):
     """A first crossing of the imaginary axis in the delay, the Hopf point there and its
-    sense (:mod:`balancecli.numerics.crossings`, :mod:`.normal_form`, the hopf file's
+    sense (:mod:`balancecli.numerics.spectrum.crossings`, :mod:`.normal_form`, the hopf file's
     ``status``)."""
 
     OK = 0
@@ -43,7 +43,7 @@ class CrossingStatus(IntEnum):
 
 
 class SimulationStatus(IntEnum):
-    """How a trajectory ended (:mod:`balancecli.numerics.integrate`,
+    """How a trajectory ended (:mod:`balancecli.numerics.integration.integrate`,
     :mod:`.integrate_joints`, the compiled kernel; the simulate file's ``status``)."""
 
     OK = 0
@@ -52,8 +52,8 @@ class SimulationStatus(IntEnum):
 
 
 class BranchStatus(IntEnum):
-    """How a branch of periodic orbits ended (:mod:`balancecli.numerics.orbits`, the hopf
-    file's ``branch_status``)."""
+    """How a branch of periodic orbits ended (:mod:`.bifurcation.orbits`, the hopf file's
+    ``branch_status``)."""
 
     COMPLETE = 0  # left the box (parameter range or amplitude limit) or reached max points
     NOT_CONVERGED = 1  # Newton failed at the smallest step

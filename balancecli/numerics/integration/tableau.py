@@ -8,7 +8,7 @@ a_(i,i-1) = c_i), and then
 
 The weights are the integers over their common denominator 6, as the integrators always
 wrote them (1/6 and 1/3 would round differently). Read by the numpy stepper
-(:func:`balancecli.numerics.integrate.rk4_step`, for one joint and for several), the
+(:func:`balancecli.numerics.integration.integrate.rk4_step`, for one joint and for several), the
 delay-interval solver (:func:`.integrate.rk4_by_interval`) and the compiled kernel
 (:mod:`.kernels`, which freezes these plain tuples as constants).
 """

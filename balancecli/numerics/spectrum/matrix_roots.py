@@ -17,7 +17,7 @@ Re s = ln|kappa| for the eigenvalues kappa of ka (det(I + ka e^{-s}) = 0 far out
 
 Here: the quasi-polynomial, Newton's method on it, and the spectrum from a Chebyshev
 discretisation of the infinitesimal generator of the matrix equation
-(:func:`balancecli.numerics.generator.system_generator_matrix`) polished by that Newton
+(:func:`balancecli.numerics.spectrum.generator.system_generator_matrix`) polished by that Newton
 iteration. Arguments are arrays of matrices (..., m, m) and broadcast.
 """
 
@@ -27,11 +27,12 @@ import itertools
 
 import numpy as np
 
+from ..engines import kernels
+from ..tolerances import SEED_LINE
 from . import crossings as roots_crossings
-from . import kernels, roots
+from . import roots
 from .generator import distinct, spectrum, system_generator_matrix
 from .roots import NEWTON_MAXITER, NEWTON_TOL, RESIDUAL_TOL
-from .tolerances import SEED_LINE
 
 
 def _mul(a, b):
@@ -139,7 +140,7 @@ def characteristic(s, coeffs, with_scale: bool = True):
 
 def newton(s0, coeffs, maxiter: int = NEWTON_MAXITER):
     """Roots of det Delta by Newton's method from the seeds ``s0`` (broadcast with the
-    points of ``coeffs``), with the tolerances of :func:`balancecli.numerics.roots.newton`:
+    points of ``coeffs``), with the tolerances of :func:`balancecli.numerics.spectrum.roots.newton`:
     ``(s, converged)``, NaN where a seed diverges, stalls or does not pass the residual
     test. Only the seeds still iterating are stepped."""
     s0 = np.asarray(s0, dtype=complex)
@@ -233,7 +234,7 @@ def line_length(sigma, coeffs, kappa_abs):
 
 def count_right_of(sigma, coeffs, kappa_abs, n_seeds: int = 3) -> roots.LineCount:
     """Number of roots of det Delta with Re s > sigma, by the argument principle, as
-    :func:`balancecli.numerics.roots.count_right_of` does for one joint: the winding of
+    :func:`balancecli.numerics.spectrum.roots.count_right_of` does for one joint: the winding of
     F(sigma + i w) / (i w + 1)^2m (:func:`line_length`) followed by the quadrant of each
     sample, fixed from the last one; a turn of more than a right angle between
     neighbours is settled by placing that root with Newton, else the point is
@@ -312,13 +313,13 @@ FALLBACK_NODES = 48
 
 def rightmost(alpha, beta, p, d, ka, rounds: int = 3) -> roots.Spectrum:
     """Rightmost root of det Delta and number of unstable roots, certified, as
-    :func:`balancecli.numerics.roots.rightmost` for one joint: Newton from fixed
+    :func:`balancecli.numerics.spectrum.roots.rightmost` for one joint: Newton from fixed
     seeds, the neutral chains and the minima of |det Delta| on the axis; the argument
     principle on a line left of the rightmost root found must count exactly the roots
     found there (else reseeding, up to ``rounds`` times, the last from the eigenvalues
     of the discretised generator); the axis count cross-checks
     the unstable count. Matrices (..., m, m); results flat, statuses of
-    :data:`balancecli.numerics.roots.FLAG_MEANINGS` (|A| read as max|kappa|)."""
+    :data:`balancecli.numerics.spectrum.roots.FLAG_MEANINGS` (|A| read as max|kappa|)."""
     shape = np.broadcast_shapes(*(np.shape(x) for x in (alpha, beta, p, d, ka)))
     m = shape[-1]
     mats = [np.broadcast_to(np.asarray(x, dtype=float), shape).reshape(-1, m, m)
@@ -593,7 +594,7 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, first: bool = False)
     """Every delay in (0, tau_max] at which a root pair of
     det(M lambda^2 + B lambda + S + (Kp + Kd lambda + Ka lambda^2) e^{-lambda tau})
     crosses the imaginary axis (physical time; S = K - G0 for the ankle-hip model), as
-    :func:`balancecli.numerics.crossings.stability_switches` gives them for one joint.
+    :func:`balancecli.numerics.spectrum.crossings.stability_switches` gives them for one joint.
 
     lambda = i omega is a root iff a root z of det(A + C z) (:func:`_z_on_axis`) has
     |z| = 1; the crossing frequencies are the roots of a
@@ -628,7 +629,7 @@ def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, first: bool = False)
 def unstable_at_zero_delay(M, B, S, Kp, Kd, Ka) -> int:
     """Unstable roots as tau -> 0+: those of (M + Ka) l^2 + (B + Kd) l + S + Kp = 0 (a
     quadratic eigenvalue problem, solved as its companion pencil), as
-    :func:`balancecli.numerics.crossings.unstable_at_zero_delay` counts them (a pair on
+    :func:`balancecli.numerics.spectrum.crossings.unstable_at_zero_delay` counts them (a pair on
     the axis by its tendency at tau = 0)."""
     M2, M1, M0 = M + Ka, B + Kd, S + Kp
     inv, m = np.linalg.inv(M2), M.shape[-1]
@@ -642,7 +643,7 @@ def unstable_at_zero_delay(M, B, S, Kp, Kd, Ka) -> int:
 
 def critical_delay(M, B, S, Kp, Kd, Ka, tau_max: float):
     """(tau_c, omega_c, status): the first delay in (0, tau_max] at which the upright
-    loses stability, with the flags of :mod:`balancecli.numerics.crossings` (OK,
+    loses stability, with the flags of :mod:`balancecli.numerics.spectrum.crossings` (OK,
     NO_CROSSING up to tau_max, UNSTABLE_AT_ZERO_DELAY, which includes neutral chains
     that are not stable), from :func:`stability_switches`."""
     kappa = np.abs(np.linalg.eigvals(np.linalg.solve(M, Ka)))

@@ -22,7 +22,7 @@ def unstable_counts(a, b, P, D, A, tau, joints: int = 1, known: bool = False):
     the point) and the rightmost root (physical time) at
     the delays ``tau`` of the linearisation (a, b, P, D, A), the chart engine's verdict:
     scalars broadcasting with ``tau``, or for a model of m > 1 joints m x m matrices
-    broadcasting with tau[..., None, None] (:mod:`balancecli.numerics.matrix_roots`)."""
+    broadcasting with tau[..., None, None] (:mod:`balancecli.numerics.spectrum.matrix_roots`)."""
     tau = np.asarray(tau, dtype=float)
     T = tau[..., None, None] if joints > 1 else tau
     alpha, beta, p, d, ka = np.broadcast_arrays(a * T**2, b * T, P * T**2, D * T, A + 0 * T)

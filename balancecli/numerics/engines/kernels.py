@@ -25,9 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from . import control
-from .flags import SimulationStatus
-from .tableau import DENOMINATOR, NODES, WEIGHTS
+from ..feedback import control
+from ..flags import SimulationStatus
+from ..integration.tableau import DENOMINATOR, NODES, WEIGHTS
 
 _STATE: dict[object, object] = {}
 
@@ -56,11 +56,12 @@ def _numba():
     return _STATE["numba"]
 
 
-TAGGED_SOURCES = ("tolerances", "flags", "rightmost_kernel", "matrix_kernel")
-"""The modules whose sources name the kernels' cache folder (:func:`_constants_tag`)."""
+TAGGED_SOURCES = ("tolerances", "flags", "engines/rightmost_kernel", "engines/matrix_kernel")
+"""The modules (paths under numerics/) whose sources name the kernels' cache folder
+(:func:`_constants_tag`)."""
 
 
-def _constants_tag(folder: Path = Path(__file__).parent) -> str:
+def _constants_tag(folder: Path = Path(__file__).parents[1]) -> str:
     """A digest of the sources the kernels read constants from (:mod:`.tolerances`, the
     flags) and of the kernels' own sources (a kernel inlines functions of the other's
     file), read as files."""
@@ -107,11 +108,11 @@ FELL, NONFINITE = int(SimulationStatus.FELL), int(SimulationStatus.NONFINITE)
 def _rk4_source(f, law, prm, P, D, A, s, dz, tau, N, n_steps, phi0, dphi0, line, pulse,
                 fall, every, settle, out, fall_time, status, last):
     """Stage-aligned RK4 (:mod:`.tableau`) on the method of steps, one trajectory after
-    another (the scheme of :func:`balancecli.numerics.integrate.simulate`, ``rk4``): the
+    another (the scheme of :func:`balancecli.numerics.integration.integrate.simulate`, ``rk4``): the
     delayed values of stage i of step n are the stored stage i of step n - N, before
     t = 0 the initial line ``line[j, 0] + line[j, 1] t``; ``pulse[j] = (f, end)`` adds f
     over [0, end) (the step holding the end by its covered fraction); ``law`` the
-    compiled :func:`balancecli.numerics.control.point`. Fills ``out`` (4, n_out, B)
+    compiled :func:`balancecli.numerics.feedback.control.point`. Fills ``out`` (4, n_out, B)
     with phi, phi', phi'' and u at every ``every``-th step, NaN once a trajectory has
     stopped: fallen, not finite, or settled (|phi| and tau |phi'| below ``settle[j]``
     for a whole delay, see :func:`integrate.simulate`)."""
@@ -251,7 +252,7 @@ def _engine(module: str) -> Any:
 
 
 def rightmost(alpha, beta, p, d, ka, rounds: int):
-    """The compiled :func:`balancecli.numerics.roots.rightmost` (no fallback) over flat
+    """The compiled :func:`balancecli.numerics.spectrum.roots.rightmost` (no fallback) over flat
     arrays: (root, abscissa, n_unstable, status), or None if it cannot run here."""
     kernel = _engine("rightmost_kernel")
     if kernel is None:
@@ -274,7 +275,7 @@ def _tables():
 
 
 def matrix_rightmost(coeffs, kappa, free, rounds: int):
-    """The compiled :func:`balancecli.numerics.matrix_roots.rightmost` over points (rows):
+    """The compiled :func:`balancecli.numerics.spectrum.matrix_roots.rightmost` over points (rows):
     ``coeffs`` the (c0, ..., cm) of det Delta (npts, 2m + 1) each, ``kappa`` the
     eigenvalues of ka (npts, m), ``free`` the delay-free seeds (npts, 2m). Returns (root,
     abscissa, n_unstable, status, needs_generator), or None if it cannot run here."""

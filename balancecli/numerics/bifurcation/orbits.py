@@ -48,9 +48,9 @@ import numpy as np
 from numpy.polynomial import chebyshev as C
 from numpy.polynomial import legendre
 
-from .actuator import saturated as _u
-from .actuator import saturated_slope as _du
-from .flags import BranchStatus, meanings
+from ..feedback.actuator import saturated as _u
+from ..feedback.actuator import saturated_slope as _du
+from ..flags import BranchStatus, meanings
 
 NEWTON_TOL = 1e-11
 """Newton stops when the scaled update is below this."""

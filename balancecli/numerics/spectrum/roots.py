@@ -23,9 +23,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import kernels
-from .flags import SpectrumStatus, meanings
-from .tolerances import (  # the engines' tolerances, defined once
+from ..engines import kernels
+from ..flags import SpectrumStatus, meanings
+from ..tolerances import (  # the engines' tolerances, defined once
     BOUNDARY_TOL,
     CERTIFY_GAP,
     CHAIN_MARGIN,

@@ -32,8 +32,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import control as pda
-from .flags import SimulationStatus, meanings
+from ..feedback import control as pda
+from ..flags import SimulationStatus, meanings
 from .tableau import DENOMINATOR, NODES, WEIGHTS
 
 # The status flags (defined in flags.py; these names are kept).
@@ -200,7 +200,7 @@ def _simulate_compiled(model, v, geometric, thresholds, N, t_end, phi0, dphi0, l
     """:func:`simulate` (rk4) by the compiled kernel, the same scheme and stopping; None
     where numba or the model's dynamics cannot run it. ``gains`` = (P, D, A, tau, s), all
     arrays of the batch shape."""
-    from . import kernels
+    from ..engines import kernels
 
     shape = phi0.shape
 

@@ -33,7 +33,8 @@ def saturation(s):
 
 def saturated_torque(c, alpha):
     """alpha tanh(c / alpha) (c where alpha = inf): the actuator with its limit alpha in
-    the units of c (the joint torques of :mod:`balancecli.numerics.integrate_joints`)."""
+    the units of c (the joint torques of
+    :mod:`balancecli.numerics.integration.integrate_joints`)."""
     alpha = np.asarray(alpha, dtype=float)
     finite = np.isfinite(alpha)
     safe = np.where(finite, alpha, 1.0)

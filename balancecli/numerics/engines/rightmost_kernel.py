@@ -1,4 +1,4 @@
-"""The certified rightmost-root engine of :mod:`balancecli.numerics.roots`, compiled.
+"""The certified rightmost-root engine of :mod:`balancecli.numerics.spectrum.roots`, compiled.
 
 Point by point, the same algorithm as :func:`roots.rightmost` (whose docstrings give the
 mathematics): the argument principle along the imaginary axis with seeds at the minima
@@ -9,7 +9,7 @@ path, so the verdicts are identical and the roots agree to Newton accuracy
 (tests/test_kernels.py). Per point nothing is evaluated that the point does not need:
 the numpy path evaluates whole blocks of samples and Newton steps in lockstep.
 
-Imported only through :func:`balancecli.numerics.kernels.rightmost` (it needs numba).
+Imported only through :func:`balancecli.numerics.engines.kernels.rightmost` (it needs numba).
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ import math
 
 import numpy as np
 
+from .. import tolerances as T
+from ..flags import SpectrumStatus as S
 from . import kernels
-from . import tolerances as T
-from .flags import SpectrumStatus as S
 
 numba = kernels._numba()  # with the cache under the user's cache folder
 if numba is None:

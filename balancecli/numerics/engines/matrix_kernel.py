@@ -1,4 +1,4 @@
-"""The certified engine of the matrix equation (:mod:`balancecli.numerics.matrix_roots`),
+"""The certified engine of the matrix equation (:mod:`balancecli.numerics.spectrum.matrix_roots`),
 compiled.
 
 Point by point, the algorithm of :func:`matrix_roots.rightmost` (whose docstrings give
@@ -15,7 +15,7 @@ every verdict is the numpy engine's (tests/test_kernels.py). The pieces that do 
 depend on the characteristic function (the merge of roots, the certifying line, the
 count of roots right of a line, the quadrants) are the single-link kernel's.
 
-Imported only through :func:`balancecli.numerics.kernels.matrix_rightmost` (numba).
+Imported only through :func:`balancecli.numerics.engines.kernels.matrix_rightmost` (numba).
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ import math
 
 import numpy as np
 
+from .. import tolerances as T
+from ..flags import SpectrumStatus as S
 from . import kernels
-from . import tolerances as T
-from .flags import SpectrumStatus as S
 from .rightmost_kernel import (
     FIXED,
     LINE_SAMPLES,

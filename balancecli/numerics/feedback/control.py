@@ -8,7 +8,7 @@ eq. 2.6),
 
 where with a sensory dead zone (2013, the model of its fig. 6) each term is switched off
 while its delayed signal is below its threshold, and the actuator turns it into
-u(c) = tanh(s c)/s (:func:`balancecli.numerics.actuator.saturated`; s = 0: linear).
+u(c) = tanh(s c)/s (:func:`balancecli.numerics.feedback.actuator.saturated`; s = 0: linear).
 Two levels:
 
 * arrays (the numpy integrators): :func:`argument` (c, also for gain matrices) and
@@ -37,7 +37,8 @@ def argument(phi, dphi, ddphi, P, D, A, thresholds=None, apply=np.multiply):
     """c = P phi + D phi' + A phi'' of delayed signals (arrays broadcast), each term off
     below its threshold where ``thresholds`` = (phi_s, dphi_s, ddphi_s) [rad, rad/s,
     rad/s^2] is given. ``apply(gain, signal)``: how a gain acts (for several joints the
-    matrix product over the last axis, :func:`balancecli.numerics.integrate_joints.apply`)."""
+    matrix product over the last axis,
+    :func:`balancecli.numerics.integration.integrate_joints.apply`)."""
     if thresholds is not None:
         phi, dphi, ddphi = (dead_zone(x, t) for x, t in zip((phi, dphi, ddphi), thresholds))
     return apply(P, phi) + apply(D, dphi) + apply(A, ddphi)

@@ -11,7 +11,7 @@ D = 0 iff F(omega) = (1 - A^2) omega^4 + (2a + b^2 + 2AP - D^2) omega^2 + a^2 - 
 exp(-i omega tau) = (omega^2 - i b omega + a) / (P + i D omega - A omega^2).
 
 **Root tracking**, independent of them: the certified unstable count of the chart engine
-(:func:`balancecli.numerics.roots.rightmost`) scanned in tau, the change located by
+(:func:`balancecli.numerics.spectrum.roots.rightmost`) scanned in tau, the change located by
 bisection or refined by Newton on D(i omega, tau) = 0.
 """
 
@@ -22,8 +22,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..flags import CrossingStatus, meanings
 from . import roots
-from .flags import CrossingStatus, meanings
 
 # Status flags of a Hopf computation (defined in flags.py; these names are kept).
 OK = CrossingStatus.OK

@@ -29,7 +29,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .crossings import DEGENERATE, NO_CROSSING, OK, derivatives, first_crossing, root_tendency
+from ..spectrum.crossings import (
+    DEGENERATE,
+    NO_CROSSING,
+    OK,
+    derivatives,
+    first_crossing,
+    root_tendency,
+)
 
 DEGENERATE_TOL = 1e-12
 """|Re(N1/Lambda)| below this times |N1/Lambda| is a degenerate Hopf point."""

@@ -8,7 +8,7 @@ The equations (for two joints :mod:`balancecli.models.ankle_hip`):
 
 per joint (alpha a vector, the gains matrices; alpha = inf: linear actuator), with
 ``f`` the model's accelerations. The scheme is the stage-aligned RK4 of
-:func:`balancecli.numerics.integrate.simulate`, its step :func:`.integrate.rk4_step` on
+:func:`balancecli.numerics.integration.integrate.simulate`, its step :func:`.integrate.rk4_step` on
 vectors: the step divides the delay (tau = N h), so the delayed state and acceleration
 at each stage are the stored stage values of the step N before (order 4, breakpoints
 honoured). Vectorised over a batch of trajectories (leading axes); joints on the last
@@ -21,8 +21,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import control as pda
-from .actuator import saturated_torque
+from ..feedback import control as pda
+from ..feedback.actuator import saturated_torque
 from .integrate import FELL, NONFINITE, OK, rk4_step
 
 

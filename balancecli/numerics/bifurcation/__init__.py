@@ -1,0 +1,1 @@
+"""The Hopf normal form and the continuation of periodic orbits from it."""

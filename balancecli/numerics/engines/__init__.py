@@ -1,0 +1,1 @@
+"""The compiled (numba) rightmost-root engines and the dispatch to them or to numpy."""

@@ -1,0 +1,1 @@
+"""The delayed PDA feedback law and the saturating actuator, written once."""
