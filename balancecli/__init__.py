@@ -6,7 +6,7 @@ family declared once (:mod:`balancecli.models`). See the README for the CLI and 
 notebook API below.
 """
 
-from . import models  # (callable: balancecli.models() lists the model names)
+from . import controllers, models  # (callable: balancecli.models() lists the model names)
 from ._version import __version__
 from .api import (
     BoundModel,
@@ -26,5 +26,6 @@ from .api import (
 from .models import Model
 
 __all__ = ["BoundModel", "CriticalPerturbation", "Model", "SimulationResult", "continue_orbits",
+           "controllers",
            "count_unstable", "critical_delays", "hopf", "model", "models", "neutral_bound",
            "rightmost_root", "simulate", "spectral_abscissa", "status", "__version__"]

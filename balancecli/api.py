@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import apicheck as _check
+from . import controllers as _controllers
 from . import models as _models
 from .config import ConfigError
 from .config import analysis as _spec
@@ -164,7 +165,7 @@ class BoundModel:
         v = self._linear()
         with np.errstate(over="ignore"):  # (tau = 1e300 overflows p, not ka)
             sc = forms.to_scaled(self.model, self.form, v)
-        if self.model.joints > 1:  # the chains of the eigenvalues kappa of ka
+        if not self.model.scalar:  # the chains of the eigenvalues kappa of ka
             rho = np.abs(np.linalg.eigvals(sc.ka)).max(axis=-1)
             return roots.neutral_bound(rho) / sc.tau
         return roots.neutral_bound(sc.ka) / sc.tau
@@ -200,7 +201,7 @@ class BoundModel:
         crossing delays of several joints at damping of 1e300 end in an OverflowError of
         their frequency scale (:mod:`.numerics.matrix_roots`), one ConfigError here."""
         v = self._physical("hopf", delay=False)
-        if self.model.joints > 1:  # point by point, as a config's sweep
+        if not self.model.scalar:  # point by point, as a config's sweep
             _check.points(self.params, "hopf", _spec.MAX_SWEEP_POINTS)
         return v
 
@@ -242,7 +243,7 @@ class BoundModel:
         sim, steps = _check.steps(dict(t_end=t_end, dt=dt, fall_angle=fall_angle,
                                        geometric=geometric, method=method), tau,
                                   int(np.prod(batch)) * 4 * m.joints)
-        if m.joints > 1:  # the starts over the whole batch (parameters' arrays included)
+        if not m.scalar:  # the starts over the whole batch (parameters' arrays included)
             th, dth = (np.broadcast_to(starts[k], (*batch, m.joints)).copy()
                        for k in ("theta0", "dtheta0"))
             s = m.simulate(v, t_end=sim["t_end"], theta0=th, dtheta0=dth,
@@ -306,12 +307,16 @@ def _result(t, theta, dtheta, ddtheta, torque, fall_time, status) -> SimulationR
     return SimulationResult(t, theta, dtheta, ddtheta, torque, fall, status)
 
 
-def model(name: str = _models.DEFAULT, form: str = "physical", **params: Any) -> BoundModel:
+def model(name: str = _models.DEFAULT, form: str = "physical", *,
+          controller: str = _controllers.DEFAULT, **params: Any) -> BoundModel:
     """The registered model ``name`` with parameters bound (``balancecli.models()``
-    lists the names)."""
+    lists the names), driven by ``controller`` (``balancecli.controllers.names()``; the
+    default is the continuous delayed PDA feedback of both papers)."""
     if not isinstance(name, str):  # (a name of the registry's; a list is not one)
         _fields.Choice(_models.models()).parse(_check.plain(name), "model")
-    return BoundModel(_models.get(name), form, **params)
+    bound = _models.get(name)
+    _fields.controller_of({"controller": _check.plain(controller)}, bound, None)
+    return BoundModel(bound, form, **params)
 
 
 # -- the single-link shortcuts (signatures as before the registry) ----------------------

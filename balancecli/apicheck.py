@@ -188,7 +188,7 @@ def starts(model: Model, *, phi0, theta0, dtheta0, deadzone, geometric, method
     of model: ``phi0`` (and a dead zone) for one joint, ``theta0`` / ``dtheta0`` for
     several, checked as ``simulate.phi0``, ``simulate.theta0``, ... are."""
     name = model.name
-    if model.joints == 1:
+    if model.scalar:
         for key, value in (("theta0", theta0), ("dtheta0", dtheta0)):
             if value is not None:
                 raise ConfigError(key, f"is for a model of several joints; the {name} model "
@@ -272,7 +272,7 @@ def orbit_keywords(model: Model, parameter, p_range, tau, amplitude_max, points
     them: a delay range within (0, MAX_TAU_SCAN], amplitude_max > 0 rad, points as
     ``hopf.branches.numerical.points``."""
     parameter = plain(parameter)
-    if model.joints > 1 and parameter != "tau":
+    if not model.scalar and parameter != "tau":
         raise ConfigError("parameter", f"{model.name}: orbits are continued in tau only")
     parameter = _fields.Choice(("tau", *model.parameters)).parse(parameter, "parameter")
     rng = plain(p_range)

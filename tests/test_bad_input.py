@@ -269,6 +269,17 @@ NUMERICAL = [  # a singular mass matrix at extreme values: one line, in every su
     ("basin", AH_BASIN, ["parameters.I2=1e300"], f"parameters.I2: {M0}"),
 ]
 CASES += WRONG_KEY + NUMERICAL
+# The controller seam (issue 23): an unknown controller, in every subcommand, and for
+# models of one and of several joints.
+CONTROLLER = [
+    ("chart", FIG3, ["controller=sampled"], "controller: must be one of continuous"),
+    ("chart", AH_CHART, ["controller={kind: sampled}"], "controller.kind: must be one of"),
+    ("tau-crit", SW, ["controller={period: 0.01}"], "controller.period: unknown key"),
+    ("hopf", T2, ["controller={}"], "controller: needs kind: one of continuous"),
+    ("simulate", AH_PUSH, ["controller=[continuous]"], "controller: must be one of"),
+    ("basin", STICK_BASIN, ["controller=Continuous"], "controller: must be one of continuous"),
+]
+CASES += CONTROLLER
 # Issue 21, the newest surfaces (h21): bounds a config lacked where its neighbour had one.
 BOUNDS = [
     ("simulate", FIG7, ["simulate.fall_angle=100"],  # 100 rad: basin.fall_angle's bound
@@ -344,7 +355,8 @@ def _check(tmp_path, monkeypatch, command, config: Path, overrides, expected):
 
 FAST = {0, 6, 10, 29, 52, 58, 66, 82, 96, 110, 122, 125, 131, 146} | {
     CASES.index(WRONG_KEY[0]), CASES.index(NUMERICAL[0]), CASES.index(NUMERICAL[5]),
-    CASES.index(BOUNDS[0]), CASES.index(BOUNDS[2]), CASES.index(BOUNDS[-3])}
+    CASES.index(BOUNDS[0]), CASES.index(BOUNDS[2]), CASES.index(BOUNDS[-3]),
+    CASES.index(CONTROLLER[1]), CASES.index(CONTROLLER[3])}
 """The sample of CASES that ``make test`` runs (one per subcommand and class)."""
 
 

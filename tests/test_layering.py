@@ -69,7 +69,17 @@ def test_models_import_only_numerical_primitives():
         if layer(path) == "models":
             names = imports(path)
             assert not names & IO_AND_UI, path
-            assert own(names) <= {"models", "numerics"}, (path, own(names))
+            assert own(names) <= {"models", "numerics", "controllers", "parameters"}, (
+                path, own(names))
+
+
+def test_controllers_import_only_parameters_and_numerics():
+    """A controller knows nothing of the bodies it drives (balancecli/controllers/base.py)."""
+    for path in FILES:
+        if layer(path) == "controllers":
+            names = imports(path)
+            assert not names & IO_AND_UI, path
+            assert own(names) <= {"controllers", "parameters", "numerics"}, (path, own(names))
 
 
 def test_jobs_never_import_the_cli_or_plotting():

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import models
+from .. import controllers, models
 from ..numerics.integration.integrate import METHODS
 from .fields import (
     Axis,
@@ -32,6 +32,7 @@ from .fields import (
     _mapping,
     _number,
     _show,
+    controller_of,
     evaluating,
     given_parameters,
     key_of,
@@ -39,6 +40,7 @@ from .fields import (
     read_yaml,
     section,
     title_of,
+    without_default_controller,
 )
 
 
@@ -52,7 +54,7 @@ class _OfModel:
         return models.get(self.model)
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)  # type: ignore[call-overload]
+        return without_default_controller(asdict(self))  # type: ignore[call-overload]
 
 
 @dataclass(frozen=True)
@@ -140,7 +142,7 @@ def _check_gain_ranges(model, system: System, sweep: Axis | None, sweep_key: str
         key = (sweep_key if sweep and alone is None else
                key_of(f"{params}parameters", name))
         raise ConfigError(key, message)
-    if model.joints > 1:
+    if not model.scalar:
         def det(v):  # its sign and value: the sign of gains of 1e300 whose det overflows
             with evaluating(sweep_key if sweep and v is p else f"{params}parameters"):
                 lin = model.linear(v)
@@ -209,6 +211,7 @@ class HopfSpec(_OfModel):
     amplitude_max: float | None = None  # plot only: top of the amplitude axis [rad]
     orbits: OrbitOptions | None = None  # numerical continuation of the periodic orbits
     model: str = models.DEFAULT
+    controller: str = controllers.DEFAULT
 
     def points(self) -> dict[str, np.ndarray]:
         """Physical parameters at every sweep point, as arrays of one shape."""
@@ -225,9 +228,11 @@ PUBLISHED_KEYS = ("source", "tau_c", "f_c", "re_gamma_scaled", "re_delta_g", "re
 
 def hopf_spec(raw: Any) -> HopfSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "model", "preset", "parameters", "hopf", "published", "runner"),
+    _check_keys(raw, ("title", "model", "controller", "preset", "parameters", "hopf", "published",
+                      "runner"),
                 "")
     model = model_of(raw, "hopf")
+    controller = controller_of(raw, model, "hopf")
     sat = model.saturation_name
     hop = _mapping(raw.get("hopf", {}) or {}, "hopf")
     _check_keys(hop, ("sweep", "branches"), "hopf")
@@ -276,7 +281,7 @@ def hopf_spec(raw: Any) -> HopfSpec:
                 _number(x, f"published.{key}[{i}]")
     title = title_of(raw)
     return HopfSpec(title, system, sweep, branch_tau, branch_num, dict(published),
-                    amplitude_max, orbits, model.name)
+                    amplitude_max, orbits, model.name, controller)
 
 
 @dataclass(frozen=True)
@@ -292,12 +297,14 @@ class TauCritSpec(_OfModel):
     sweep: Axis | None
     critical: str | None = None  # body parameter whose critical value is also given
     model: str = models.DEFAULT
+    controller: str = controllers.DEFAULT
 
 
 def tau_crit_spec(raw: Any) -> TauCritSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "model", "stabilisability", "switches"), "")
+    _check_keys(raw, ("title", "model", "controller", "stabilisability", "switches"), "")
     model = model_of(raw, "tau-crit")
+    controller = controller_of(raw, model, "tau-crit")
     if "stabilisability" not in raw and "switches" not in raw:
         raise ConfigError("config", "give stabilisability (limits for presets), switches "
                                     "(for fixed gains), or both")
@@ -306,7 +313,7 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
     numeric = True
     critical = None
     if "stabilisability" in raw:
-        if model.joints > 1:
+        if not model.scalar:
             raise ConfigError("stabilisability", f"has closed forms for the scalar equation "
                                                  f"only; the {model.name} model has switches")
         st = _mapping(raw["stabilisability"], "stabilisability")
@@ -357,7 +364,7 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
             check_crossing_scale(model, switches, sweep, "switches.sweep", "switches.")
     title = title_of(raw)
     return TauCritSpec(title, systems, ka, numeric, switches, tau_max, sweep, critical,
-                       model.name)
+                       model.name, controller)
 
 
 def check_crossing_scale(model, system: System, sweep: Axis | None, sweep_key: str,
@@ -368,7 +375,7 @@ def check_crossing_scale(model, system: System, sweep: Axis | None, sweep_key: s
     ConfigError at the fixed parameters, or at the sweep if they alone pass, as
     :func:`check_switches` refuses it. The whole sweep at once (the scale of stacked
     matrices is their largest)."""
-    if model.joints == 1:
+    if model.scalar:
         return
     from ..numerics import analyses
 
@@ -447,6 +454,7 @@ class SimulateSpec(_OfModel):
     vary: Axis | None = None
     zoom: tuple[float, float] | None = None  # plot only: a time window drawn beside [s]
     model: str = models.DEFAULT
+    controller: str = controllers.DEFAULT
 
     def trajectories(self) -> dict[str, np.ndarray]:
         """Per trajectory: phi0 and the varied parameter (outer product, phi0 fastest)."""
@@ -482,6 +490,7 @@ class JointSimulateSpec(_OfModel):
     fall_angle: float
     every: int
     model: str = models.DEFAULT
+    controller: str = controllers.DEFAULT
 
     def trajectories(self) -> dict[str, np.ndarray]:
         """Per trajectory (first axis): theta0 and dtheta0 (joints last)."""
@@ -506,11 +515,13 @@ SIMULATE_FIELDS = {
 
 def simulate_spec(raw: Any) -> SimulateSpec | JointSimulateSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "model", "preset", "parameters", "simulate", "plot", "runner"),
+    _check_keys(raw, ("title", "model", "controller", "preset", "parameters", "simulate", "plot",
+                      "runner"),
                 "")
     model = model_of(raw, "simulate")
-    if model.joints > 1:
-        return _joint_simulate_spec(raw, model)
+    controller = controller_of(raw, model, "simulate")
+    if not model.scalar:
+        return _joint_simulate_spec(raw, model, controller)
     Ka, sat = model.gains[2], model.saturation_name
     system = _system(model, raw, "", need=model.body + model.gains[:2] + ("tau",))
     v = dict(system.values)
@@ -559,7 +570,7 @@ def simulate_spec(raw: Any) -> SimulateSpec | JointSimulateSpec:
         zoom = (t0, t1)
     return SimulateSpec(str(title), system, t_end, int(steps), dt, tuple(phi0), dphi0,
                         geometric, deadzone, fall, str(method), int(every), vary, zoom,
-                        model.name)
+                        model.name, controller)
 
 
 def leans(node, path: str) -> list[float]:
@@ -658,12 +669,13 @@ def _joint_vectors(node, path: str, m: int, bound: float, units: str,
     return out
 
 
-def _joint_simulate_spec(raw: Mapping, model) -> JointSimulateSpec:
+def _joint_simulate_spec(raw: Mapping, model, controller: str) -> JointSimulateSpec:
     """``balance simulate`` for a model of several joints: the body, the gain matrices and
     the limits (default inf: linear actuators); per trajectory ``theta0`` (a constant
     history) and ``dtheta0`` (initial joint velocities: a push). Lists of one entry
     stand for every trajectory."""
-    _check_keys(raw, ("title", "model", "preset", "parameters", "simulate", "runner"), "")
+    _check_keys(raw, ("title", "model", "controller", "preset", "parameters", "simulate",
+                      "runner"), "")
     system = _system(model, raw, "", need=model.body + model.gains[:2] + ("tau",))
     v = model.resolve({model.gains[2]: 0.0, **{k: float("inf") for k in model.limits},
                        **system.values})
@@ -695,7 +707,7 @@ def _joint_simulate_spec(raw: Mapping, model) -> JointSimulateSpec:
     _check_size(sim["t_end"], tau / steps, sim["every"], n * 4 * m)
     return JointSimulateSpec(title_of(raw), system, sim["t_end"], int(steps), dt,
                              tuple(theta0), tuple(dtheta0), sim["fall_angle"],
-                             int(sim["every"]), model.name)
+                             int(sim["every"]), model.name, controller)
 
 
 PERTURBATIONS = {"lean": "rad", "push": "rad s-1", "pulse": "N m"}
@@ -730,6 +742,7 @@ class BasinSpec(_OfModel):
     marker: tuple[float, float, str] | None
     orbit_row: float | None  # y value of the row compared with the unstable orbit
     model: str = models.DEFAULT
+    controller: str = controllers.DEFAULT
     direction: tuple[float, ...] = ()  # several joints: the perturbation's joint vector
 
     def points(self, part: slice = slice(None)) -> dict[str, np.ndarray]:
@@ -763,7 +776,7 @@ def _check_corners(model, values: Mapping, axes) -> None:
     moves = (model.gains[2], *model.aliases, *model.acceleration_gain_depends)
     if model.gains[2] not in values and not any(model.stem(a.name) in moves for a, _ in axes):
         return
-    if model.joints > 1:  # a spectral radius need not be monotone: every value on the grid
+    if not model.scalar:  # a spectral radius need not be monotone: every value on the grid
         movers = [(a, key) for a, key in axes if model.stem(a.name) in moves]
         with evaluating(movers[-1][1] if movers else "parameters"):
             rho = max((_largest_gain(model, values, movers, part)
@@ -869,13 +882,13 @@ def perturbation_of(model, bas: Mapping, tau_max: float, points, top: str = "bas
     grid's corners, or the points themselves); ``top`` and ``inner`` prefix the key
     paths of the errors (the Python API names its keywords alone)."""
     per = _mapping(bas["perturbation"], inner.rstrip(".") or "perturbation")
-    _check_keys(per, ("shape", "range", "tol", "duration") + (("direction",) if model.joints > 1
+    _check_keys(per, ("shape", "range", "tol", "duration") + (("direction",) if not model.scalar
                                                               else ()), inner.rstrip("."))
     shape = per.get("shape", "lean")
     if not _known(shape, PERTURBATIONS):
         raise ConfigError(f"{inner}shape", _choice_message(shape, PERTURBATIONS))
     direction: tuple[float, ...] = ()
-    if model.joints > 1:
+    if not model.scalar:
         if shape == "pulse":
             raise ConfigError(f"{inner}shape", f"must be lean or push for the {model.name} "
                                                f"model (got pulse)")
@@ -926,8 +939,10 @@ def perturbation_of(model, bas: Mapping, tau_max: float, points, top: str = "bas
 
 def basin_spec(raw: Any) -> BasinSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "model", "preset", "parameters", "basin", "runner"), "")
+    _check_keys(raw, ("title", "model", "controller", "preset", "parameters", "basin", "runner"),
+                "")
     model = model_of(raw, "basin")
+    controller = controller_of(raw, model, "basin")
     bas = _mapping(raw.get("basin", {}) or {}, "basin")
     keys = ("x", "y", "perturbation", "horizon", "fall_angle", "steps_per_delay", "ladder",
             "marker", "compare_orbits")
@@ -969,7 +984,7 @@ def basin_spec(raw: Any) -> BasinSpec:
         if x.name != "tau" or shape != "lean":
             raise ConfigError("basin.compare_orbits", "needs x = tau and a lean perturbation "
                                                       "(the orbits are continued in tau)")
-        if model.joints > 1:
+        if not model.scalar:
             raise ConfigError("basin.compare_orbits", f"compares the orbit's amplitude with a "
                                                       f"lean of one joint; not for the "
                                                       f"{model.name} model")
@@ -980,4 +995,5 @@ def basin_spec(raw: Any) -> BasinSpec:
     title = title_of(raw)
     return BasinSpec(title, system, x, y, shape, (lo, hi), per["tol"], per["duration"],
                      per["horizon"], per["fall_angle"], per["steps_per_delay"], per["ladder"],
-                     marker, orbit_row, model=model.name, direction=per["direction"])
+                     marker, orbit_row, model=model.name, controller=controller,
+                     direction=per["direction"])

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .. import models
+from .. import controllers, models
 from ..models import forms
 from . import yamlio
 
@@ -114,6 +114,7 @@ class ChartSpec:
     zoom_panels: tuple[tuple[int, ...], ...] = ()  # per window, its panels (empty: all)
     panel_labels: tuple[str, ...] = ()
     model: str = models.DEFAULT
+    controller: str = controllers.DEFAULT
 
     def model_object(self) -> models.Model:
         return models.get(self.model)
@@ -146,7 +147,7 @@ class ChartSpec:
         d = asdict(self)
         d["fixed"] = dict(self.fixed)
         d["panels"] = [dict(p) for p in self.panels]
-        return d
+        return without_default_controller(d)
 
 
 POSITIVE = {name for m in models.models() for name, p in models.get(m).parameters.items()
@@ -166,6 +167,38 @@ def model_of(raw: Mapping, job: str) -> models.Model:
         raise ConfigError("model", f"balance {job} does not analyse the {name} model yet "
                                    f"(it has: {', '.join(model.analyses)})")
     return model
+
+
+def controller_of(raw: Mapping, model: models.Model, job: str | None) -> str:
+    """The config's ``controller:`` -- a name, or a mapping ``{kind: name, ...}`` with the
+    controller's own parameters -- checked against the registry, the model and the job
+    (default: the model's own, the continuous delayed PDA feedback of every older
+    config; ``job`` None: any job). Returns its name."""
+    node = raw.get("controller", controllers.DEFAULT)
+    path = "controller"
+    if isinstance(node, Mapping):
+        _check_keys(node, ("kind",), path)
+        if "kind" not in node:
+            raise ConfigError(path, f"needs kind: one of {', '.join(controllers.names())}")
+        node, path = node["kind"], "controller.kind"
+    if not _known(node, controllers.names()):
+        raise ConfigError(path, _choice_message(node, controllers.names()))
+    name = str(node)
+    if name != model.controller.name:
+        raise ConfigError(path, f"the {model.name} model is driven by the "
+                                f"{model.controller.name} controller only (got {name!r})")
+    if job is not None and job not in model.controller.analyses:
+        raise ConfigError(path, f"balance {job} does not analyse the {name} controller (it "
+                                f"has: {', '.join(model.controller.analyses)})")
+    return name
+
+
+def without_default_controller(d: dict[str, Any]) -> dict[str, Any]:
+    """A spec's plain form without ``controller`` where it is the default: the stored
+    spec, and so the resume fingerprint, of every older config stay as they were."""
+    if d.get("controller") == controllers.DEFAULT:
+        del d["controller"]
+    return d
 
 
 def matrix_value(value, path: str, m: int = 2) -> list | float:
@@ -209,7 +242,8 @@ def given_parameters(model: models.Model, params: Mapping, names, path: str) -> 
     return {k: float(v) for k, v in given.items()}
 
 
-TOP_KEYS = ("title", "model", "form", "preset", "parameters", "chart", "plot", "runner")
+TOP_KEYS = ("title", "model", "controller", "form", "preset", "parameters", "chart", "plot",
+            "runner")
 CHART_KEYS = ("x", "y", "panels", "markers", "dcurves", "taylor", "zoom")
 AXIS_KEYS = ("name", "start", "stop", "num")
 PLOT_STYLES = ("decay", "shade")
@@ -529,6 +563,7 @@ def chart_spec(raw: Any) -> ChartSpec:
     raw = _mapping(raw if raw is not None else {}, "config")
     _check_keys(raw, TOP_KEYS, "")
     model = model_of(raw, "chart")
+    controller = controller_of(raw, model, "chart")
     valid_forms = model.parameter_forms
     form = raw.get("form", valid_forms[0] if len(valid_forms) == 1 else None)
     if form is None:
@@ -588,7 +623,7 @@ def chart_spec(raw: Any) -> ChartSpec:
     dcurves = _boolean(chart.get("dcurves", False), "chart.dcurves")
     taylor = _boolean(chart.get("taylor", False), "chart.taylor")
     gains = set(forms.gains(model, form)[:2])
-    if (dcurves or taylor) and model.joints > 1:
+    if (dcurves or taylor) and not model.scalar:
         raise ConfigError("chart.dcurves" if dcurves else "chart.taylor",
                           f"is drawn for the scalar equation only; the {model.name} model's "
                           f"chart shows its unstable-root counts instead (plot.counts: true)")
@@ -602,7 +637,8 @@ def chart_spec(raw: Any) -> ChartSpec:
             raise ConfigError("chart.taylor", f"is the PD approximation: needs {ka_name} = 0 "
                                               "in at least one panel")
     zoom, zoom_panels = _zoom(chart.get("zoom", []), "chart.zoom", x, y, len(panels))
-    return ChartSpec(title=title, model=model.name, form=form, fixed=fixed, x=x, y=y, panels=panels,
+    return ChartSpec(title=title, model=model.name, controller=controller, form=form, fixed=fixed,
+                     x=x, y=y, panels=panels,
                      markers=markers, dcurves=dcurves, taylor=taylor,
                      plot=_plot(raw.get("plot"), "plot"), preset=preset,
                      zoom=zoom, zoom_panels=zoom_panels, panel_labels=panel_labels)

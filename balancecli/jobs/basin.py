@@ -103,7 +103,7 @@ def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: fl
     t_end = SETTLE * horizon if tail else horizon
     every = max(1, int(TAIL * t_end / np.min(values["tau"]) * steps_per_delay) // 100) \
         if tail else 10**9
-    if model.joints > 1:
+    if not model.scalar:
         dv = size[:, None] * np.asarray(direction, dtype=float)
         zero = np.zeros_like(dv)
         s = model.simulate(values, t_end=t_end, theta0=dv if shape == "lean" else zero,
@@ -245,7 +245,7 @@ def tasks(spec: BasinSpec) -> list[RangeTask | OrbitTask]:
 def prepare(spec: BasinSpec) -> None:
     """One point solved here, before the workers are forked: they inherit the loaded
     kernels (see :mod:`balancecli.jobs`). A model of several joints has no kernels yet."""
-    if spec.model_object().joints == 1:
+    if spec.model_object().scalar:
         grid_points(spec, RangeTask(0, 1))
 
 
@@ -336,7 +336,7 @@ def assemble(spec: BasinSpec, load) -> tuple[dict[str, Group], dict[str, Any], d
         return Variable((a.name,), a.values, par.units, par.long_name)
 
     d2 = (spec.y.name, spec.x.name)
-    amplitude = "max|phi|" if model.joints == 1 else "max_k |theta_k| (the largest joint angle)"
+    amplitude = "max|phi|" if model.scalar else "max_k |theta_k| (the largest joint angle)"
     v: dict[str, Variable] = {
         spec.y.name: axis(spec.y), spec.x.name: axis(spec.x),
         "critical_size": Variable(d2, res["critical"], units, f"smallest {what} that makes "

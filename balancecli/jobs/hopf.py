@@ -55,9 +55,10 @@ def solve(spec: HopfSpec, task) -> dict[str, np.ndarray]:
     v = {k: x[task.start:task.stop] for k, x in spec.points().items()}
     closed = analyses.hopf(model, v)
     tau_scan = SCAN_FACTOR * np.nanmax(np.append(closed.tau_c, 0.1))
-    if model.joints > 1:  # the certified count scanned in tau, then bisected
+    if not model.scalar:  # the certified count scanned in tau, then bisected
         a, b, P, D, A, _ = model.linear(v)
-        tau_n, omega_n = scans.critical_delay_scan(a, b, P, D, A, tau_scan, model.joints)
+        tau_n, omega_n = scans.critical_delay_scan(a, b, P, D, A, tau_scan, model.joints,
+                                                  matrix=True)
     else:
         a, b, P, D, A, _ = analyses.linear(model, v)
         tau_n, omega_n = crossings.critical_delay_numeric(a, b, P, D, A, tau_scan)

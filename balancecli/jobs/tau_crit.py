@@ -99,7 +99,7 @@ def tasks(spec: TauCritSpec) -> list[Task | RangeTask]:
     the sweep in blocks of points."""
     out: list[Task | RangeTask] = [Task("system", i) for i in range(len(spec.systems))]
     if spec.switches is not None and spec.sweep is not None:
-        block = SWEEP_POINTS_PER_TASK[spec.model_object().joints > 1]
+        block = SWEEP_POINTS_PER_TASK[not spec.model_object().scalar]
         out += range_tasks(len(spec.sweep.values), block)
     elif spec.switches is not None:
         out += [Task("switches")] + [Task("scan", i) for i in range(SCAN_TASKS)]
@@ -217,7 +217,8 @@ def solve(spec: TauCritSpec, task: Task | RangeTask) -> dict[str, np.ndarray]:
     v = spec.switches.values
     if task.part == "scan":
         tn, dn = scans.switches_numeric(*model.linear(v)[:5], spec.tau_max, model.joints,
-                                            part=scan_part(task.index))
+                                        part=scan_part(task.index),
+                                        matrix=not model.scalar)
         return {"tau_numeric": tn, "direction_numeric": dn // 2}
     sw = analyses.critical_delays(model, v, spec.tau_max)
     n0 = analyses.unstable_at_zero_delay(model, v)
@@ -232,13 +233,14 @@ def _sweep(spec: TauCritSpec, model, task: RangeTask) -> dict[str, np.ndarray]:
     values = np.array(spec.sweep.values)[task.start:task.stop]
     pts: dict[str, Any] = {k: np.full(values.size, x) for k, x in spec.switches.values.items()}
     model.set_parameter(pts, spec.sweep.name, values)
-    if model.joints > 1:  # the crossings of det Delta, and the certified count
+    if not model.scalar:  # the crossings of det Delta, and the certified count
         a, b, P, D, A = model.linear(pts)[:5]
         M, B, S = analyses.matrices(model, pts)[:3]
         tc, wc, st = (np.array(x) for x in zip(*(
             matrix_roots.critical_delay(M, B[i], S[i], P[i], D[i], A[i], spec.tau_max)
             for i in range(values.size))))
-        tn, wn = scans.critical_delay_scan(a, b, P, D, A, spec.tau_max, model.joints)
+        tn, wn = scans.critical_delay_scan(a, b, P, D, A, spec.tau_max, model.joints,
+                                          matrix=True)
         return {"tau_c": tc, "omega_c": wc, "tau_c_numeric": tn, "omega_c_numeric": wn,
                 "status": st.astype(np.int8)}
     a, b, P, D, A = np.broadcast_arrays(*model.linear(pts))[:5]
@@ -309,6 +311,6 @@ def assemble(spec: TauCritSpec, load) -> tuple[dict[str, Group], dict[str, Any],
             "f_c": _v([name], sw["omega_c"] / 2 / np.pi, "Hz", "frequency at the critical "
                                                                 "delay"),
             "tau_c_numeric": _v([name], sw["tau_c_numeric"], "s",
-                                "critical delay by root tracking" if model.joints == 1 else
+                                "critical delay by root tracking" if model.scalar else
                                 "critical delay by the certified count")})
     return groups, {}, res

@@ -69,24 +69,17 @@ defines ``joint_rhs`` (theta'' = F(theta, theta', c)), ``cubic(v, saturated)``,
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..controllers import DEFAULT as DEFAULT_CONTROLLER
+from ..controllers import Controller
+from ..controllers import get as controller
 from ..numerics.feedback.actuator import saturated
+from ..parameters import Parameter
 
 Values = Mapping[str, Any]
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """Units and description of one named parameter."""
-
-    units: str
-    long_name: str
-    latex: str
-    positive: bool = False
 
 
 class Linear(NamedTuple):
@@ -177,6 +170,18 @@ class Model:
     pulse = Parameter("N m", "external torque pulse", r"$Q_e$")
     """Units of an external pulse (:meth:`pulse_acceleration`)."""
     angle_long_name = "body angle from upright"
+    controller: Controller = controller(DEFAULT_CONTROLLER)
+    """The feedback law that drives the body (:mod:`balancecli.controllers`): the
+    continuous delayed PDA feedback of both papers, written here into the one-joint
+    models' equations (their fast path) and composed with a body by
+    :func:`balancecli.models.joints.joint_model`."""
+    scalar: bool = True
+    """The route of the analyses (the one dispatch point each analysis has, in
+    :mod:`balancecli.numerics.analyses` and the jobs): True for a model of this class,
+    whose linearisation is the scalar equation above, with its closed forms and compiled
+    engines (the fast path of one joint); False for the model of a body
+    (:class:`balancecli.models.joints.JointModel`), which takes the matrix route for any
+    number of joints, m = 1 included."""
     joints: int = 1
     """Degrees of freedom: 1, or m > 1 for a model whose linearisation is a matrix
     equation (its :class:`Linear` holds m x m matrices normalised by the mass matrix;

@@ -74,7 +74,7 @@ def to_scaled(model: Model, form: str, values: Mapping[str, Any]) -> Scaled:
     v = {k: np.asarray(x, dtype=float) for k, x in values.items()}
     if form == "physical":
         out = model.scaled(v)
-        if model.joints > 1:  # matrices (..., m, m) and tau (...), broadcast by the model
+        if not model.scalar:  # matrices (..., m, m) and tau (...), broadcast by the model
             return out
     elif form == "zhang2018":
         tau = v["tau"]

@@ -37,7 +37,10 @@ from typing import Any
 
 import numpy as np
 
-from .base import COMPLEX_STEP, G_STANDARD, Linear, Model, Parameter, Scaled, Values
+from ..controllers import DelayedPDA, TanhActuator
+from ..controllers.base import Controller
+from ..parameters import Parameter, entries, entry, matrix, matrix_of
+from .base import COMPLEX_STEP, G_STANDARD, Linear, Model, Scaled, Values
 
 MAX_CONDITION = 1e12
 """Condition of M0 beyond which the equations per unit of M0 (M0^-1 ...) keep no digits:
@@ -116,55 +119,11 @@ def check_body(body: Body) -> None:
                         f"segment_angles() gives another number")
 
 
-# -- matrix parameters ------------------------------------------------------------------
-
-def matrix(x, m: int = 2) -> np.ndarray:
-    """A gain given as an m x m nested list, m numbers (its diagonal) or a scalar (times
-    the identity), as an array (..., m, m)."""
-    forms = (f"an {m} x {m} matrix [[{', '.join(['..'] * m)}], ...], a diagonal of {m} "
-             f"numbers [{', '.join(['..'] * m)}] or a number")
-    if np.iscomplexobj(x):  # numpy would drop the imaginary part with a warning only
-        raise ValueError(f"must be real: {forms} (got a complex array)")
-    try:
-        x = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"must be {forms} (got {' '.join(repr(x).split())})") from None
-    if x.ndim == 0:
-        return x * np.eye(m)
-    if x.shape == (m,):
-        return np.diag(x)
-    if x.shape[-2:] != (m, m):
-        raise ValueError(f"must be {forms} (got shape {x.shape})")
-    return x
-
-
-def entries(m: int) -> tuple[tuple[int, int], ...]:
-    """(row, column) of the entries of an m x m matrix, from 1, row by row."""
-    return tuple((i, j) for i in range(1, m + 1) for j in range(1, m + 1))
-
-
-def entry(name: str, i: int, j: int) -> str:
-    """The parameter name of entry (i, j) of matrix ``name``: ``Kp[1,2]``."""
-    return f"{name}[{i},{j}]"
-
-
-def matrix_of(v, name: str, m: int = 2) -> np.ndarray:
-    """Matrix parameter ``name`` of ``v`` (..., m, m): given whole (:func:`matrix`) or
-    by its entries (missing entries 0; arrays broadcast)."""
-    if name in v:
-        return matrix(v[name], m)
-    e = np.broadcast_arrays(*(np.asarray(v.get(entry(name, i, j), 0.0), dtype=float)
-                              for i, j in entries(m)))
-    return np.stack(e, -1).reshape(e[0].shape + (m, m))
-
-
-MATRICES = {
-    "Kp": Parameter("N m rad-1", "proportional gain matrix", "K_{p,"),
-    "Kd": Parameter("N m s rad-1", "derivative gain matrix", "K_{d,"),
-    "Ka": Parameter("N m s2 rad-1", "acceleration gain matrix", "K_{a,"),
-    "K": Parameter("N m rad-1", "passive stiffness matrix", "K_{"),
-    "B": Parameter("N m s rad-1", "passive damping matrix", "B_{"),
-}
+CONTROLLER = DelayedPDA()
+"""The controller of a body's model (:mod:`balancecli.controllers.continuous`)."""
+ACTUATOR = TanhActuator()
+"""The actuator of a body's model (:mod:`balancecli.controllers.actuator`)."""
+MATRICES = {**CONTROLLER.matrices, **ACTUATOR.matrices}
 """The matrix parameters of the controller and the actuator; the latex field is the
 symbol's stem (an entry adds 'ij}')."""
 
@@ -192,34 +151,36 @@ def stiffness_and_damping(body: Body, v) -> tuple[np.ndarray, np.ndarray]:
     return np.stack(cols[0], -1), np.stack(cols[1], -1)
 
 
-def linear_matrices(body: Body, v) -> Linear:
+def linear_matrices(body: Body, v, controller: Controller = CONTROLLER) -> Linear:
     """The linearisation per unit of M0 (module doc), the matrix form of
     :class:`balancecli.models.base.Linear`: a = M0^-1 (G0 - K), b = M0^-1 (B - C0),
-    P = M0^-1 Kp, D = M0^-1 Kd, A = M0^-1 Ka (arrays (..., m, m)) and tau (...)."""
+    P = M0^-1 Kp, D = M0^-1 Kd, A = M0^-1 Ka (arrays (..., m, m)) and tau (...), the
+    gains and the delay those of the ``controller`` (:meth:`Controller.gains`)."""
     m = len(body.joints)
     v = {**body.defaults, **v}
     M0 = np.real(body.mass_matrix(_at_rest(body, v), v))
     inv = np.linalg.inv(M0)
     G0, C0 = stiffness_and_damping(body, v)
-    gains = [inv @ matrix_of(v, name, m) for name in ("Kp", "Kd", "Ka")]
+    *gains, tau = controller.gains(v, m)
     a = inv @ (G0 - matrix_of(v, "K", m))
-    a, b, P, D, A = np.broadcast_arrays(a, inv @ (matrix_of(v, "B", m) - C0), *gains)
-    tau = np.asarray(v.get("tau", np.nan), dtype=float)
+    a, b, P, D, A = np.broadcast_arrays(a, inv @ (matrix_of(v, "B", m) - C0),
+                                        *(inv @ g for g in gains))
+    tau = np.asarray(np.nan if tau is None else tau, dtype=float)
     return Linear(a, b, P, D, A, np.broadcast_to(tau, np.broadcast_shapes(tau.shape,
                                                                           a.shape[:-2])))
 
 
-def scaled_matrices(body: Body, v) -> Scaled:
+def scaled_matrices(body: Body, v, controller: Controller = CONTROLLER) -> Scaled:
     """The matrices of Delta(s) = I s^2 + beta s - alpha + (p + d s + ka s^2) e^{-s}
     (s = lambda tau) at ``v``, as the fields of :class:`balancecli.models.base.Scaled`
     (arrays (..., m, m), and tau (...))."""
-    lin = linear_matrices(body, v)
+    lin = linear_matrices(body, v, controller)
     T = lin.tau[..., None, None]
     return Scaled(T**2 * lin.a, T * lin.b, T**2 * lin.P, T * lin.D, lin.A + 0 * T, lin.tau)
 
 
 def simulate(body: Body, v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf,
-             steps_per_delay=50, every=1):
+             steps_per_delay=50, every=1, controller: Controller = CONTROLLER):
     """The full nonlinear equations from the constant history theta = theta0 on [-tau, 0)
     (joints last), theta'(0) = dtheta0, by the stage-aligned RK4 of
     :func:`balancecli.numerics.integration.integrate_joints.simulate`. A trajectory falls when a
@@ -235,9 +196,9 @@ def simulate(body: Body, v, *, t_end, theta0, dtheta0=None, fall_angle=np.inf,
     def fall(theta):
         return (np.abs(body.segment_angles(theta)) > fall_angle).any(axis=-1)
 
+    Kp, Kd, Ka, tau = controller.gains(v, m)
     return integrate_joints.simulate(
-        lambda th, dth, T: body.accelerations(th, dth, T, v), tau=v["tau"],
-        Kp=matrix_of(v, "Kp", m), Kd=matrix_of(v, "Kd", m), Ka=matrix_of(v, "Ka", m),
+        lambda th, dth, T: body.accelerations(th, dth, T, v), tau=tau, Kp=Kp, Kd=Kd, Ka=Ka,
         alpha=alpha, K=matrix_of(v, "K", m), B=matrix_of(v, "B", m), t_end=t_end,
         theta0=theta0, dtheta0=dtheta0, steps_per_delay=steps_per_delay, every=every,
         fall=fall)
@@ -252,6 +213,7 @@ class JointModel(Model):
 
     plant: Body = Body()
     """The body (the plant the controller balances)."""
+    scalar = False
     parameter_forms = ("physical",)
     analyses = ("chart", "tau-crit", "hopf", "simulate", "basin")
     matrices = MATRICES
@@ -308,10 +270,10 @@ class JointModel(Model):
         return np.abs(np.linalg.eigvals(self.linear(v).A)).max(axis=-1)
 
     def linear(self, v: Values) -> Linear:
-        return linear_matrices(self.plant, v)
+        return linear_matrices(self.plant, v, self.controller)
 
     def scaled(self, v: Values) -> Scaled:
-        return scaled_matrices(self.plant, v)
+        return scaled_matrices(self.plant, v, self.controller)
 
     def saturation(self, v: Values):
         raise NotImplementedError(f"the {self.name} model saturates per joint "
@@ -353,7 +315,7 @@ class JointModel(Model):
 
     def simulate(self, v: Values, **options):
         """Time histories of the full equations (:func:`simulate`, the same keywords)."""
-        return simulate(self.plant, v, **options)
+        return simulate(self.plant, v, controller=self.controller, **options)
 
     def _mass_problem(self, v: Values):
         """(the body parameter of the most extreme scale, why) where M0 overflows or is
@@ -392,37 +354,43 @@ class JointModel(Model):
         return self._mass_problem(v)
 
 
-def _entry_parameters(m: int) -> dict[str, Parameter]:
+def _entry_parameters(matrices: dict[str, Parameter], m: int) -> dict[str, Parameter]:
+    """The entries of m x m matrix parameters, each a parameter of its own."""
     return {entry(name, i, j): Parameter(par.units, f"{par.long_name}, entry ({i},{j})",
                                          f"${par.latex}{i}{j}}}$")
-            for name, par in MATRICES.items() for i, j in entries(m)}
+            for name, par in matrices.items() for i, j in entries(m)}
 
 
 @functools.cache
-def joint_model(body: type[Body]) -> type[JointModel]:
-    """The :class:`JointModel` subclass of ``body`` (checked, :func:`check_body`), with
-    the parameters of the body, the delay, the actuator limits alpha1..alpham and the
-    entries of the gain matrices; one class per body."""
-    plant = body()
+def joint_model(body: type[Body], controller: Controller = CONTROLLER) -> type[JointModel]:
+    """The :class:`JointModel` subclass of ``body`` (checked, :func:`check_body`) driven
+    by ``controller`` through :data:`ACTUATOR`: the parameters of the body, those of the
+    controller (the delay; the gain matrices by their entries) and of the actuator (the
+    limits alpha1..alpham; the passive matrices by their entries); one class per body and
+    controller."""
+    plant, ctrl, act = body(), controller, ACTUATOR
     check_body(plant)
     m = len(plant.joints)
-    limits = {f"alpha{i}": Parameter("N m", f"saturation torque of the {joint}",
-                                     rf"$\alpha_{i}$", True)
-              for i, joint in enumerate(plant.joints, 1)}
     required = tuple(n for n in plant.parameters if n not in plant.defaults)
+    zero = {**act.defaults, **ctrl.defaults}
     attrs: dict[str, Any] = {
         "plant": plant, "name": plant.name, "__module__": type(plant).__module__,
-        "title": (f"{plant.title}, delayed PDA feedback through {m} x {m} gain matrices"),
+        "title": f"{plant.title}, {ctrl.describe(m)}",
         "references": plant.references, "joints": m,
-        "parameters": {**plant.parameters,
-                       "tau": Parameter("s", "feedback delay", r"$\tau$", True),
-                       **limits, **_entry_parameters(m)},
+        "controller": ctrl,
+        "parameters": {**plant.parameters, **ctrl.scalars, **act.limits(plant.joints),
+                       **_entry_parameters(ctrl.matrices, m),
+                       **_entry_parameters(act.matrices, m)},
         "body": required,
-        "defaults": {**plant.defaults, **{entry(n, i, j): 0.0 for n in ("K", "B", "Ka")
+        "defaults": {**plant.defaults, **{entry(n, i, j): x for n, x in zero.items()
                                           for i, j in entries(m)}},
-        "chart_required": required + ("tau",) + tuple(
-            entry(n, i, j) for n in ("Kp", "Kd") for i, j in entries(m)),
-        "sweepable": tuple(entry(n, i, j) for n in MATRICES for i, j in entries(m))
+        "chart_required": required + tuple(
+            n for n in ctrl.required if n in ctrl.scalars) + tuple(
+            entry(n, i, j) for n in ctrl.required if n in ctrl.matrices
+            for i, j in entries(m)),
+        "matrices": {**ctrl.matrices, **act.matrices},
+        "sweepable": tuple(entry(n, i, j) for n in (*ctrl.matrices, *act.matrices)
+                           for i, j in entries(m))
         + required,
         "presets": plant.presets, "preset_sources": plant.preset_sources,
         "joint_names": "joint: " + ", ".join(f"{i} {j}" for i, j in enumerate(plant.joints, 1)),

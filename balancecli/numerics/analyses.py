@@ -90,7 +90,7 @@ def hopf_generic(model, v: Values, tau_c=None, omega_c=None) -> HopfPoint:
     model's own cubic part (:meth:`Model.cubic`), split into its geometric part (the
     model without saturation) and the rest."""
     with extreme_scales():
-        if model.joints > 1:
+        if not model.scalar:
             return _hopf_joints(model, v, tau_c, omega_c)
         return _hopf_generic(model, v, tau_c, omega_c)
 
@@ -146,7 +146,7 @@ def crossing_frequencies(model, v: Values) -> np.ndarray:
     """Every frequency [rad/s] at which a root crosses the imaginary axis for some delay
     (scalar parameters): the closed form of one joint (corrected 2018 eq. 3.10), the
     crossing polynomial of several (:func:`.matrix_roots.crossing_frequencies`)."""
-    if model.joints > 1:
+    if not model.scalar:
             return matrix_roots.crossing_frequencies(*matrices(model, v))[0]
     a, b, P, D, A, _ = linear(model, v)
     w = crossings.crossing_frequencies(a, b, P, D, A)
@@ -155,7 +155,7 @@ def crossing_frequencies(model, v: Values) -> np.ndarray:
 
 def critical_delays(model, v: Values, tau_max: float) -> crossings.Switches:
     """Every stability switch in the delay up to ``tau_max`` (scalar parameters)."""
-    if model.joints > 1:
+    if not model.scalar:
             return matrix_roots.stability_switches(*matrices(model, v), float(tau_max))
     a, b, P, D, A, _ = (float(x) for x in model.linear(v))
     return crossings.stability_switches(a, b, P, D, A, float(tau_max))
@@ -163,7 +163,7 @@ def critical_delays(model, v: Values, tau_max: float) -> crossings.Switches:
 
 def unstable_at_zero_delay(model, v: Values) -> int:
     """Unstable roots as tau -> 0+ (scalar parameters)."""
-    if model.joints > 1:
+    if not model.scalar:
             return matrix_roots.unstable_at_zero_delay(*matrices(model, v))
     a, b, P, D, A, _ = (float(x) for x in model.linear(v))
     return crossings.unstable_at_zero_delay(a, b, P, D, A)
@@ -196,7 +196,7 @@ def continue_orbits(model, values: Values, *, parameter: str = "tau", p_range,
             if ok else None
 
     empty = orbits._assemble(parameter, [], [], orbits.NO_HOPF, 0, 0, None, (np.nan, np.nan))
-    if model.joints > 1:  # in the delay, from the critical mode (orbits.JointSystem)
+    if not model.scalar:  # in the delay, from the critical mode (orbits.JointSystem)
         if parameter != "tau":
             raise ValueError(f"{model.name}: orbits are continued in tau only")
         hp = hopf(model, values)

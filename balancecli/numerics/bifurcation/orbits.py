@@ -336,11 +336,15 @@ class _Scale(NamedTuple):
 
 
 def _residual(phi, omega, ms):
-    return residual(phi, omega, ms) if ms.joints == 1 else joint_residual(phi, omega, ms)
+    """The collocation residual of the system's kind: the scalar equation's fast path
+    (:class:`System`) or the matrix route of any m (:class:`JointSystem`, m = 1 too)."""
+    return residual(phi, omega, ms) if isinstance(ms, System) else \
+        joint_residual(phi, omega, ms)
 
 
 def _jacobian(phi, omega, ms):
-    return jacobian(phi, omega, ms) if ms.joints == 1 else joint_jacobian(phi, omega, ms)
+    return jacobian(phi, omega, ms) if isinstance(ms, System) else \
+        joint_jacobian(phi, omega, ms)
 
 
 def _resample(phi, n, m):
@@ -539,9 +543,10 @@ def _assemble(parameter, accepted, slopes, status, degree, pieces, build, hopf) 
     n_unst = np.zeros(k, dtype=np.int32)
     triv = np.full(k, np.nan)
     ress = np.full(k, np.nan)
-    m = build(accepted[0].p).joints if accepted else 1
+    first = build(accepted[0].p) if accepted else None
+    m = first.joints if first is not None else 1
+    flo = floquet if first is None or isinstance(first, System) else joint_floquet
     for i, pt in enumerate(accepted):
-        flo = floquet if m == 1 else joint_floquet
         fl = flo(pt.phi, pt.omega, build(pt.p), degree=degree, pieces=pieces)
         j = min(N_LEADING, fl.multipliers.size)
         mult[i, :j] = fl.multipliers[:j]

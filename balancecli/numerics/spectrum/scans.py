@@ -17,16 +17,19 @@ SCAN_POINTS = 4000
 """Delays scanned for the numerical switches (certified counts)."""
 
 
-def unstable_counts(a, b, P, D, A, tau, joints: int = 1, known: bool = False):
+def unstable_counts(a, b, P, D, A, tau, joints: int = 1, known: bool = False,
+                    matrix: bool | None = None):
     """The certified number of unstable roots (with ``known``, -1 where the engine flags
     the point) and the rightmost root (physical time) at
     the delays ``tau`` of the linearisation (a, b, P, D, A), the chart engine's verdict:
-    scalars broadcasting with ``tau``, or for a model of m > 1 joints m x m matrices
-    broadcasting with tau[..., None, None] (:mod:`balancecli.numerics.spectrum.matrix_roots`)."""
+    scalars broadcasting with ``tau``, or with ``matrix`` (default: joints > 1) m x m
+    matrices broadcasting with tau[..., None, None]
+    (:mod:`balancecli.numerics.spectrum.matrix_roots`; m = 1 included)."""
+    matrix = joints > 1 if matrix is None else matrix
     tau = np.asarray(tau, dtype=float)
-    T = tau[..., None, None] if joints > 1 else tau
+    T = tau[..., None, None] if matrix else tau
     alpha, beta, p, d, ka = np.broadcast_arrays(a * T**2, b * T, P * T**2, D * T, A + 0 * T)
-    if joints > 1:
+    if matrix:
         sp = matrix_rightmost(alpha, beta, p, d, ka)
     else:
         sp = roots.rightmost(alpha, beta, p, d, ka)
@@ -35,7 +38,7 @@ def unstable_counts(a, b, P, D, A, tau, joints: int = 1, known: bool = False):
 
 
 def switches_numeric(a, b, P, D, A, tau_max: float, joints: int = 1,
-                     part: slice = slice(None)):
+                     part: slice = slice(None), matrix: bool | None = None):
     """Stability switches by scanning the certified unstable count in tau (bisection).
 
     ``part``: only the switches between the scan delays of that slice of the grid and
@@ -43,7 +46,7 @@ def switches_numeric(a, b, P, D, A, tau_max: float, joints: int = 1,
     switches, concatenated in order, are those of the whole scan."""
     start, stop, _ = part.indices(SCAN_POINTS)
     tau = np.linspace(tau_max / SCAN_POINTS, tau_max, SCAN_POINTS)[max(start - 1, 0):stop]
-    n = unstable_counts(a, b, P, D, A, tau, joints, known=True)[0]
+    n = unstable_counts(a, b, P, D, A, tau, joints, known=True, matrix=matrix)[0]
     keep = n >= 0  # a count the engine flags is unknown: the neighbours bracket the switch
     tau, n = tau[keep], n[keep]
     idx = np.nonzero(n[1:] != n[:-1])[0]
@@ -53,7 +56,8 @@ def switches_numeric(a, b, P, D, A, tau_max: float, joints: int = 1,
         n_lo = n[i]
         for _ in range(50):
             mid = 0.5 * (lo + hi)
-            if unstable_counts(a, b, P, D, A, np.array([mid]), joints, known=True)[0][0] == n_lo:
+            if unstable_counts(a, b, P, D, A, np.array([mid]), joints, known=True,
+                               matrix=matrix)[0][0] == n_lo:
                 lo = mid
             else:
                 hi = mid
@@ -62,18 +66,19 @@ def switches_numeric(a, b, P, D, A, tau_max: float, joints: int = 1,
 
 
 def critical_delay_scan(a, b, P, D, A, tau_max: float, joints: int = 1, n_grid: int = 200,
-                        bisections: int = 48):
+                        bisections: int = 48, matrix: bool | None = None):
     """The first destabilising delay by the certified count alone, vectorised over the
     points (leading axis of the coefficients): stable just above tau -> 0 (the first of
     ``n_grid`` delays in (0, tau_max]), the first unstable delay of the grid brackets
     tau_c, and bisection on the count narrows it; omega_c is |Im| of the rightmost root
     at the upper end. Independent of the crossing closed forms. (tau_c, omega_c), NaN
     where no loss of stability is found."""
-    lead = (slice(None), None) + (() if joints == 1 else (slice(None), slice(None)))
+    matrix = joints > 1 if matrix is None else matrix
+    lead = (slice(None), None) + ((slice(None), slice(None)) if matrix else ())
     a, b, P, D, A = (np.asarray(x, dtype=float)[lead] for x in (a, b, P, D, A))
 
     def counts(tau):
-        return unstable_counts(a, b, P, D, A, tau, joints)
+        return unstable_counts(a, b, P, D, A, tau, joints, matrix=matrix)
     npts = a.shape[0]
     tau = tau_max * np.arange(1, n_grid + 1) / n_grid * np.ones((npts, 1))
     n = counts(tau)[0]

@@ -1,0 +1,86 @@
+"""The controller contract: the feedback law that drives a body, apart from the body.
+
+A model is a *body* (its equations of motion, :class:`balancecli.models.joints.Body`)
+driven by a *controller* (this module) through an *actuator*
+(:mod:`balancecli.controllers.actuator`). The controller says which signals it feeds
+back, with what gains and delays, and how the analyses of its closed loop are made; it
+knows nothing of the body but the number m of its joints.
+
+A :class:`Controller` subclass defines (:data:`REQUIRED`, checked when it is registered):
+
+``name``, ``title``, ``references``
+    the registry name (the config's ``controller:`` value), a one-line description and
+    the sources of the law.
+``analyses``
+    the jobs its closed loop has (``chart``, ``tau-crit``, ...): another job refuses the
+    controller in one line naming it.
+``scalars`` and ``matrices``
+    its parameters: ``{name: Parameter}`` of numbers (the delay, a sampling period, ...)
+    and of m x m gain matrices given whole (stored by their entries ``Kp[i,j]``);
+    ``defaults`` may give some of them (a gain that is 0 unless set).
+
+and, for the analyses it declares, the route of its stability:
+
+``gains(v, m)``
+    a continuous delayed feedback T = -(P theta + D theta' + A theta'')(t - tau): the
+    matrices (P, D, A) (..., m, m) in the body's torque units and tau, from which the
+    characteristic matrix Delta(lambda) and every engine of
+    :mod:`balancecli.numerics.spectrum` follow. The controllers of Insperger & Stepan's
+    semi-discretisation family (sampled-data with a zero-order hold, act-and-wait) will
+    give the one-period map of the closed loop instead (a monodromy matrix, whose
+    multipliers mu give the exponents ln(mu) / dt), and an intermittent controller
+    (Asai et al. 2009, PLoS ONE 4:e6169) neither: its jobs are those of simulation.
+
+The default controller (:mod:`.continuous`) is today's law, so that a config without a
+``controller:`` key means what it always meant.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..parameters import Parameter
+
+REQUIRED = ("name", "title", "references", "analyses", "scalars", "matrices")
+"""The members every controller defines (:func:`check_controller`)."""
+
+
+class Controller:
+    """A feedback law of the family (module doc)."""
+
+    name: str = ""
+    title: str = ""
+    references: str = ""
+    analyses: tuple[str, ...] = ()
+    scalars: dict[str, Parameter] = {}
+    matrices: dict[str, Parameter] = {}
+    defaults: dict[str, float] = {}
+    required: tuple[str, ...] = ()
+    """The parameters a chart must fix, sweep or set per panel (matrices by name)."""
+
+    def describe(self, m: int) -> str:
+        """How the controller drives a body of m joints, for the model's title."""
+        return self.title
+
+    def gains(self, v, m: int) -> tuple[Any, Any, Any, Any]:
+        """(P, D, A, tau) of a continuous delayed feedback (module doc)."""
+        raise NotImplementedError(f"the {self.name} controller is not a continuous delayed "
+                                  f"feedback")
+
+    def __repr__(self) -> str:
+        return f"<balance controller {self.name!r}: {self.title}>"
+
+
+def check_controller(controller: Controller) -> None:
+    """TypeError naming the first member of :data:`REQUIRED` that ``controller`` lacks
+    or has malformed."""
+    cls = type(controller)
+    for member in REQUIRED:
+        value = getattr(controller, member, None)
+        if member in ("scalars", "matrices"):
+            if not isinstance(value, dict) or not all(isinstance(p, Parameter)
+                                                      for p in value.values()):
+                raise TypeError(f"controller {cls.__name__}: {member} must map names to "
+                                f"Parameter")
+        elif not value:
+            raise TypeError(f"controller {cls.__name__}: {member} is not set")

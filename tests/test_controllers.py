@@ -1,0 +1,100 @@
+"""The controller seam (balancecli/controllers, docs/models.md section 6b): the contract
+checked at registration, the config key and the API keyword that choose a controller,
+and a body's model composed with a controller other than the default."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import balancecli
+from balancecli import controllers
+from balancecli.config import ConfigError, analysis, fields
+from balancecli.controllers.base import REQUIRED, Controller, check_controller
+from balancecli.models.ankle_hip import AnkleHipBody
+from balancecli.models.joints import joint_model, matrix_of
+from balancecli.parameters import Parameter
+
+from .conftest import CONFIGS
+
+
+class DelayedPD(Controller):
+    """Delayed PD feedback without the acceleration term: T = -(Kp theta + Kd theta')(t -
+    tau), a controller the tests declare to drive a body with."""
+
+    name = "pd"
+    title = "delayed PD feedback"
+    references = "a test"
+    analyses = ("chart",)
+    scalars = {"tau": Parameter("s", "feedback delay", r"$\tau$", True)}
+    matrices = {"Kp": Parameter("N m rad-1", "proportional gain", "K_{p,"),
+                "Kd": Parameter("N m s rad-1", "derivative gain", "K_{d,")}
+    required = ("tau", "Kp", "Kd")
+
+    def gains(self, v, m):
+        Kp, Kd = (matrix_of(v, n, m) for n in self.matrices)
+        return Kp, Kd, 0.0 * Kp, v.get("tau")
+
+
+def test_the_default_controller_is_registered_and_complete():
+    assert controllers.DEFAULT in controllers.names()
+    check_controller(controllers.get(controllers.DEFAULT))
+    assert balancecli.models.get("single-link").controller.name == controllers.DEFAULT
+    assert all(balancecli.models.get(n).controller.name == controllers.DEFAULT
+               for n in balancecli.models())
+
+
+@pytest.mark.parametrize("member", REQUIRED)
+def test_a_controller_lacking_a_member_is_refused_naming_it(member):
+    broken = type("Broken", (DelayedPD,), {member: {"x": 1} if member in ("scalars", "matrices")
+                                            else ""})
+    with pytest.raises(TypeError, match=member):
+        controllers.register(broken)
+    assert "pd" not in controllers.names()
+
+
+@pytest.mark.parametrize("config", ["zhang2018/fig3", "anklehip/chart-ankle",
+                                    "stick/basin-l-tau", "zhang2018/table2"])
+@pytest.mark.parametrize("given", ["continuous", {"kind": "continuous"}])
+def test_the_default_controller_given_or_not_is_the_same_spec(config, given):
+    """A config that names the default controller means what it meant without the key,
+    and stores the same spec (so the resume fingerprint and the files are unchanged)."""
+    raw = fields.read_yaml(CONFIGS / f"{config}.yaml")[1]
+    job = {"fig3": "chart", "chart-ankle": "chart", "basin-l-tau": "basin",
+           "table2": "hopf"}[config.split("/")[1]]
+    load = {"chart": fields.chart_spec, "basin": analysis.basin_spec,
+            "hopf": analysis.hopf_spec}[job]
+    plain, named = load(raw), load({**raw, "controller": given})
+    assert named == plain and named.controller == controllers.DEFAULT
+    assert json.dumps(named.to_dict(), sort_keys=True, default=str) == json.dumps(
+        plain.to_dict(), sort_keys=True, default=str)
+    assert "controller" not in plain.to_dict()
+
+
+def test_the_api_takes_a_controller_by_name():
+    v = dict(l=0.32, tau=0.23, kp=10.2, kd=2.5, ka=0.1493, u_max=10.0)
+    assert balancecli.model("stick", controller="continuous", **v).status() == \
+        balancecli.model("stick", **v).status()
+    for bad, key in (("sampled", "controller"), ({"kind": "x"}, "controller.kind"),
+                     (["continuous"], "controller")):
+        with pytest.raises(ConfigError, match=f"^{key}: "):
+            balancecli.model("stick", controller=bad, **v)
+
+
+def test_a_body_composed_with_another_controller():
+    """joint_model(body, controller): the parameters are the body's, the controller's and
+    the actuator's, and the linearisation takes the controller's gains -- delayed PD is
+    the default PDA controller with Ka = 0."""
+    pd = joint_model(AnkleHipBody, DelayedPD())()
+    pda = joint_model(AnkleHipBody)()
+    assert "Ka[1,1]" not in pd.parameters and "Ka" not in pd.matrices
+    assert {"tau", "alpha1", "K[1,2]", "Kp[2,1]"} <= set(pd.parameters)
+    body = pda.presets["winter70"]
+    v = {**body, "tau": 0.1, "Kp": [[950, 213], [213, 213]], "Kd": [[300, 60], [60, 60]]}
+    lin_pd = pd.linear(pd.resolve(v))
+    lin_pda = pda.linear(pda.resolve({**v, "Ka": 0.0}))
+    for x, y in zip(lin_pd, lin_pda):
+        np.testing.assert_array_equal(x, y)
+    assert pd.title.endswith("delayed PD feedback") and pd.controller.name == "pd"
