@@ -1,8 +1,10 @@
-"""One joint is the case m = 1 of the general code: the single-link model's equations
-written as a body (:class:`balancecli.models.joints.Body`, one joint) take the matrix
-route of every analysis -- det Delta and its engines, the crossings of K(omega), the
-matrix normal form, the joints' integrator and collocation -- and agree with the
-single-link model's fast path (closed forms, the one-joint engines and integrator)."""
+"""One joint is the case m = 1 of the general code: the equations of the single-link
+model and of the stick, written as bodies of one joint (:class:`balancecli.models.joints.
+Body`; the stick's hand drives it through the input map B(theta) = (3/(2 l)) cos(theta)),
+take the matrix route of every analysis -- det Delta and its engines, the crossings of
+K(omega), the matrix normal form, the joints' integrator and collocation -- and agree
+with the one-joint models' fast paths (closed forms, the one-joint engines and
+integrator)."""
 
 from __future__ import annotations
 
@@ -36,65 +38,106 @@ class Pendulum(Body):
         return theta
 
 
-GENERAL = joint_model(Pendulum)()
-BODY = dict(J=60.0, mgl=600.0)
-GAINS = dict(Kp=1200.0, Kd=200.0, Ka=36.0)
+class CartStick(Body):
+    """theta'' = (3 g/(2 l)) sin(theta) + (3/(2 l)) cos(theta) T, T = -u the hand's
+    acceleration (Insperger, Milton & Stepan 2013, eq. 1.1 for the cart pendulum): the
+    stick model's body, driven through its input map."""
+
+    name = "cart-stick"
+    title = "stick balanced on the fingertip"
+    references = "Insperger, Milton & Stepan 2013 (eq. 1.1), as a body of one joint"
+    parameters = {"l": Parameter("m", "length of the stick", "$l$", True),
+                  "g": Parameter("m s-2", "gravitational acceleration", "$g$", True)}
+    defaults = {"g": 9.81}
+    joints = ("fingertip",)
+
+    def mass_matrix(self, theta, v):
+        return np.ones(np.shape(theta) + (1,))
+
+    def forces(self, theta, dtheta, v):
+        return (1.5 * np.asarray(v["g"], dtype=float) / np.asarray(v["l"], dtype=float)
+                )[..., None] * np.sin(theta)
+
+    def input_map(self, theta, v):
+        return (1.5 / np.asarray(v["l"], dtype=float)[..., None] * np.cos(theta))[..., None]
+
+    def segment_angles(self, theta):
+        return theta
 
 
-def pair(tau=None, **over):
-    """(the single-link model's fast path, the body's matrix route) at the same point."""
-    sl = {**BODY, **GAINS, "k_t": 471.0, "b_t": 0.0, "alpha": 15.0, **over}
-    tau_ = {} if tau is None else {"tau": tau}
-    general = {**BODY, **GAINS, "K": sl["k_t"], "B": sl["b_t"], "alpha1": sl["alpha"]}
-    general.update({k: sl[k] for k in ("J", "mgl", "Kp", "Kd", "Ka")})
-    return (balancecli.model("single-link", **sl, **tau_), BoundModel(GENERAL, **general, **tau_))
+CASES = {
+    # model: (its body, its parameters, their names in the body's model, a lean range)
+    "single-link": (Pendulum, dict(J=60.0, mgl=600.0, k_t=471.0, b_t=0.0, Kp=1200.0,
+                                   Kd=200.0, Ka=36.0, alpha=15.0),
+                    {"k_t": "K", "b_t": "B", "alpha": "alpha1"}, (0.0, 0.15)),
+    "stick": (CartStick, dict(l=0.32, kp=10.2, kd=2.5, ka=0.1493, u_max=10.0),
+              {"kp": "Kp", "kd": "Kd", "ka": "Ka", "u_max": "alpha1"}, (0.0, 0.4)),
+}
 
 
-def test_the_body_takes_the_matrix_route():
-    assert not GENERAL.scalar and GENERAL.joints == 1
-    assert balancecli.models.get("single-link").scalar
+def pair(name, **over):
+    """(the one-joint model's fast path, its body's matrix route) at the same point."""
+    body, values, names, _ = CASES[name]
+    values = {**values, **over}
+    general = {names.get(k, k): x for k, x in values.items()}
+    return (balancecli.model(name, **values),
+            BoundModel(joint_model(body)(), **general))
 
 
-@pytest.mark.parametrize("tau", [0.05, 0.15, 0.21, 0.3])
-@pytest.mark.parametrize("Kd", [60.0, 200.0])
-def test_the_spectrum(tau, Kd):
-    s, g = pair(tau, Kd=Kd)
+@pytest.mark.parametrize("name", CASES)
+def test_the_body_takes_the_matrix_route(name):
+    model = joint_model(CASES[name][0])()
+    assert not model.scalar and model.joints == 1
+    assert balancecli.models.get(name).scalar
+
+
+@pytest.mark.parametrize("name", CASES)
+@pytest.mark.parametrize("tau", [0.05, 0.15, 0.23, 0.3])
+def test_the_spectrum(name, tau):
+    s, g = pair(name, tau=tau)
     assert complex(g.rightmost_root()) == pytest.approx(complex(s.rightmost_root()), rel=1e-9)
     assert int(g.status()) == int(s.status())
     assert int(g.count_unstable()) == int(s.count_unstable())
     assert float(g.neutral_bound()) == pytest.approx(float(s.neutral_bound()), rel=1e-12)
 
 
-def test_the_critical_delays():
-    s, g = pair(Kd=100.0)
+@pytest.mark.parametrize("name", CASES)
+def test_the_critical_delays(name):
+    s, g = pair(name)
     a, b = s.critical_delays(2.0), g.critical_delays(2.0)
+    assert a.tau.size > 0
     np.testing.assert_allclose(b.tau, a.tau, rtol=1e-9)
     np.testing.assert_allclose(b.omega, a.omega, rtol=1e-9)
     np.testing.assert_array_equal(b.direction, a.direction)
 
 
-def test_the_hopf_point_and_its_orbits():
-    """The closed forms of one joint (2018 eqs. 3.8-3.17, 4.7-4.8) against the matrix
-    normal form and the joints' collocation of the same orbits."""
-    s, g = pair()
+@pytest.mark.parametrize("name", CASES)
+def test_the_hopf_point_and_its_orbits(name):
+    """The closed forms of one joint (2018 eqs. 3.8-3.17, 4.7-4.8) or its numerical
+    normal form against the matrix normal form, and the collocation of the same orbits."""
+    s, g = pair(name)
     hs, hg = s.hopf(), g.hopf()
-    for name in ("tau_c", "omega_c", "amplitude_coefficient"):
-        assert float(np.real(getattr(hg, name))) == pytest.approx(
-            float(np.real(getattr(hs, name))), rel=1e-9), name
-    bs = s.continue_orbits(p_range=(0.1, 0.3), amplitude_max=0.05, points=8)
-    bg = g.continue_orbits(p_range=(0.1, 0.3), amplitude_max=0.05, points=8)
+    for field in ("tau_c", "omega_c", "amplitude_coefficient"):
+        assert float(np.real(getattr(hg, field))) == pytest.approx(
+            float(np.real(getattr(hs, field))), rel=1e-9), field
+    tau_c = float(hs.tau_c)
+    rng = (0.5 * tau_c, 1.5 * tau_c)
+    bs = s.continue_orbits(p_range=rng, amplitude_max=0.05, points=8)
+    bg = g.continue_orbits(p_range=rng, amplitude_max=0.05, points=8)
     assert bs.p.size == bg.p.size > 3
     np.testing.assert_allclose(bg.period, bs.period, rtol=1e-8)
     np.testing.assert_allclose(bg.amplitude, bs.amplitude, rtol=1e-7)
     np.testing.assert_array_equal(bg.n_unstable, bs.n_unstable)
 
 
-def test_the_simulation_and_the_fall_risk():
-    s, g = pair(tau=0.21)
-    rs = s.simulate(phi0=[0.05, 0.2], t_end=3.0)
-    rg = g.simulate(theta0=[[0.05], [0.2]], t_end=3.0)
+@pytest.mark.parametrize("name", CASES)
+def test_the_simulation_and_the_fall_risk(name):
+    s, g = pair(name, tau=0.21)
+    rs = s.simulate(phi0=[0.05, 0.3], t_end=3.0)
+    rg = g.simulate(theta0=[[0.05], [0.3]], t_end=3.0)
     np.testing.assert_allclose(rg.theta[..., 0], rs.theta, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(rg.status, rs.status)
-    cs = s.critical_perturbation("lean", (0.0, 0.15), tol=1e-3, horizon=5.0)
-    cg = g.critical_perturbation("lean", (0.0, 0.15), tol=1e-3, horizon=5.0)
+    lean = CASES[name][3]
+    cs = s.critical_perturbation("lean", lean, tol=1e-3, horizon=5.0)
+    cg = g.critical_perturbation("lean", lean, tol=1e-3, horizon=5.0)
     assert float(cg.critical_size) == pytest.approx(float(cs.critical_size), rel=1e-12)

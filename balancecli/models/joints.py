@@ -7,7 +7,10 @@ module: its parameters (units, bounds), its equations of motion
 
 M the mass matrix and Q the generalised forces besides the joint torques T (gravity,
 Coriolis and centrifugal terms), and the segment angles from the vertical that decide a
-fall. Everything else is derived here, for any m:
+fall. A body driven otherwise than by torques at its joints -- the stick on the
+fingertip, whose hand's acceleration u acts as -(3/(2 l)) cos(theta) u -- gives its input
+map B(theta) as well: M theta'' = Q + B(theta) T (:meth:`Body.input_map`).
+Everything else is derived here, for any m:
 
 * the linearisation about upright, M0 theta'' + B theta' + (K - G0) theta =
   -(Kp theta + Kd theta' + Ka theta'')(t - tau), with M0 = M(0), G0 = dQ/dtheta and
@@ -68,8 +71,9 @@ class Body:
         the angles from the vertical (..., k) that the fall angle bounds.
 
     Optional: ``segments`` (the names of those k angles), ``presets`` and
-    ``preset_sources``, ``defaults`` (g), ``fall_text``, and :meth:`accelerations` (a
-    fast path the tests hold against the generic solve). Arguments may be complex (the
+    ``preset_sources``, ``defaults`` (g), ``fall_text``, :meth:`input_map` (where the
+    actuator's outputs are not the joint torques) and :meth:`accelerations` (a fast path
+    the tests hold against the generic solve). Arguments may be complex (the
     complex step); parameters ``v`` broadcast against theta[..., 0].
     """
 
@@ -93,11 +97,23 @@ class Body:
     def segment_angles(self, theta):
         raise NotImplementedError
 
+    def input_map(self, theta, v):
+        """B(theta) (..., m, m): the generalised forces per unit of the actuator's outputs
+        T, M theta'' = Q + B(theta) T; None (the default): T are the joint torques."""
+        return None
+
     def accelerations(self, theta, dtheta, torque, v):
-        """theta'' = M(theta)^-1 (Q(theta, theta') + T), joints last."""
+        """theta'' = M(theta)^-1 (Q(theta, theta') + B(theta) T), joints last."""
         M = self.mass_matrix(theta, v)
-        rhs = self.forces(theta, dtheta, v) + torque
+        rhs = self.forces(theta, dtheta, v) + _driven(self, theta, torque, v)
         return np.linalg.solve(M, rhs[..., None])[..., 0]
+
+
+def _driven(body: Body, theta, torque, v):
+    """B(theta) T: the generalised forces of the actuator's outputs (T itself without an
+    input map)."""
+    B = body.input_map(theta, v)
+    return torque if B is None else (B @ torque[..., None])[..., 0]
 
 
 def check_body(body: Body) -> None:
@@ -153,18 +169,22 @@ def stiffness_and_damping(body: Body, v) -> tuple[np.ndarray, np.ndarray]:
 
 def linear_matrices(body: Body, v, controller: Controller = CONTROLLER) -> Linear:
     """The linearisation per unit of M0 (module doc), the matrix form of
-    :class:`balancecli.models.base.Linear`: a = M0^-1 (G0 - K), b = M0^-1 (B - C0),
-    P = M0^-1 Kp, D = M0^-1 Kd, A = M0^-1 Ka (arrays (..., m, m)) and tau (...), the
-    gains and the delay those of the ``controller`` (:meth:`Controller.gains`)."""
+    :class:`balancecli.models.base.Linear`: a = M0^-1 (G0 - B0 K), b = M0^-1 (B0 B - C0),
+    P = M0^-1 B0 Kp, D = M0^-1 B0 Kd, A = M0^-1 B0 Ka (arrays (..., m, m)) and tau (...),
+    B0 the input map at rest (the identity for joint torques), the gains and the delay
+    those of the ``controller`` (:meth:`Controller.gains`)."""
     m = len(body.joints)
     v = {**body.defaults, **v}
-    M0 = np.real(body.mass_matrix(_at_rest(body, v), v))
+    rest = _at_rest(body, v)
+    M0 = np.real(body.mass_matrix(rest, v))
     inv = np.linalg.inv(M0)
+    B0 = body.input_map(rest, v)  # the actuator's outputs reach the joints through B(0)
+    B0 = np.eye(m) if B0 is None else np.real(B0)  # (I @ X is X exactly)
     G0, C0 = stiffness_and_damping(body, v)
     *gains, tau = controller.gains(v, m)
-    a = inv @ (G0 - matrix_of(v, "K", m))
-    a, b, P, D, A = np.broadcast_arrays(a, inv @ (matrix_of(v, "B", m) - C0),
-                                        *(inv @ g for g in gains))
+    a = inv @ (G0 - B0 @ matrix_of(v, "K", m))
+    a, b, P, D, A = np.broadcast_arrays(a, inv @ (B0 @ matrix_of(v, "B", m) - C0),
+                                        *(inv @ (B0 @ g) for g in gains))
     tau = np.asarray(np.nan if tau is None else tau, dtype=float)
     return Linear(a, b, P, D, A, np.broadcast_to(tau, np.broadcast_shapes(tau.shape,
                                                                           a.shape[:-2])))
@@ -280,21 +300,23 @@ class JointModel(Model):
                                   f"({', '.join(self.limits)})")
 
     def joint_rhs(self, v: Values, saturated: bool = True):
-        """(theta, theta', c) -> theta'' of the full equations, c = M0^-1 (Kp theta + Kd
-        theta' + Ka theta'')(t - tau) the control argument per unit of M0 (so that the
-        linear part is a theta - b theta' - c, :meth:`linear`); ``saturated=False``:
-        linear actuators. Joints last; complex arguments allowed."""
+        """(theta, theta', c) -> theta'' of the full equations, c = M0^-1 B0 (Kp theta +
+        Kd theta' + Ka theta'')(t - tau) the control argument per unit of M0 (so that the
+        linear part is a theta - b theta' - c, :meth:`linear`; B0 the input map at rest);
+        ``saturated=False``: linear actuators. Joints last; complex arguments allowed."""
         from ..numerics.integration.integrate_joints import torques
 
         m, body = self.joints, self.plant
         v = {**body.defaults, **v}
         M0 = np.real(body.mass_matrix(np.zeros(m), v))
+        B0 = body.input_map(np.zeros(m), v)
+        demand = M0 if B0 is None else np.linalg.solve(np.real(B0), M0)  # c -> the demand
         K, B = matrix_of(v, "K", m), matrix_of(v, "B", m)
         alpha = np.array([v.get(n, np.inf) if saturated else np.inf for n in self.limits],
                          dtype=float)
 
         def F(theta, dtheta, c):
-            T = torques((M0 @ c[..., None])[..., 0], theta, dtheta, alpha, K, B)
+            T = torques((demand @ c[..., None])[..., 0], theta, dtheta, alpha, K, B)
             return body.accelerations(theta, dtheta, T, v)
         return F
 
