@@ -1,0 +1,116 @@
+"""The exact map of sampled-data PDA feedback (balancecli/numerics/spectrum/sampled.py)
+against a fine integration of the held control, against the characteristic polynomial of
+the map for one joint, and in the limit h -> 0 against the continuous engine."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from balancecli.numerics.spectrum import roots, sampled
+
+
+def as_matrices(*xs):
+    return [np.atleast_2d(np.asarray(x, dtype=float)) for x in xs]
+
+
+def held_simulation(a, b, P, D, A, tau, h, x0, past, periods):
+    """x_k and the stored controls after ``periods`` periods, by DOP853 over each
+    interval on which the control is constant; the control of sample j is computed from
+    the state and the acceleration just before t_j (the left limit of the ODE's right-hand
+    side), applied from t_j + tau and held for h. ``past``: u_{-1}, u_{-2}, ..., u_{-r-1}."""
+    m = a.shape[0]
+    r, phi = sampled.delay_periods(tau, h)
+    r, phi = int(r), float(phi)
+    u = {-(i + 1): np.asarray(p, dtype=float) for i, p in enumerate(past)}
+
+    def rhs(_, x, uc):
+        return np.concatenate([x[m:], a @ x[:m] - b @ x[m:] - uc])
+    x = np.asarray(x0, dtype=float)
+    for k in range(periods):
+        before = u[k - 1 - r]  # the control held just before t_k (on the last part of k-1)
+        acc = a @ x[:m] - b @ x[m:] - before
+        u[k] = P @ x[:m] + D @ x[m:] + A @ acc
+        t0, t1, t2 = k * h, k * h + phi * h, (k + 1) * h
+        for lo, hi, uc in ((t0, t1, u[k - r - 1]), (t1, t2, u[k - r])):
+            if hi > lo:
+                x = solve_ivp(rhs, (lo, hi), x, args=(uc,), method="DOP853", rtol=1e-13,
+                              atol=1e-15).y[:, -1]
+    stored = [u[periods - i] for i in range(1, r + 2)]
+    return np.concatenate([x, *stored])
+
+
+@pytest.mark.parametrize("tau", [0.1, 0.125, 0.137])  # r = 4 (phi = 0), 5 (phi = 0), 5.48
+@pytest.mark.parametrize("A", [0.0, 0.3])
+def test_the_map_is_the_held_control_exactly(tau, A):
+    """One joint (the 2018 body per unit of J) and two (a coupled pair): the map's z_K
+    against the integration of the held control, to 1e-10."""
+    h = 0.025
+    rng = np.random.default_rng(7)
+    cases = [as_matrices(8.5, 0.0, 20.0, 5.0, A),
+             [np.array([[9.0, -2.0], [-3.0, 12.0]]), np.array([[0.5, 0.1], [0.0, 0.4]]),
+              np.array([[25.0, 3.0], [2.0, 30.0]]), np.array([[6.0, 0.5], [0.3, 7.0]]),
+              A * np.array([[1.0, 0.2], [0.1, 0.8]])]]
+    for a, b, P, D, Am in cases:
+        m = a.shape[0]
+        M = sampled.one_period_map(a, b, P, D, Am, tau, h)
+        r = int(sampled.delay_periods(tau, h)[0])
+        assert M.shape == ((r + 3) * m, (r + 3) * m)
+        z0 = rng.normal(size=M.shape[0]) * 0.01
+        x0, past = z0[:2 * m], z0[2 * m:].reshape(r + 1, m)
+        K = 12
+        expected = held_simulation(a, b, P, D, Am, tau, h, x0, past, K)
+        got = np.linalg.matrix_power(M, K) @ z0
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-10 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("tau", [0.1, 0.137, 0.2])
+def test_the_multipliers_are_the_roots_of_the_maps_polynomial(tau):
+    """One joint, PD: z^(r+1) det(z I - Phi) - k^T adj(z I - Phi) (z Gamma_late +
+    Gamma_early) (the rank-one determinant of the map's characteristic equation)."""
+    h, a, b, P, D = 0.025, 8.5, 0.3, 20.0, 5.0
+    r, phi = sampled.delay_periods(tau, h)
+    r = int(r)
+    Phi, late, early = sampled.hold_matrices(*as_matrices(a, b), h, phi)
+    k = np.array([P, D])
+    Pz = np.polynomial.Polynomial
+    z = Pz([0.0, 1.0])
+    det = (z - Phi[0, 0]) * (z - Phi[1, 1]) - Phi[0, 1] * Phi[1, 0]
+    adj = [[z - Phi[1, 1], Pz([Phi[0, 1]])], [Pz([Phi[1, 0]]), z - Phi[0, 0]]]
+    g = [z * late[i, 0] + early[i, 0] for i in range(2)]
+    poly = z ** (r + 1) * det - sum(k[i] * adj[i][j] * g[j] for i in range(2) for j in range(2))
+    expected = np.sort_complex(poly.roots())
+    mu = sampled.spectrum(*as_matrices(a, b, P, D, 0.0), tau, h).multipliers
+    got = np.sort_complex(mu[np.isfinite(mu)])
+    assert got.size == expected.size == r + 3
+    np.testing.assert_allclose(got, expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("A, order", [(0.0, 2), (0.2, 1)])
+def test_the_continuous_limit_is_a_delay_of_tau_plus_half_a_period(A, order):
+    """h -> 0: the rightmost exponent tends to the continuous engine's rightmost root at
+    the delay tau + h/2, the zero-order hold's mean lag: at second order in h for PD
+    feedback, at first order with the acceleration sampled as its left limit (it lags the
+    held control's jump by a period: docs/controllers.md)."""
+    a, b, P, D, tau = 8.5, 0.0, 20.0, 5.0, 0.15
+    errors = []
+    for n in (20, 40, 80, 160):
+        h = tau / n
+        s = sampled.spectrum(*as_matrices(a, b, P, D, A), tau, h)
+        T = tau + h / 2
+        c = roots.rightmost(a * T**2, b * T, P * T**2, D * T, A)
+        errors.append(abs(np.ravel(s.root)[0] - np.ravel(c.root)[0] / T))
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert errors[-1] < 3e-3 and np.all(np.abs(ratios - 2**order) < 0.3), (errors, ratios)
+
+
+def test_the_verdict_counts_the_multipliers_outside_the_unit_circle():
+    a, b, D, A, tau, h = 8.5, 0.0, 5.0, 0.0, 0.1, 0.02
+    P = np.array([2.0, 20.0, 400.0])  # P < a: a real multiplier > 1; stable; too much gain
+    s = sampled.spectrum(np.full((3, 1, 1), a), np.full((3, 1, 1), b), P[:, None, None],
+                         np.full((3, 1, 1), D), np.full((3, 1, 1), A), tau, h)
+    mu = np.abs(s.multipliers)
+    np.testing.assert_array_equal(s.n_unstable, np.sum(mu > 1, axis=-1))
+    assert s.n_unstable[0] >= 1 and s.n_unstable[1] == 0 and s.n_unstable[2] >= 1
+    np.testing.assert_allclose(s.spectral_abscissa, np.log(mu.max(axis=-1)) / h)
