@@ -75,11 +75,11 @@ def one_period_map(a, b, P, D, A, tau, h) -> np.ndarray:
     a, b, P, D, A = (np.asarray(x, dtype=float) for x in (a, b, P, D, A))
     a, b, P, D, A = np.broadcast_arrays(a, b, P, D, A)
     m = a.shape[-1]
-    r, phi = delay_periods(tau, h)
-    if np.unique(r).size > 1:
+    periods, phi = delay_periods(tau, h)
+    if np.unique(periods).size > 1:
         raise ValueError("one_period_map: the delays of the batch span different numbers of "
                          "periods")
-    r = int(np.ravel(r)[0])
+    r = int(np.ravel(periods)[0])
     Phi, late, early = hold_matrices(a, b, h, phi)
     shape = np.broadcast_shapes(Phi.shape[:-2], P.shape[:-2])
     Kx = np.concatenate([P + A @ a, D - A @ b], axis=-1)  # u_k = Kx x_k + Ku u_{k-r-1}
@@ -131,7 +131,7 @@ def spectrum(a, b, P, D, A, tau, h) -> MapSpectrum:
     mu = np.full((tau_.size, size), np.nan + 0j)
     for k in np.unique(r):
         idx = np.nonzero(r == k)[0]
-        w = np.linalg.eigvals(one_period_map(*(x[idx] for x in mats), tau_[idx], h_[idx]))
+        w = np.linalg.eigvals(one_period_map(*[x[idx] for x in mats], tau_[idx], h_[idx]))
         order = np.argsort(-np.abs(w), axis=-1)
         mu[idx, :w.shape[-1]] = np.take_along_axis(w, order, axis=-1)
     top = mu[:, 0]
