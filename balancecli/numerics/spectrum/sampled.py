@@ -131,7 +131,8 @@ def spectrum(a, b, P, D, A, tau, h) -> MapSpectrum:
     mu = np.full((tau_.size, size), np.nan + 0j)
     for k in np.unique(r):
         idx = np.nonzero(r == k)[0]
-        w = np.linalg.eigvals(one_period_map(*[x[idx] for x in mats], tau_[idx], h_[idx]))
+        ai, bi, Pi, Di, Ai = (x[idx] for x in mats)
+        w = np.linalg.eigvals(one_period_map(ai, bi, Pi, Di, Ai, tau_[idx], h_[idx]))
         order = np.argsort(-np.abs(w), axis=-1)
         mu[idx, :w.shape[-1]] = np.take_along_axis(w, order, axis=-1)
     top = mu[:, 0]
