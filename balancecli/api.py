@@ -119,6 +119,10 @@ class BoundModel:
         """The physical parameters for ``job`` (a subcommand's name), checked as its
         config would be: the body, the gains (and the delay) given, the nonlinear
         checks (:meth:`Model.violation`), scalars where the analysis takes one point."""
+        ctrl = self.model.controller
+        if job not in ctrl.analyses:
+            raise ConfigError("controller", f"{job} does not analyse the {ctrl.name} controller "
+                                            f"(it has: {', '.join(ctrl.analyses)})")
         if job not in self.model.analyses:
             raise ConfigError("model", f"{job} does not analyse the {self.model.name} model "
                                        f"yet (it has: {', '.join(self.model.analyses)})")
@@ -137,7 +141,7 @@ class BoundModel:
     def _spectrum(self):
         v = self._linear()
         with np.errstate(over="ignore"):  # coefficients of 1e300: flagged boundary, no count
-            return analyses.rightmost_of(forms.to_scaled(self.model, self.form, v))
+            return self.model.controller.spectrum(forms.to_scaled(self.model, self.form, v), v)
 
     def rightmost_root(self):
         """The characteristic root of largest real part right of the neutral bound
@@ -173,7 +177,6 @@ class BoundModel:
     def critical_delays(self, tau_max: float):
         """Every stability switch in the delay up to ``tau_max`` [s] (scalars; at most
         ``balancecli.config.analysis.MAX_TAU_SCAN``, as ``switches.tau_max``)."""
-        from .numerics import analyses
 
         tau_max = _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
         v = self._physical("tau-crit", delay=False, scalar=True)
@@ -182,7 +185,6 @@ class BoundModel:
 
     def hopf(self):
         """The first Hopf point and its normal form (:class:`HopfPoint`)."""
-        from .numerics import analyses
 
         v = self._hopf_points()
         with _fields.evaluating(self.model.name):  # (see _hopf_points)
@@ -190,7 +192,6 @@ class BoundModel:
 
     def hopf_generic(self):
         """The same by the generic route (numerical normal form), closed forms aside."""
-        from .numerics import analyses
 
         v = self._hopf_points()
         with _fields.evaluating(self.model.name):
@@ -211,7 +212,6 @@ class BoundModel:
         ``parameter`` tau (``p_range`` in s, within 0 and MAX_TAU_SCAN) or another
         parameter at the fixed delay ``tau`` [s]; up to ``amplitude_max`` [rad] or about
         ``points`` points (5 to 1000, as ``hopf.branches.numerical.points``)."""
-        from .numerics import analyses
 
         v = self._physical("hopf", delay=False, scalar=True)
         opts = _check.orbit_keywords(self.model, parameter, p_range, tau, amplitude_max,
@@ -311,12 +311,15 @@ def model(name: str = _models.DEFAULT, form: str = "physical", *,
           controller: str = _controllers.DEFAULT, **params: Any) -> BoundModel:
     """The registered model ``name`` with parameters bound (``balancecli.models()``
     lists the names), driven by ``controller`` (``balancecli.controllers.names()``; the
-    default is the continuous delayed PDA feedback of both papers)."""
+    default is the continuous delayed PDA feedback of both papers; ``"sampled"``: its
+    sampled-data form through a zero-order hold, with ``sampling_period`` h [s])."""
     if not isinstance(name, str):  # (a name of the registry's; a list is not one)
         _fields.Choice(_models.models()).parse(_check.plain(name), "model")
     bound = _models.get(name)
-    _fields.controller_of({"controller": _check.plain(controller)}, bound, None)
-    return BoundModel(bound, form, **params)
+    kind = _fields.controller_of({"controller": _check.plain(controller)}, bound, None)
+    if "sampling_period" in params:  # (the sampled controller's period h [s])
+        params["period"] = params.pop("sampling_period")
+    return BoundModel(_models.driven(bound, kind), form, **params)
 
 
 # -- the single-link shortcuts (signatures as before the registry) ----------------------

@@ -82,6 +82,7 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
     array of numbers, all broadcasting together, each point of the model
     (:meth:`Model.violation`, linear checks)."""
     names = model.inputs() if form == "physical" else tuple(forms.parameters(model, form))
+    names += tuple(n for n in model.controller.scalars if n not in names)  # (a period)
     for key in params:
         if key not in names:
             raise ConfigError(model.name, f"unknown parameter {key!r} (valid: "
@@ -122,10 +123,14 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
 
 
 def linear_needs(model: Model, form: str) -> tuple[str, ...]:
-    """The parameters the linear analyses cannot do without (the gains default to 0)."""
+    """The parameters the linear analyses cannot do without (the gains default to 0), and
+    the controller's own (a sampling period)."""
     if form == "physical":
-        return (*model.body, "tau")
-    return tuple(n for n in forms.REDUCED_REQUIRED[form] if n not in forms.gains(model, form))
+        base: tuple[str, ...] = (*model.body, "tau")
+    else:
+        base = tuple(n for n in forms.REDUCED_REQUIRED[form] if n not in forms.gains(model, form))
+    ctrl = model.controller
+    return base + tuple(n for n in ctrl.scalars if n not in ctrl.defaults and n != "tau")
 
 
 def needs(model: Model, form: str, v: Mapping[str, Any], job: str, need) -> None:

@@ -77,10 +77,20 @@ def test_the_api_takes_a_controller_by_name():
     v = dict(l=0.32, tau=0.23, kp=10.2, kd=2.5, ka=0.1493, u_max=10.0)
     assert balancecli.model("stick", controller="continuous", **v).status() == \
         balancecli.model("stick", **v).status()
-    for bad, key in (("sampled", "controller"), ({"kind": "x"}, "controller.kind"),
+    for bad, key in (("digital", "controller"), ({"kind": "x"}, "controller.kind"),
                      (["continuous"], "controller")):
         with pytest.raises(ConfigError, match=f"^{key}: "):
             balancecli.model("stick", controller=bad, **v)
+
+
+def test_the_api_drives_a_model_by_the_sampled_controller():
+    v = dict(l=0.32, tau=0.23, kp=10.2, kd=2.5, ka=0.0, u_max=10.0)
+    b = balancecli.model("stick", controller="sampled", sampling_period=0.01, **v)
+    assert b.model.controller.name == "sampled" and b.params["period"] == 0.01
+    ref = balancecli.model("stick", **{**v, "tau": 0.235}).rightmost_root()
+    assert abs(complex(b.rightmost_root()) - complex(ref)) < 0.05 * abs(complex(ref))
+    with pytest.raises(ConfigError, match="^stick: period"):
+        balancecli.model("stick", controller="sampled", sampling_period=-1.0, **v)
 
 
 def test_a_body_composed_with_another_controller():

@@ -8,6 +8,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+import balancecli
+from balancecli.api import BoundModel
+from balancecli.config import ConfigError
+from balancecli.models import driven
 from balancecli.numerics.spectrum import roots, sampled
 
 
@@ -114,3 +118,29 @@ def test_the_verdict_counts_the_multipliers_outside_the_unit_circle():
     np.testing.assert_array_equal(s.n_unstable, np.sum(mu > 1, axis=-1))
     assert s.n_unstable[0] >= 1 and s.n_unstable[1] == 0 and s.n_unstable[2] >= 1
     np.testing.assert_allclose(s.spectral_abscissa, np.log(mu.max(axis=-1)) / h)
+
+
+# -- the sampled controller on the seam: any model, through the API ----------------------
+
+@pytest.mark.parametrize("name, values", [
+    ("single-link", dict(J=60.0, mgl=600.0, k_t=471.0, Kp=np.linspace(300.0, 1500.0, 4),
+                         Kd=200.0, Ka=0.0)),
+    ("stick", dict(l=0.32, kp=10.2, kd=np.array([2.0, 2.5, 3.0]), ka=0.0)),
+    ("ankle-hip", dict(**balancecli.models.get("ankle-hip").presets["winter70"],
+                       Kp=[[950, 213], [213, 213]], Kd=[[300, 60], [60, 60]])),
+])
+def test_every_model_driven_by_the_sampled_controller(name, values):
+    """The same model, driven by the sampled controller: its exponents tend to those of
+    the continuous law at the delay tau + h/2 (second order in h), whatever the model's
+    number of joints; the jobs it lacks are refused naming the controller."""
+    model = driven(balancecli.models.get(name), "sampled")
+    assert model.controller.name == "sampled" and "period" in model.parameters
+    assert driven(balancecli.models.get(name), "continuous") is balancecli.models.get(name)
+    tau, errors = 0.1, []
+    for h in (0.01, 0.005):
+        got = BoundModel(model, tau=tau, period=h, **values).rightmost_root()
+        ref = balancecli.model(name, tau=tau + h / 2, **values).rightmost_root()
+        errors.append(np.max(np.abs(got - ref)))
+    assert errors[1] < errors[0] / 3, errors
+    with pytest.raises(ConfigError, match="^controller: hopf does not analyse the sampled"):
+        BoundModel(model, period=0.01, **values).hopf()

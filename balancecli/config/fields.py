@@ -184,12 +184,10 @@ def controller_of(raw: Mapping, model: models.Model, job: str | None) -> str:
     if not _known(node, controllers.names()):
         raise ConfigError(path, _choice_message(node, controllers.names()))
     name = str(node)
-    if name != model.controller.name:
-        raise ConfigError(path, f"the {model.name} model is driven by the "
-                                f"{model.controller.name} controller only (got {name!r})")
-    if job is not None and job not in model.controller.analyses:
+    ctrl = controllers.get(name)
+    if job is not None and job not in ctrl.analyses:
         raise ConfigError(path, f"balance {job} does not analyse the {name} controller (it "
-                                f"has: {', '.join(model.controller.analyses)})")
+                                f"has: {', '.join(ctrl.analyses)})")
     return name
 
 

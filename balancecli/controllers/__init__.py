@@ -14,6 +14,7 @@ from __future__ import annotations
 from .actuator import TanhActuator
 from .base import Controller, check_controller
 from .continuous import DelayedPDA
+from .sampled import SampledPDA
 
 DEFAULT = "continuous"
 """The controller of a config without a ``controller:`` key."""
@@ -45,6 +46,7 @@ def get(name: str) -> Controller:
 
 
 register(DelayedPDA)
+register(SampledPDA)
 
 __all__ = ["DEFAULT", "Controller", "DelayedPDA", "TanhActuator", "check_controller", "get",
-           "names", "register"]
+           "names", "register", "SampledPDA"]

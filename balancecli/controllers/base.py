@@ -21,6 +21,11 @@ A :class:`Controller` subclass defines (:data:`REQUIRED`, checked when it is reg
 
 and, for the analyses it declares, the route of its stability:
 
+``spectrum(scaled, v)``
+    the chart's verdict at every point (the rightmost exponent, its real part, the
+    unstable count, the status): by default the characteristic roots of the continuous
+    delayed feedback, from the engines of :mod:`balancecli.numerics.spectrum`; the
+    sampled-data controller (:mod:`.sampled`) the multipliers of its exact one-period map.
 ``gains(v, m)``
     a continuous delayed feedback T = -(P theta + D theta' + A theta'')(t - tau): the
     matrices (P, D, A) (..., m, m) in the body's torque units and tau, from which the
@@ -39,6 +44,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..numerics import analyses
 from ..parameters import Parameter
 
 REQUIRED = ("name", "title", "references", "analyses", "scalars", "matrices")
@@ -61,6 +67,14 @@ class Controller:
     def describe(self, m: int) -> str:
         """How the controller drives a body of m joints, for the model's title."""
         return self.title
+
+    def spectrum(self, scaled, v):
+        """(verdict, delays, shape) of the closed loop at scaled coefficients ``scaled``
+        (:class:`balancecli.models.base.Scaled`) and parameters ``v``: the rightmost
+        exponent and its real part in scaled units (s = lambda tau), the unstable count
+        and the status, flat, as :func:`balancecli.numerics.analyses.rightmost_of` gives
+        them for the continuous law (the default)."""
+        return analyses.rightmost_of(scaled)
 
     def gains(self, v, m: int) -> tuple[Any, Any, Any, Any]:
         """(P, D, A, tau) of a continuous delayed feedback (module doc)."""

@@ -25,7 +25,7 @@ class DelayedPDA(Controller):
     references = ("Insperger, Milton & Stepan 2013, J R Soc Interface 10:20120763 (eq. 1.1, "
                   "appendix A); Zhang, Stepan & Insperger 2018, Int J Non-Linear Mech "
                   "105:158 (eq. 2.6)")
-    analyses = ("chart", "tau-crit", "hopf", "simulate", "basin")
+    analyses: tuple[str, ...] = ("chart", "tau-crit", "hopf", "simulate", "basin")
     scalars = {"tau": Parameter("s", "feedback delay", r"$\tau$", True)}
     matrices = {
         "Kp": Parameter("N m rad-1", "proportional gain matrix", "K_{p,"),
@@ -34,7 +34,7 @@ class DelayedPDA(Controller):
     }
     """(The latex field is the symbol's stem: an entry adds 'ij}'.)"""
     defaults = {"Ka": 0.0}
-    required = ("tau", "Kp", "Kd")
+    required: tuple[str, ...] = ("tau", "Kp", "Kd")
 
     def describe(self, m: int) -> str:
         return f"delayed PDA feedback through {m} x {m} gain matrices"

@@ -16,6 +16,7 @@ for scripts written before there was more than one model.
 
 from __future__ import annotations
 
+import functools
 import sys
 import types
 from collections.abc import Mapping
@@ -24,7 +25,7 @@ from typing import Any
 
 from . import forms
 from .base import G_STANDARD, Linear, Model, Parameter, Scaled
-from .joints import Body, joint_model
+from .joints import Body, JointModel, joint_model
 from .single_link import SingleLink, mgl_of
 
 DEFAULT = "single-link"
@@ -74,6 +75,32 @@ def get(name: str) -> Model:
         return _REGISTRY[name]
     except KeyError:
         raise ValueError(f"model must be one of {', '.join(_REGISTRY)} (got {name!r})") from None
+
+
+def driven(model: Model, controller) -> Model:
+    """``model`` with its body driven by ``controller`` (a :class:`balancecli.controllers.
+    Controller` or its name): the same body and gains, the controller's own parameters
+    added (a sampling period) and the analyses those both have. The model itself for its
+    own controller; a body's model is composed anew (:func:`.joints.joint_model`)."""
+    from .. import controllers
+
+    ctrl = controllers.get(controller) if isinstance(controller, str) else controller
+    if ctrl.name == model.controller.name:
+        return model
+    return _driven(type(model), ctrl)()  # type: ignore[arg-type]
+
+
+@functools.cache
+def _driven(cls: Any, ctrl) -> type[Model]:
+    if issubclass(cls, JointModel):
+        return joint_model(type(cls.plant), ctrl)  # type: ignore[arg-type]
+    extra = {n: p for n, p in ctrl.scalars.items() if n not in cls.parameters}
+    return type(cls.__name__, (cls,), {
+        "controller": ctrl, "__module__": cls.__module__,
+        "parameters": {**cls.parameters, **extra},
+        "chart_required": cls.chart_required + tuple(extra),
+        "analyses": tuple(a for a in cls.analyses if a in ctrl.analyses),
+        "title": f"{cls.title.split(',')[0]}, {ctrl.title}"})
 
 
 def _register_builtin() -> None:

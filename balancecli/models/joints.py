@@ -400,6 +400,7 @@ def joint_model(body: type[Body], controller: Controller = CONTROLLER) -> type[J
         "title": f"{plant.title}, {ctrl.describe(m)}",
         "references": plant.references, "joints": m,
         "controller": ctrl,
+        "analyses": tuple(a for a in JointModel.analyses if a in ctrl.analyses),
         "parameters": {**plant.parameters, **ctrl.scalars, **act.limits(plant.joints),
                        **_entry_parameters(ctrl.matrices, m),
                        **_entry_parameters(act.matrices, m)},

@@ -1,0 +1,53 @@
+"""Sampled-data PDA feedback through a zero-order hold: digital balancing.
+
+The state is sampled every ``period`` h; the control computed from sample j is applied
+after the delay tau and held for one period (for tau = r h, on [t_{j+r}, t_{j+r+1}); tau
+may be any number of periods, whole or not). Its gains are those of the continuous law
+(:mod:`.continuous`), the sensed acceleration the left limit at the sampling instant.
+The stability of the closed loop is that of the exact one-period map
+(:mod:`balancecli.numerics.spectrum.sampled`), with no discretisation error; its
+exponents ln(mu)/h mean what the roots of the continuous law do, so the chart variables
+keep their names. As h -> 0 the map tends to the continuous law with the delay
+tau + h/2 (tests/test_sampled.py). Sampled-data balancing: Haller & Stepan 1996, J Nonlin
+Sci 6:301; Insperger & Stepan 2011, Semi-Discretization for Time-Delay Systems,
+Springer (the zero-order hold, ch. 4); the 2013 paper, sec. 5.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..numerics.spectrum import sampled
+from ..parameters import Parameter
+from .continuous import DelayedPDA
+
+
+class SampledPDA(DelayedPDA):
+    """PDA feedback of the sampled state, through a zero-order hold (module doc)."""
+
+    name = "sampled"
+    title = "sampled-data PDA feedback through a zero-order hold"
+    references = ("Haller & Stepan 1996, J Nonlinear Sci 6:301; Insperger & Stepan 2011, "
+                  "Semi-Discretization for Time-Delay Systems, Springer, ch. 4; Insperger, "
+                  "Milton & Stepan 2013, J R Soc Interface 10:20120763, sec. 5")
+    analyses = ("chart",)
+    scalars = {**DelayedPDA.scalars,
+               "period": Parameter("s", "sampling period h", "$h$", True)}
+    required = ("tau", "period", "Kp", "Kd")
+
+    def describe(self, m: int) -> str:
+        return f"sampled-data PDA feedback through {m} x {m} gain matrices, zero-order hold"
+
+    def spectrum(self, scaled, v):
+        """The verdict of the one-period map at the scaled coefficients (time unit tau:
+        the delay is 1, the period h/tau), as :meth:`Controller.spectrum`."""
+        tau = np.asarray(scaled.tau, dtype=float)
+        args = [np.asarray(x, dtype=float) for x in (scaled.alpha, scaled.beta, scaled.p,
+                                                     scaled.d, scaled.ka)]
+        matrices = args[0].ndim > tau.ndim
+        if not matrices:
+            args = [x[..., None, None] for x in args]
+        shape = args[0].shape[:-2]
+        h = np.broadcast_to(np.asarray(v["period"], dtype=float) / tau, shape)
+        sp = sampled.spectrum(*args, 1.0, h)
+        return sp, np.broadcast_to(tau, shape).ravel(), shape
