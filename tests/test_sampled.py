@@ -144,3 +144,58 @@ def test_every_model_driven_by_the_sampled_controller(name, values):
     assert errors[1] < errors[0] / 3, errors
     with pytest.raises(ConfigError, match="^controller: hopf does not analyse the sampled"):
         BoundModel(model, period=0.01, **values).hopf()
+
+
+# -- simulations of the held control (numerics/integration/held.py) ----------------------
+
+def linear_F(a, b):
+    return lambda th, dth, c: th @ a.T - dth @ b.T - c
+
+
+@pytest.mark.parametrize("tau", [0.1, 0.137])
+def test_the_held_simulation_is_the_map(tau):
+    """Linear equations, no round-off: the samples of the RK4 of the held control are the
+    exact map's states, to 1e-10 (order 4 on a grid with the switching instants)."""
+    from balancecli.numerics.integration import held
+
+    h = 0.025
+    a, b, P, D, A = (np.array([[9.0, -2.0], [-3.0, 12.0]]), np.array([[0.5, 0.1], [0.0, 0.4]]),
+                     np.array([[25.0, 3.0], [2.0, 30.0]]), np.array([[6.0, 0.5], [0.3, 7.0]]),
+                     0.3 * np.array([[1.0, 0.2], [0.1, 0.8]]))
+    theta0 = np.array([[0.01, -0.02], [0.03, 0.0]])
+    s = held.simulate(linear_F(a, b), P=P, D=D, A=A, tau=tau, h=h, t_end=20 * h,
+                      theta0=theta0, substeps=64)
+    M = sampled.one_period_map(a, b, P, D, A, tau, h)
+    r = int(sampled.delay_periods(tau, h)[0])
+    for i, th0 in enumerate(theta0):
+        c0 = P @ th0  # the pipeline of the constant history's samples
+        z = np.concatenate([th0, np.zeros(2), *([c0] * (r + 1))])
+        for k in (1, 5, 20):
+            zk = np.linalg.matrix_power(M, k) @ z
+            np.testing.assert_allclose(s.theta[k, i], zk[:2], rtol=0, atol=1e-10)
+            np.testing.assert_allclose(s.dtheta[k, i], zk[2:4], rtol=0, atol=1e-10)
+
+
+def test_round_off_of_the_control_leaves_an_attractor_whose_size_scales_with_the_quantum():
+    """Micro-chaos (Haller & Stepan 1996; Csernak & Stepan 2010): a sampled controller
+    that is stable without round-off no longer brings the pendulum to rest when its
+    output is rounded. The trajectories stay in a neighbourhood of the upright, whose
+    size is proportional to the quantum (the equations are linear, so a quantum scaled by
+    k scales the attractor by k exactly, for starts scaled alike)."""
+    from balancecli.numerics.integration import held
+
+    a, b, P, D = (np.atleast_2d(x) for x in (8.5, 0.0, 20.0, 5.0))
+    A = np.zeros((1, 1))
+    tau, h = 0.1, 0.02
+    assert sampled.spectrum(a, b, P, D, A, tau, h).n_unstable == 0
+    starts = np.linspace(0.001, 0.01, 8)[:, None]
+    tails = []
+    for q in (1e-3, 2e-3):
+        s = held.simulate(linear_F(a, b), P=P, D=D, A=A, tau=tau, h=h, t_end=60.0,
+                          theta0=starts * q / 1e-3, quantum_control=q)
+        tail = np.abs(s.theta[-500:, :, 0])
+        assert np.all(tail.max(axis=0) > 0)  # not at rest
+        tails.append(tail.max())
+    assert tails[1] == pytest.approx(2 * tails[0], rel=1e-9)
+    s = held.simulate(linear_F(a, b), P=P, D=D, A=A, tau=tau, h=h, t_end=60.0, theta0=starts)
+    assert np.abs(s.theta[-1]).max() < 1e-12  # without round-off: to rest
