@@ -17,7 +17,6 @@ import numpy as np
 from ..config import ChartSpec, chart_spec
 from ..h5io import Group, Variable
 from ..models import Scaled, forms
-from ..numerics import analyses
 from ..numerics.flags import SpectrumStatus, cf_attributes
 from ..numerics.spectrum import dcurves
 
@@ -55,27 +54,39 @@ def tasks(spec: ChartSpec) -> list[Task]:
             for k in spec.view_panels(v) for j in range(0, spec.y.num, rows)]
 
 
-def scaled_grid(spec: ChartSpec, panel: int, rows: slice | None = None,
-                view: int = 0) -> Scaled:
-    """Scaled coefficients at the grid points (y rows ``rows``) of one panel and view."""
+def grid_values(spec: ChartSpec, panel: int, rows: slice | None = None,
+                view: int = 0) -> dict[str, Any]:
+    """The parameters at the grid points (y rows ``rows``) of one panel and view."""
     x, y = spec.views()[view]
     yv = y.values[rows if rows is not None else slice(None)]
     X, Y = np.meshgrid(x.values, yv)
-    values: dict[str, Any] = spec.point_values(panel)
-    values = {**values, x.name: X, y.name: Y}
-    return forms.to_scaled(spec.model_object(), spec.form, values)
+    return {**spec.point_values(panel), x.name: X, y.name: Y}
+
+
+def scaled_grid(spec: ChartSpec, panel: int, rows: slice | None = None,
+                view: int = 0) -> Scaled:
+    """Scaled coefficients at the grid points (y rows ``rows``) of one panel and view."""
+    return forms.to_scaled(spec.model_object(), spec.form, grid_values(spec, panel, rows, view))
+
+
+def verdict(spec: ChartSpec, panel: int, rows: slice | None = None, view: int = 0):
+    """The controller's verdict at the grid points (:meth:`Controller.spectrum`: the
+    characteristic roots of the continuous law, the multipliers of a sampled one)."""
+    model = spec.model_object()
+    values = grid_values(spec, panel, rows, view)
+    return model.controller.spectrum(forms.to_scaled(model, spec.form, values), values)
 
 
 def prepare(spec: ChartSpec) -> None:
     """One grid row solved here, before the workers are forked: they inherit the loaded
     kernel (see :mod:`balancecli.jobs`)."""
-    analyses.rightmost_of(scaled_grid(spec, spec.view_panels(0)[0], slice(0, 1)))
+    verdict(spec, spec.view_panels(0)[0], slice(0, 1))
 
 
 def solve(spec: ChartSpec, task: Task) -> dict[str, np.ndarray]:
     """Spectrum at the points of one task: arrays of shape (rows, nx), chart units."""
-    sp, tau, shape = analyses.rightmost_of(scaled_grid(spec, task.panel,
-                                          slice(task.row_start, task.row_stop), task.view))
+    sp, tau, shape = verdict(spec, task.panel, slice(task.row_start, task.row_stop),
+                             task.view)
     root = sp.root / tau
     return {
         "spectral_abscissa": (sp.spectral_abscissa / tau).reshape(shape),
