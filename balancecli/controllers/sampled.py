@@ -49,5 +49,6 @@ class SampledPDA(DelayedPDA):
             args = [x[..., None, None] for x in args]
         shape = args[0].shape[:-2]
         h = np.broadcast_to(np.asarray(v["period"], dtype=float) / tau, shape)
-        sp = sampled.spectrum(*args, 1.0, h)
+        a, b, p, d, ka = args
+        sp = sampled.spectrum(a, b, p, d, ka, 1.0, h)
         return sp, np.broadcast_to(tau, shape).ravel(), shape
