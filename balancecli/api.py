@@ -24,8 +24,10 @@ from . import apicheck as _check
 from . import controllers as _controllers
 from . import models as _models
 from .config import ConfigError
-from .config import analysis as _spec
-from .config import fields as _fields
+from .config import basin as _basin
+from .config import common as _common
+from .config import system as _system
+from .config import tau_crit as _tau_crit
 from .models import forms
 from .numerics import analyses
 from .numerics.spectrum import roots
@@ -101,7 +103,7 @@ class BoundModel:
     """
 
     def __init__(self, model: _models.Model, form: str = "physical", **params: Any):
-        form = _fields.Choice(model.parameter_forms).parse(_check.plain(form), "form")
+        form = _common.Choice(model.parameter_forms).parse(_check.plain(form), "form")
         self.model, self.form = model, form
         self.params = _check.parameters(model, form, params)
 
@@ -176,25 +178,25 @@ class BoundModel:
 
     def critical_delays(self, tau_max: float):
         """Every stability switch in the delay up to ``tau_max`` [s] (scalars; at most
-        ``balancecli.config.analysis.MAX_TAU_SCAN``, as ``switches.tau_max``)."""
+        ``balancecli.config.tau_crit.MAX_TAU_SCAN``, as ``switches.tau_max``)."""
 
-        tau_max = _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
+        tau_max = _tau_crit.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
         v = self._physical("tau-crit", delay=False, scalar=True)
-        _spec.check_switches(self.model, v, tau_max, "tau_max", self.model.name)
+        _tau_crit.check_switches(self.model, v, tau_max, "tau_max", self.model.name)
         return analyses.critical_delays(self.model, v, tau_max)
 
     def hopf(self):
         """The first Hopf point and its normal form (:class:`HopfPoint`)."""
 
         v = self._hopf_points()
-        with _fields.evaluating(self.model.name):  # (see _hopf_points)
+        with _common.evaluating(self.model.name):  # (see _hopf_points)
             return analyses.hopf(self.model, v)
 
     def hopf_generic(self):
         """The same by the generic route (numerical normal form), closed forms aside."""
 
         v = self._hopf_points()
-        with _fields.evaluating(self.model.name):
+        with _common.evaluating(self.model.name):
             return analyses.hopf_generic(self.model, v)
 
     def _hopf_points(self) -> dict[str, Any]:
@@ -203,7 +205,7 @@ class BoundModel:
         their frequency scale (:mod:`.numerics.matrix_roots`), one ConfigError here."""
         v = self._physical("hopf", delay=False)
         if not self.model.scalar:  # point by point, as a config's sweep
-            _check.points(self.params, "hopf", _spec.MAX_SWEEP_POINTS)
+            _check.points(self.params, "hopf", _system.MAX_SWEEP_POINTS)
         return v
 
     def continue_orbits(self, *, parameter: str = "tau", p_range=(0.1, 0.3), tau=None,
@@ -216,7 +218,7 @@ class BoundModel:
         v = self._physical("hopf", delay=False, scalar=True)
         opts = _check.orbit_keywords(self.model, parameter, p_range, tau, amplitude_max,
                                      points)
-        with _fields.evaluating(self.model.name):  # (see _hopf_points)
+        with _common.evaluating(self.model.name):  # (see _hopf_points)
             return analyses.continue_orbits(self.model, v, **opts)
 
     def simulate(self, *, phi0=None, t_end, dt=None, deadzone=None, fall_angle=0.5,
@@ -261,8 +263,8 @@ class BoundModel:
                        s.fall_time, s.status)
 
     def critical_perturbation(self, shape: str = "lean", range=(0.0, 0.15), *, tol=None,
-                              horizon: float = _spec.DEFAULT_HORIZON,
-                              fall_angle: float = _spec.DEFAULT_FALL_ANGLE, duration=None,
+                              horizon: float = _basin.DEFAULT_HORIZON,
+                              fall_angle: float = _system.DEFAULT_FALL_ANGLE, duration=None,
                               direction=None, steps_per_delay: int = 20, ladder: int = 4
                               ) -> CriticalPerturbation:
         """The smallest perturbation that makes the body fall, at every point: what
@@ -282,7 +284,7 @@ class BoundModel:
         from .jobs import basin
 
         v = self._physical("basin")
-        n = _check.points(v, "critical_perturbation", _spec.MAX_SWEEP_POINTS)
+        n = _check.points(v, "critical_perturbation", _system.MAX_SWEEP_POINTS)
         per = _check.perturbation(self.model, v, dict(
             shape=shape, range=range, tol=tol, duration=duration, direction=direction),
             dict(horizon=horizon, fall_angle=fall_angle, steps_per_delay=steps_per_delay,
@@ -314,9 +316,9 @@ def model(name: str = _models.DEFAULT, form: str = "physical", *,
     default is the continuous delayed PDA feedback of both papers; ``"sampled"``: its
     sampled-data form through a zero-order hold, with ``sampling_period`` h [s])."""
     if not isinstance(name, str):  # (a name of the registry's; a list is not one)
-        _fields.Choice(_models.models()).parse(_check.plain(name), "model")
+        _common.Choice(_models.models()).parse(_check.plain(name), "model")
     bound = _models.get(name)
-    kind = _fields.controller_of({"controller": _check.plain(controller)}, bound, None)
+    kind = _common.controller_of({"controller": _check.plain(controller)}, bound, None)
     if "sampling_period" in params:  # (the sampled controller's period h [s])
         params["period"] = params.pop("sampling_period")
     return BoundModel(_models.driven(bound, kind), form, **params)
@@ -378,8 +380,8 @@ def critical_delays(*, a, P, D, A=0.0, b=0.0, tau_max):
     bound = model(form="zhang2018", a=a, b=b, P=P, D=D, A=A)
     _check.scalars(bound.model, bound.params, "critical_delays")
     a, b, P, D, A = (float(bound.params[k]) for k in ("a", "b", "P", "D", "A"))
-    tau_max = _spec.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
-    _spec.check_switch_count(crossings.crossing_frequencies(a, b, P, D, A), tau_max, "tau_max")
+    tau_max = _tau_crit.TAU_MAX.parse(_check.plain(tau_max), "tau_max")
+    _tau_crit.check_switch_count(crossings.crossing_frequencies(a, b, P, D, A), tau_max, "tau_max")
     return crossings.stability_switches(a, b, P, D, A, tau_max)
 
 

@@ -17,8 +17,12 @@ from typing import Any
 import numpy as np
 
 from .config import ConfigError
-from .config import analysis as _spec
-from .config import fields as _fields
+from .config import basin as _basin
+from .config import common as _common
+from .config import hopf as _hopf
+from .config import simulate as _simulate
+from .config import system as _system
+from .config import tau_crit as _tau_crit
 from .models import Model, forms
 
 
@@ -64,7 +68,7 @@ def _largest(v: Mapping[str, Any]) -> str:
 def _integers(value, path: str) -> None:
     """A Python integer beyond the floats (hundreds of digits) anywhere in ``value`` (a
     number, a nested list, an array of objects) refused as a config's number is
-    (:func:`balancecli.config.fields._number`): numpy's conversion raised OverflowError,
+    (:func:`balancecli.config.common._number`): numpy's conversion raised OverflowError,
     and a refusal printed all the digits."""
     if isinstance(value, np.ndarray) and value.dtype != object:
         return  # (numbers of numpy's own types are floats or bounded integers)
@@ -73,7 +77,7 @@ def _integers(value, path: str) -> None:
         for x in value:
             _integers(x, path)
     elif isinstance(value, int) and not isinstance(value, bool):
-        _fields._number(value, path)
+        _common._number(value, path)
 
 
 def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, Any]:
@@ -86,7 +90,7 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
     for key in params:
         if key not in names:
             raise ConfigError(model.name, f"unknown parameter {key!r} (valid: "
-                                          f"{', '.join(names)}){_fields._hint(key, names)}")
+                                          f"{', '.join(names)}){_common._hint(key, names)}")
         stem = model.stem(key)
         if stem != key and stem in params:
             raise ConfigError(f"{model.name}: {key}", f"is also set by {stem} (give the "
@@ -151,10 +155,10 @@ def scalars(model: Model, v: Mapping[str, Any], job: str) -> None:
 
 def gain_ranges(model: Model, v: Mapping[str, Any]) -> None:
     """A stable upright to lose (P > a; for a matrix model det(P - a) > 0), as the
-    tau-crit and hopf configs require (:func:`balancecli.config.analysis._check_gain_ranges`;
+    tau-crit and hopf configs require (:func:`balancecli.config.system._check_gain_ranges`;
     otherwise a real root >= 0 stays for every delay)."""
     try:
-        _spec._check_gain_ranges(model, _spec.System("", v), None, "", "")
+        _system._check_gain_ranges(model, _system.System("", v), None, "", "")
     except ConfigError as exc:
         raise ConfigError(exc.path.replace("parameters.", f"{model.name}: ", 1),
                           exc.message) from None
@@ -183,7 +187,7 @@ def joint_array(value, path: str, m: int, bound: float, units: str) -> np.ndarra
     """Joint values (..., m) within +-bound, by the check of ``simulate.theta0``."""
     x = array(value, path)
     flat = x.reshape(-1, m) if x.ndim > 2 and x.shape[-1] == m else x
-    _spec._joint_vectors(plain(flat), path, m, bound, units)
+    _system._joint_vectors(plain(flat), path, m, bound, units)
     return np.asarray(x, dtype=float)
 
 
@@ -202,7 +206,7 @@ def starts(model: Model, *, phi0, theta0, dtheta0, deadzone, geometric, method
             raise ConfigError("phi0", "missing (the starting lean in rad: a number or an "
                                       "array)")
         x = array(phi0, "phi0")
-        _spec.leans(plain(x.ravel()), "phi0")
+        _simulate.leans(plain(x.ravel()), "phi0")
         dz = plain(deadzone)
         if isinstance(dz, list):
             if len(dz) != 3:
@@ -211,9 +215,9 @@ def starts(model: Model, *, phi0, theta0, dtheta0, deadzone, geometric, method
             dz = dict(zip(("phi", "dphi", "ddphi"), dz))
         elif dz is not None and not isinstance(dz, Mapping):
             raise ConfigError("deadzone", f"must be (phi_s, dphi_s, ddphi_s), sensory "
-                                          f"thresholds >= 0 (got {_fields._show(dz)})")
+                                          f"thresholds >= 0 (got {_common._show(dz)})")
         return {"phi0": np.asarray(x, dtype=float),
-                "deadzone": _spec.deadzone_of(dz, "deadzone")}
+                "deadzone": _simulate.deadzone_of(dz, "deadzone")}
     valid = "t_end, dt, theta0, dtheta0, fall_angle"
     if phi0 is not None:
         raise ConfigError("phi0", f"the {name} model has one angle per joint: give theta0")
@@ -223,13 +227,13 @@ def starts(model: Model, *, phi0, theta0, dtheta0, deadzone, geometric, method
     method = plain(method)
     if method != "rk4":
         raise ConfigError("method", f"must be rk4 for the {name} model, whose full equations "
-                                    f"run by the stage-aligned RK4 (got {_fields._show(method)})")
+                                    f"run by the stage-aligned RK4 (got {_common._show(method)})")
     if theta0 is None and dtheta0 is None:
         raise ConfigError("theta0", f"missing: give theta0 and/or dtheta0 (one value per "
                                     f"joint, joints last) for the {name} model")
     m = model.joints
-    th = None if theta0 is None else joint_array(theta0, "theta0", m, _spec.MAX_LEAN, "rad")
-    dth = None if dtheta0 is None else joint_array(dtheta0, "dtheta0", m, _spec.MAX_RATE,
+    th = None if theta0 is None else joint_array(theta0, "theta0", m, _system.MAX_LEAN, "rad")
+    dth = None if dtheta0 is None else joint_array(dtheta0, "dtheta0", m, _system.MAX_RATE,
                                                    "rad/s")
     th = np.zeros_like(dth) if th is None else th
     dth = np.zeros_like(th) if dth is None else dth
@@ -265,9 +269,9 @@ def steps(given: Mapping[str, Any], tau: float, series: int) -> tuple[dict[str, 
     (``dt`` rounded to divide tau); refused beyond the configs' 10^7 steps or 5e8 stored
     samples of ``series`` series."""
     raw = {k: plain(x) for k, x in given.items() if x is not None or k not in DEFAULT_NONE}
-    sim = _fields.section(raw, "", {k: _spec.SIMULATE_FIELDS[k] for k in SIMULATE_KEYWORDS})
-    _, n = _spec._step(raw, sim, tau, path="")
-    _spec._check_size(sim["t_end"], tau / n, 1, series, path="")
+    sim = _common.section(raw, "", {k: _simulate.SIMULATE_FIELDS[k] for k in SIMULATE_KEYWORDS})
+    _, n = _simulate._step(raw, sim, tau, path="")
+    _simulate._check_size(sim["t_end"], tau / n, 1, series, path="")
     return sim, n
 
 
@@ -279,23 +283,23 @@ def orbit_keywords(model: Model, parameter, p_range, tau, amplitude_max, points
     parameter = plain(parameter)
     if not model.scalar and parameter != "tau":
         raise ConfigError("parameter", f"{model.name}: orbits are continued in tau only")
-    parameter = _fields.Choice(("tau", *model.parameters)).parse(parameter, "parameter")
+    parameter = _common.Choice(("tau", *model.parameters)).parse(parameter, "parameter")
     rng = plain(p_range)
     if not isinstance(rng, list) or len(rng) != 2:
         raise ConfigError("p_range", f"must be (start, end) of the range of {parameter}")
-    lo, hi = (_fields._number(x, "p_range") for x in rng)
-    if parameter == "tau" and not 0 < lo < hi <= _spec.MAX_TAU_SCAN:
-        raise ConfigError("p_range", f"needs 0 < tau_min < tau_max <= {_spec.MAX_TAU_SCAN:g} "
+    lo, hi = (_common._number(x, "p_range") for x in rng)
+    if parameter == "tau" and not 0 < lo < hi <= _tau_crit.MAX_TAU_SCAN:
+        raise ConfigError("p_range", f"needs 0 < tau_min < tau_max <= {_tau_crit.MAX_TAU_SCAN:g} "
                                      f"s (got [{lo:g}, {hi:g}])")
     if not lo < hi:
         raise ConfigError("p_range", f"needs start < end (got [{lo:g}, {hi:g}])")
     if tau is not None:
-        tau = _fields.Number(positive=True, units="s").parse(plain(tau), "tau")
+        tau = _common.Number(positive=True, units="s").parse(plain(tau), "tau")
     elif parameter != "tau":
         raise ConfigError("tau", f"missing: continuation in {parameter} needs the fixed delay")
     return {"parameter": parameter, "p_range": (lo, hi), "tau": tau,
-            "amplitude_max": _spec.AMPLITUDE_MAX.parse(plain(amplitude_max), "amplitude_max"),
-            "points": _spec.ORBIT_FIELDS["points"].parse(plain(points), "points")}
+            "amplitude_max": _hopf.AMPLITUDE_MAX.parse(plain(amplitude_max), "amplitude_max"),
+            "points": _hopf.ORBIT_FIELDS["points"].parse(plain(points), "points")}
 
 
 PERTURBATION_DEFAULT_NONE = ("tol", "duration", "direction")
@@ -310,4 +314,4 @@ def perturbation(model: Model, v: Mapping[str, Any], per: Mapping[str, Any],
     bas = {"perturbation": {k: plain(x) for k, x in per.items()
                             if x is not None or k not in PERTURBATION_DEFAULT_NONE},
            **{k: plain(x) for k, x in keywords.items()}}
-    return _spec.perturbation_of(model, bas, float(np.max(v["tau"])), [v], top="", inner="")
+    return _basin.perturbation_of(model, bas, float(np.max(v["tau"])), [v], top="", inner="")

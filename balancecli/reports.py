@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from .config import BasinSpec, ChartSpec, HopfSpec, JointSimulateSpec, SimulateSpec, TauCritSpec
-from .config.analysis import PERTURBATIONS
+from .config.basin import PERTURBATIONS
 from .jobs.hopf import AGREEMENT_TOL
 from .numerics.bifurcation import orbits
 from .numerics.flags import BasinStatus, BranchStatus, SimulationStatus, SpectrumStatus

@@ -529,7 +529,7 @@ def test_a_figure_that_fails_after_the_result_is_one_line(tmp_path, monkeypatch)
 def test_a_check_without_a_key_names_its_section(monkeypatch):
     """A model's check that names no parameter: 'parameters', never 'parameters.:'."""
     from balancecli.config import ConfigError, simulate_spec
-    from balancecli.config.fields import read_yaml
+    from balancecli.config.common import read_yaml
     from balancecli.models.ankle_hip import AnkleHip
 
     monkeypatch.setattr(AnkleHip, "check", lambda self, v: (None, "a body of no shape"))
@@ -561,7 +561,7 @@ def test_the_hopf_table_keeps_its_columns_at_extreme_values(tmp_path):
     import numpy as np
 
     from balancecli import reports
-    from balancecli.config.fields import read_yaml
+    from balancecli.config.common import read_yaml
     from balancecli.jobs import hopf
 
     result = CliRunner().invoke(main, ["hopf", str(CONFIGS / f"{T2}.yaml"), "-o",
@@ -610,7 +610,7 @@ def test_the_delay_free_count_holds_at_extreme_damping(tmp_path, b_t):
     and far above. At b_t = -1e300 N m s/rad (and already -1e100) np.roots lost the
     small root of the pair, 1e-297 1/s beside 1e298, and the count was 1 for 2; at
     Kp = 1e300 a real part of 5e7 1/s beside |root| = 1e149 was taken for 0."""
-    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.config.common import apply_overrides, read_yaml
     from balancecli.jobs import tau_crit
     from balancecli.numerics.spectrum import crossings
 
@@ -637,7 +637,7 @@ def test_a_grid_check_does_not_allocate_the_grid():
     import tracemalloc
 
     from balancecli.config import basin_spec
-    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.config.common import apply_overrides, read_yaml
 
     doc = apply_overrides(read_yaml(CONFIGS / f"{AH_BASIN}.yaml")[1],
                           ["basin.x.num=4001", "basin.y.num=4001"])
@@ -656,7 +656,7 @@ def test_one_long_task_is_estimated_first(tmp_path, overrides):
     """A switch scan, or a sweep, runs in pieces: the estimate (here refusing the run)
     comes after one piece, the slowest (the last of the scan), not after the whole."""
     from balancecli import runner
-    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.config.common import apply_overrides, read_yaml
     from balancecli.jobs import JOBS, run, tau_crit
 
     spec = tau_crit.load_spec(apply_overrides(read_yaml(CONFIGS / f"{SW}.yaml")[1], overrides))
@@ -686,7 +686,7 @@ def test_a_long_first_task_is_estimated_before_it_starts(tmp_path, command, conf
     import time
 
     from balancecli import runner
-    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.config.common import apply_overrides, read_yaml
     from balancecli.jobs import JOBS, run
 
     job = JOBS[command]
@@ -709,7 +709,7 @@ def test_a_long_first_task_is_estimated_before_it_starts(tmp_path, command, conf
 def test_a_map_of_short_tasks_is_estimated_from_a_whole_task():
     """The one-joint maps' tasks take a second: the probe leaves their estimate to the
     runner, which times a whole task while the workers start (more exact)."""
-    from balancecli.config.fields import read_yaml
+    from balancecli.config.common import read_yaml
     from balancecli.jobs import basin
 
     spec = basin.load_spec(read_yaml(CONFIGS / f"{BASIN}.yaml")[1])
@@ -722,7 +722,7 @@ def test_the_pieces_of_a_scan_are_the_whole_scan(config):
     """The switches of the scan's pieces, concatenated, are those of the whole scan."""
     import numpy as np
 
-    from balancecli.config.fields import read_yaml
+    from balancecli.config.common import read_yaml
     from balancecli.jobs import tau_crit
     from balancecli.numerics.spectrum import scans
 
@@ -742,7 +742,7 @@ def test_a_long_simulation_is_estimated_before_it_starts(tmp_path):
     """Two trajectories over 10^7 steps are one task: estimated from 2000 steps of it
     (here refused) before any of it is computed."""
     from balancecli import runner
-    from balancecli.config.fields import apply_overrides, read_yaml
+    from balancecli.config.common import apply_overrides, read_yaml
     from balancecli.jobs import JOBS, run, simulate
 
     doc = apply_overrides(read_yaml(CONFIGS / f"{FIG7}.yaml")[1],

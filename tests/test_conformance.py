@@ -41,7 +41,8 @@ import balancecli
 from balancecli import config, models
 from balancecli.cli import main
 from balancecli.config import ConfigError
-from balancecli.config import analysis as spec_rules
+from balancecli.config import basin as basin_rules
+from balancecli.config import simulate as simulate_rules
 from balancecli.jobs import basin
 from balancecli.models import forms
 from balancecli.models.base import COMPLEX_STEP, Linear, Model, Parameter, Scaled
@@ -183,7 +184,7 @@ def basin_call(name: str, s):
     lo, hi = s.size_range
     return pts, balancecli.model(name, **pts).critical_perturbation(
         s.shape, s.size_range, tol=(hi - lo) / 8,
-        horizon=min(s.horizon, 2 * spec_rules.MIN_HORIZON_DELAYS * tau_max),
+        horizon=min(s.horizon, 2 * basin_rules.MIN_HORIZON_DELAYS * tau_max),
         fall_angle=s.fall_angle, duration=s.duration if s.shape == "pulse" else None,
         direction=list(s.direction) or None, steps_per_delay=8, ladder=s.ladder)
 
@@ -374,7 +375,7 @@ def test_simulate(name):
                 assert np.nanmax(np.abs(r.torque)) <= limit * (1 + 1e-12)
 
 
-STEPS_PER_DELAY = spec_rules.SIMULATE_FIELDS["steps_per_delay"].default
+STEPS_PER_DELAY = simulate_rules.SIMULATE_FIELDS["steps_per_delay"].default
 """The steps per delay of a simulation given no dt (the API's and a config's)."""
 
 

@@ -11,7 +11,7 @@ import pytest
 
 import balancecli
 from balancecli import controllers
-from balancecli.config import ConfigError, analysis, fields
+from balancecli.config import ConfigError, basin, chart, common, hopf
 from balancecli.controllers.base import REQUIRED, Controller, check_controller
 from balancecli.models.ankle_hip import AnkleHipBody
 from balancecli.models.joints import joint_model, matrix_of
@@ -61,11 +61,11 @@ def test_a_controller_lacking_a_member_is_refused_naming_it(member):
 def test_the_default_controller_given_or_not_is_the_same_spec(config, given):
     """A config that names the default controller means what it meant without the key,
     and stores the same spec (so the resume fingerprint and the files are unchanged)."""
-    raw = fields.read_yaml(CONFIGS / f"{config}.yaml")[1]
+    raw = common.read_yaml(CONFIGS / f"{config}.yaml")[1]
     job = {"fig3": "chart", "chart-ankle": "chart", "basin-l-tau": "basin",
            "table2": "hopf"}[config.split("/")[1]]
-    load = {"chart": fields.chart_spec, "basin": analysis.basin_spec,
-            "hopf": analysis.hopf_spec}[job]
+    load = {"chart": chart.chart_spec, "basin": basin.basin_spec,
+            "hopf": hopf.hopf_spec}[job]
     plain, named = load(raw), load({**raw, "controller": given})
     assert named == plain and named.controller == controllers.DEFAULT
     assert json.dumps(named.to_dict(), sort_keys=True, default=str) == json.dumps(

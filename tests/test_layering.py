@@ -7,7 +7,7 @@ import ast
 from pathlib import Path
 
 import balancecli
-from balancecli import numerics
+from balancecli import config, numerics
 
 PACKAGE = Path(balancecli.__file__).parent
 IO_AND_UI = {"click", "yaml", "h5py", "matplotlib", "tqdm", "multiprocessing", "concurrent",
@@ -15,7 +15,7 @@ IO_AND_UI = {"click", "yaml", "h5py", "matplotlib", "tqdm", "multiprocessing", "
 ONLY_IN = {"h5py": {"h5io.py"}, "matplotlib": {"plotting.py"},
            "tqdm": {"runner.py"}, "multiprocessing": {"runner.py"}, "click": {"cli.py"},
            "distributed": {"runner.py"}, "dask": {"runner.py"}, "threadpoolctl": {"runner.py"},
-           "yaml": {"fields.py", "yamlio.py"}, "markdown": {"report.py"}, "numba": {"kernels.py"}}
+           "yaml": {"common.py", "yamlio.py"}, "markdown": {"report.py"}, "numba": {"kernels.py"}}
 
 
 def imports(path: Path) -> set[str]:
@@ -168,8 +168,11 @@ def test_no_import_circle():
 
 def test_the_package_imports_only_paths_that_exist():
     """Inside the package every import names a module of today's layout (or a name in
-    one): the 0.6.0 paths that still import through the alias are for users only."""
+    one): the 0.6.0 paths that still import through the alias (numerics) or as a module
+    that re-exports the names of the modules it was split into (config) are for users
+    only."""
     modules = {module_name(p) for p in FILES}
+    split = {f"balancecli.config.{old}" for old in config.SPLIT}
     for path in FILES:
         for n in imports(path):
             if not n.startswith("balancecli"):
@@ -181,6 +184,7 @@ def test_the_package_imports_only_paths_that_exist():
             assert head in modules and "." not in rest, (path, n)
             if head == "balancecli.numerics":
                 assert rest not in numerics.MOVED, (path, n)
+            assert head not in split, (path, n)
 
 
 def test_the_old_numerics_paths_import_the_same_modules():
@@ -197,3 +201,34 @@ def test_the_old_numerics_paths_import_the_same_modules():
             warnings.simplefilter("always")
             assert importlib.import_module(f"balancecli.numerics.{old}") is new
         assert any(f"{package}.{old}" in str(w.message) for w in caught), old
+
+
+def test_the_old_config_paths_reexport_every_name():
+    """``balancecli.config.fields`` and ``.analysis`` (0.6.0) hold every name of the
+    modules they were split into (config.SPLIT), private ones included, as the same
+    objects, with a DeprecationWarning naming those modules (CHANGELOG.md)."""
+    import importlib
+    import sys
+    import warnings
+
+    for old, new in config.SPLIT.items():
+        sys.modules.pop(f"balancecli.config.{old}", None)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            module = importlib.import_module(f"balancecli.config.{old}")
+        assert any(issubclass(w.category, DeprecationWarning)
+                   and all(f"balancecli.config.{m}" in str(w.message) for m in new)
+                   for w in caught), old
+        for m in new:
+            for name, value in vars(importlib.import_module(f"balancecli.config.{m}")).items():
+                if not name.startswith("__"):
+                    assert getattr(module, name) is value, (old, m, name)
+    for old, names in (("fields", ("ConfigError", "_check_keys", "Number", "Integer", "Choice",
+                                   "model_of", "controller_of", "given_parameters", "read_yaml",
+                                   "apply_overrides", "ChartSpec", "chart_spec", "load_chart")),
+                       ("analysis", ("System", "_system", "_sweep", "check_switches",
+                                     "MAX_TAU_SCAN", "HopfSpec", "tau_crit_spec",
+                                     "SIMULATE_FIELDS", "PERTURBATIONS", "basin_spec", "load",
+                                     "ConfigError", "_check_keys", "read_yaml"))):
+        module = sys.modules[f"balancecli.config.{old}"]
+        assert [n for n in names if not hasattr(module, n)] == [], old

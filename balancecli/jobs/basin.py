@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..config import BasinSpec, basin_spec
-from ..config.analysis import PERTURBATIONS
+from ..config.basin import PERTURBATIONS
 from ..h5io import Group, Variable, index_dimension
 from ..models import forms
 from ..numerics import analyses

@@ -587,7 +587,7 @@ def _frequency_scale(M, B, S, Kp, Kd, Ka):
 
 MAX_SWITCHES = 100000
 """Switches per crossing frequency at most (the configs and the API refuse more in all,
-:func:`balancecli.config.analysis.check_switch_count`)."""
+:func:`balancecli.config.tau_crit.check_switch_count`)."""
 
 
 def stability_switches(M, B, S, Kp, Kd, Ka, tau_max: float, first: bool = False):
