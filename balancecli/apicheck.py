@@ -86,7 +86,6 @@ def parameters(model: Model, form: str, params: Mapping[str, Any]) -> dict[str, 
     array of numbers, all broadcasting together, each point of the model
     (:meth:`Model.violation`, linear checks)."""
     names = model.inputs() if form == "physical" else tuple(forms.parameters(model, form))
-    names += tuple(n for n in model.controller.scalars if n not in names)  # (a period)
     for key in params:
         if key not in names:
             raise ConfigError(model.name, f"unknown parameter {key!r} (valid: "

@@ -272,12 +272,22 @@ CASES += WRONG_KEY + NUMERICAL
 # The controller seam (issue 23): an unknown controller, in every subcommand, and for
 # models of one and of several joints.
 CONTROLLER = [
-    ("chart", FIG3, ["controller=sampled"], "controller: must be one of continuous"),
-    ("chart", AH_CHART, ["controller={kind: sampled}"], "controller.kind: must be one of"),
+    ("chart", FIG3, ["controller=digital"], "controller: must be one of continuous"),
+    ("chart", AH_CHART, ["controller={kind: digital}"], "controller.kind: must be one of"),
+    ("chart", AH_CHART, ["controller={kind: sampled}"], "controller: missing period (sampling"),
+    ("chart", FIG3, ["controller=sampled"], "controller: missing period (sampling period h [s])"),
+    ("chart", FIG3, ["controller={kind: sampled, period: 0}"], "controller.period: must be "
+     "positive"),
+    ("chart", FIG3, ["controller={kind: sampled, period: 0.01, gain: 1}"], "controller.gain: "
+     "unknown key (valid: kind, period)"),
+    ("hopf", T2, ["controller={kind: sampled, period: 0.01}"], "controller.kind: balance hopf "
+     "does not analyse the sampled controller"),
     ("tau-crit", SW, ["controller={period: 0.01}"], "controller.period: unknown key"),
     ("hopf", T2, ["controller={}"], "controller: needs kind: one of continuous"),
     ("simulate", AH_PUSH, ["controller=[continuous]"], "controller: must be one of"),
     ("basin", STICK_BASIN, ["controller=Continuous"], "controller: must be one of continuous"),
+    ("chart", FIG3, ["controller={kind: sampled, period: 0.01}", "parameters.period=0.02"],
+     "parameters.period: is also set by controller.period"),
 ]
 CASES += CONTROLLER
 # Issue 21, the newest surfaces (h21): bounds a config lacked where its neighbour had one.

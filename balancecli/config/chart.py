@@ -50,6 +50,7 @@ from .common import (
     given_parameters,
     key_of,
     model_of,
+    parameters_node,
     read_yaml,
     section,
     title_of,
@@ -103,7 +104,7 @@ class ChartSpec:
     controller: str = controllers.DEFAULT
 
     def model_object(self) -> models.Model:
-        return models.get(self.model)
+        return models.driven(models.get(self.model), self.controller)
 
     def views(self) -> list[tuple[Axis, Axis]]:
         """The main (x, y) grid, then one grid per zoom window (same numbers of points)."""
@@ -234,7 +235,7 @@ def chart_spec(raw: Any) -> ChartSpec:
             raise ConfigError("preset", _choice_message(preset, model.presets))
         fixed.update(forms.form_values_from_physical(
             model, form, models.physical_from_preset(preset, model)))
-    params = _mapping(raw.get("parameters", {}) or {}, "parameters")
+    params = parameters_node(raw)
     given = given_parameters(model, params, names, "parameters")
     fixed = model.merge(fixed, given) if form == "physical" else {**fixed, **given}
     unswept = dict(fixed)  # before the axes and panels take their parameters
@@ -258,6 +259,13 @@ def chart_spec(raw: Any) -> ChartSpec:
         fixed.pop(name, None)
 
     have = set(fixed) | set(used) | set(panels[0])
+    ctrl = model.controller
+    own = [n for n in ctrl.scalars if n != "tau" and n not in ctrl.defaults and n not in have]
+    if own:
+        raise ConfigError("controller", f"missing {own[0]} ({ctrl.scalars[own[0]].long_name} "
+                                        f"[{ctrl.scalars[own[0]].units}]): give controller: "
+                                        f"{{kind: {ctrl.name}, {own[0]}: ...}}, or make it a "
+                                        f"chart axis or the panels")
     missing = (model.missing(have, model.chart_required) if form == "physical" else
                [f"'{n}'" for n in forms.REDUCED_REQUIRED[form] if n not in have])
     if missing:

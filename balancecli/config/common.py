@@ -79,7 +79,7 @@ def model_of(raw: Mapping, job: str) -> models.Model:
     if job not in model.analyses:
         raise ConfigError("model", f"balance {job} does not analyse the {name} model yet "
                                    f"(it has: {', '.join(model.analyses)})")
-    return model
+    return models.driven(model, controller_of(raw, model, job))
 
 
 def controller_of(raw: Mapping, model: models.Model, job: str | None) -> str:
@@ -90,8 +90,8 @@ def controller_of(raw: Mapping, model: models.Model, job: str | None) -> str:
     node = raw.get("controller", controllers.DEFAULT)
     path = "controller"
     if isinstance(node, Mapping):
-        _check_keys(node, ("kind",), path)
         if "kind" not in node:
+            _check_keys(node, ("kind",), path)
             raise ConfigError(path, f"needs kind: one of {', '.join(controllers.names())}")
         node, path = node["kind"], "controller.kind"
     if not _known(node, controllers.names()):
@@ -101,7 +101,39 @@ def controller_of(raw: Mapping, model: models.Model, job: str | None) -> str:
     if job is not None and job not in ctrl.analyses:
         raise ConfigError(path, f"balance {job} does not analyse the {name} controller (it "
                                 f"has: {', '.join(ctrl.analyses)})")
+    controller_parameters(raw)  # (its own parameters checked here, named by their key)
     return name
+
+
+def controller_parameters(raw: Mapping) -> dict[str, float]:
+    """The controller's own parameters a config gives in its ``controller:`` mapping
+    (``{kind: sampled, period: 0.01}``): each one of the controller's (the delay stays
+    in ``parameters``), a positive number."""
+    node = raw.get("controller")
+    if not isinstance(node, Mapping):
+        return {}
+    ctrl = controllers.get(str(node["kind"]))
+    own = tuple(n for n in ctrl.scalars if n != "tau")
+    _check_keys(node, ("kind", *own), "controller")
+    out = {}
+    for key in own:
+        if key in node:
+            out[key] = _number(node[key], f"controller.{key}")
+            if ctrl.scalars[key].positive and out[key] <= 0:
+                raise ConfigError(f"controller.{key}", f"must be positive (got {out[key]:g})")
+    return out
+
+
+def parameters_node(raw: Mapping, path: str = "") -> dict:
+    """The config's ``parameters:`` with the controller's own (:func:`controller_parameters`)
+    added; a parameter given in both is refused."""
+    params = dict(_mapping(raw.get("parameters", {}) or {}, f"{path}parameters"))
+    for key, value in controller_parameters(raw).items():
+        if key in params:
+            raise ConfigError(f"{path}parameters.{key}", f"is also set by controller.{key} "
+                                                         f"(give it once)")
+        params[key] = value
+    return params
 
 
 def without_default_controller(d: dict[str, Any]) -> dict[str, Any]:

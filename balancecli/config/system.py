@@ -23,12 +23,12 @@ from .common import (
     _axis,
     _choice_message,
     _known,
-    _mapping,
     _number,
     _show,
     evaluating,
     given_parameters,
     key_of,
+    parameters_node,
     without_default_controller,
 )
 
@@ -38,9 +38,10 @@ class _OfModel:
     plain, JSON-serialisable form (stored in the output; hashed for resume)."""
 
     model: str
+    controller: str
 
     def model_object(self) -> models.Model:
-        return models.get(self.model)
+        return models.driven(models.get(self.model), self.controller)
 
     def to_dict(self) -> dict[str, Any]:
         return without_default_controller(asdict(self))  # type: ignore[call-overload]
@@ -64,7 +65,7 @@ def _system(model, raw: Mapping, path: str, need: tuple[str, ...], allow_missing
             raise ConfigError(f"{path}preset", _choice_message(preset, model.presets))
         values.update(models.physical_from_preset(preset, model))
         name = preset
-    params = _mapping(raw.get("parameters", {}) or {}, f"{path}parameters")
+    params = parameters_node(raw, path)
     given = given_parameters(model, params, tuple(model.parameters), f"{path}parameters")
     values = model.resolve(model.merge(values, given))
     missing = model.missing(set(values) | set(allow_missing), need)

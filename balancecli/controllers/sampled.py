@@ -51,4 +51,7 @@ class SampledPDA(DelayedPDA):
         h = np.broadcast_to(np.asarray(v["period"], dtype=float) / tau, shape)
         a, b, p, d, ka = args
         sp = sampled.spectrum(a, b, p, d, ka, 1.0, h)
-        return sp, np.broadcast_to(tau, shape).ravel(), shape
+        flat = sp._replace(root=sp.root.ravel(), spectral_abscissa=sp.spectral_abscissa.ravel(),
+                           n_unstable=sp.n_unstable.ravel(), status=sp.status.ravel(),
+                           multipliers=sp.multipliers.reshape(-1, sp.multipliers.shape[-1]))
+        return flat, np.broadcast_to(tau, shape).ravel(), shape

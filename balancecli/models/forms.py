@@ -55,8 +55,13 @@ FORM_NAMES = ("physical", "zhang2018", "insperger2013")
 
 
 def parameters(model: Model, form: str) -> dict[str, Parameter]:
-    """The parameter schema of ``form`` for ``model``."""
-    return model.parameters if form == "physical" else REDUCED[form]
+    """The parameter schema of ``form`` for ``model``: a reduced form's, with the
+    controller's own parameters (a sampling period) beside it."""
+    if form == "physical":
+        return model.parameters
+    own = {n: p for n, p in model.controller.scalars.items() if n not in REDUCED[form]
+           and n != "tau"}
+    return {**REDUCED[form], **own} if own else REDUCED[form]
 
 
 def gains(model: Model, form: str) -> tuple[str, str, str]:
