@@ -171,10 +171,7 @@ class BoundModel:
         v = self._linear()
         with np.errstate(over="ignore"):  # (tau = 1e300 overflows p, not ka)
             sc = forms.to_scaled(self.model, self.form, v)
-        if not self.model.scalar:  # the chains of the eigenvalues kappa of ka
-            rho = np.abs(np.linalg.eigvals(sc.ka)).max(axis=-1)
-            return roots.neutral_bound(rho) / sc.tau
-        return roots.neutral_bound(sc.ka) / sc.tau
+        return self.model.controller.neutral_bound(sc, v)
 
     def critical_delays(self, tau_max: float):
         """Every stability switch in the delay up to ``tau_max`` [s] (scalars; at most

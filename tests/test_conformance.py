@@ -147,7 +147,7 @@ def chart_models(name: str, num: int):
     """(bound model, shape) per chart config of the model."""
     for s in specs(name, "chart"):
         params, shape = chart_grid(s, num)
-        yield balancecli.model(name, form=s.form, **params), shape
+        yield balancecli.model(name, form=s.form, controller=s.controller, **params), shape
 
 
 def hopf_points(s, most: int = 3) -> dict:

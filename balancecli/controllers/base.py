@@ -44,7 +44,10 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from ..numerics import analyses
+from ..numerics.spectrum import roots
 from ..parameters import Parameter
 
 REQUIRED = ("name", "title", "references", "analyses", "scalars", "matrices")
@@ -75,6 +78,15 @@ class Controller:
         and the status, flat, as :func:`balancecli.numerics.analyses.rightmost_of` gives
         them for the continuous law (the default)."""
         return analyses.rightmost_of(scaled)
+
+    def neutral_bound(self, scaled, v):
+        """Where the exponents of the closed loop accumulate [1/s]: for the continuous law
+        ln|ka| / tau, the chain of neutral roots (the largest modulus of the eigenvalues
+        of ka for matrices; -inf for ka = 0)."""
+        ka, tau = np.asarray(scaled.ka, dtype=float), np.asarray(scaled.tau, dtype=float)
+        if ka.ndim > tau.ndim:  # the chains of the eigenvalues kappa of ka
+            ka = np.abs(np.linalg.eigvals(ka)).max(axis=-1)
+        return roots.neutral_bound(ka) / tau
 
     def gains(self, v, m: int) -> tuple[Any, Any, Any, Any]:
         """(P, D, A, tau) of a continuous delayed feedback (module doc)."""

@@ -38,6 +38,11 @@ class SampledPDA(DelayedPDA):
     def describe(self, m: int) -> str:
         return f"sampled-data PDA feedback through {m} x {m} gain matrices, zero-order hold"
 
+    def neutral_bound(self, scaled, v):
+        """-inf: the map has finitely many multipliers, no chain accumulates."""
+        shape = np.broadcast_shapes(np.shape(scaled.tau), np.shape(v["period"]))
+        return np.full(shape, -np.inf)
+
     def spectrum(self, scaled, v):
         """The verdict of the one-period map at the scaled coefficients (time unit tau:
         the delay is 1, the period h/tau), as :meth:`Controller.spectrum`."""
@@ -47,9 +52,11 @@ class SampledPDA(DelayedPDA):
         matrices = args[0].ndim > tau.ndim
         if not matrices:
             args = [x[..., None, None] for x in args]
-        shape = args[0].shape[:-2]
-        h = np.broadcast_to(np.asarray(v["period"], dtype=float) / tau, shape)
-        a, b, p, d, ka = args
+        h = np.asarray(v["period"], dtype=float) / tau  # (the period broadcasts too)
+        shape = np.broadcast_shapes(args[0].shape[:-2], h.shape)
+        m = args[0].shape[-1]
+        a, b, p, d, ka = (np.broadcast_to(x, shape + (m, m)) for x in args)
+        h, tau = np.broadcast_to(h, shape), np.broadcast_to(tau, shape)
         sp = sampled.spectrum(a, b, p, d, ka, 1.0, h)
         flat = sp._replace(root=sp.root.ravel(), spectral_abscissa=sp.spectral_abscissa.ravel(),
                            n_unstable=sp.n_unstable.ravel(), status=sp.status.ravel(),
