@@ -4,7 +4,18 @@ Reproduces Insperger, Milton & Stepan (2013, J R Soc Interface 10:20120763) and 
 Stepan & Insperger (2018, J R Soc Interface 20170771), and serves every model of the
 family declared once (:mod:`balancecli.models`). See the README for the CLI and the
 notebook API below.
+
+The module paths of 0.6.0 that moved into :mod:`balancecli.reporting`
+(``balancecli.report``, ``balancecli.reports``: :data:`MOVED`) still import, as the same
+module objects, with a DeprecationWarning naming the new path; they go in the next
+release (CHANGELOG.md). Nothing is imported until they are.
 """
+
+import importlib
+import importlib.abc
+import importlib.util
+import sys
+import warnings
 
 from . import controllers, models  # (callable: balancecli.models() lists the model names)
 from ._version import __version__
@@ -29,3 +40,31 @@ __all__ = ["BoundModel", "CriticalPerturbation", "Model", "SimulationResult", "c
            "controllers",
            "count_unstable", "critical_delays", "hopf", "model", "models", "neutral_bound",
            "rightmost_root", "simulate", "spectral_abscissa", "status", "__version__"]
+
+MOVED = {"report": "reporting.page", "reports": "reporting.summaries"}
+"""The 0.6.0 modules of the top level and where each now lives (below ``balancecli``)."""
+
+
+class _Alias(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Imports ``balancecli.<old>`` as the module at its new path (as
+    :mod:`balancecli.numerics` does for its flat 0.6.0 paths)."""
+
+    def find_spec(self, fullname, path=None, target=None):
+        head, _, old = fullname.rpartition(".")
+        if head != __name__ or old not in MOVED:
+            return None
+        return importlib.util.spec_from_loader(fullname, self)
+
+    def create_module(self, spec):
+        old = spec.name.rpartition(".")[2]
+        new = f"{__name__}.{MOVED[old]}"
+        warnings.warn(f"{spec.name} moved to {new}; the old path goes in the next release",
+                      DeprecationWarning, stacklevel=2)
+        return importlib.import_module(new)
+
+    def exec_module(self, module):
+        """The module at the new path is executed already."""
+
+
+if not any(isinstance(f, _Alias) for f in sys.meta_path):
+    sys.meta_path.append(_Alias())

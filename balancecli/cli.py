@@ -200,8 +200,9 @@ def _load(config_path: Path, overrides, builder):
 def _run(name: str, config_path: Path, output: Path | None, overrides, no_plot: bool,
          quiet: bool, jobs: int, resume: bool, scheduler: str | None, timeout: float) -> None:
     """Load a config, run the job through the shared runner, write, draw and report."""
-    from . import h5io, reports, runner
+    from . import h5io, runner
     from .jobs import JOBS, run
+    from .reporting import summaries
 
     job = JOBS[name]
     text, spec, opts = _load(config_path, overrides, job.load_spec)
@@ -235,7 +236,7 @@ def _run(name: str, config_path: Path, output: Path | None, overrides, no_plot: 
         wrote = f"wrote {out}"
         if not no_plot:
             wrote += f" and {_draw(name, out, png)}"
-        table = reports.REPORTS[name](spec, result.summary)
+        table = summaries.REPORTS[name](spec, result.summary)
         _write_text(out.with_suffix(".txt"), table)  # the report, kept beside the result
     if quiet:
         return
@@ -449,7 +450,7 @@ def report(output: Path, root: Path) -> None:
     Example:
       make figures && balance report      # or: make report
     """
-    from .report import write_report
+    from .reporting.page import write_report
 
     if not (root / "configs").is_dir():
         raise BadInput(f"--root: {root} has no configs/ folder (run from the project folder)")

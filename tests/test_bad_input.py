@@ -560,9 +560,9 @@ def test_the_hopf_table_keeps_its_columns_at_extreme_values(tmp_path):
 
     import numpy as np
 
-    from balancecli import reports
     from balancecli.config.fields import read_yaml
     from balancecli.jobs import hopf
+    from balancecli.reporting import summaries
 
     result = CliRunner().invoke(main, ["hopf", str(CONFIGS / f"{T2}.yaml"), "-o",
                                        str(tmp_path / "t.h5"), "--no-plot", "-j", "1",
@@ -580,9 +580,9 @@ def test_the_hopf_table_keeps_its_columns_at_extreme_values(tmp_path):
            "method_difference": np.full(5, np.nan),
            **{k: np.roll(extreme, i) for i, k in enumerate(keys)}}
     printed = {**spec.published, **{k: list(np.roll(-extreme, i)) for i, k in enumerate(keys)}}
-    text = reports.hopf(dataclasses.replace(spec, published=printed), res)
+    text = summaries.hopf(dataclasses.replace(spec, published=printed), res)
     _assert_in_columns(text.splitlines()[:11])
-    assert reports.cell(-1e300, 8) == " -1e+300" and reports.cell(0.1401, 18, 5).strip() == \
+    assert summaries.cell(-1e300, 8) == " -1e+300" and summaries.cell(0.1401, 18, 5).strip() == \
         "0.14010"
 
 

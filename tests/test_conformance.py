@@ -791,7 +791,7 @@ METHODS = [  # (member, models, who reads it)
     ("segment_angles", SEVERAL, "plotting"),
 ]
 """The members the analyses read from a model (balancecli/numerics/analyses.py,
-orbits.py, integrate.py, jobs/*.py, config/*.py, api.py, apicheck.py, plotting.py). A
+orbits.py, integrate.py, jobs/*.py, config/*.py, api.py, apicheck.py, plotting/*.py). A
 model of one joint may declare ``dynamics`` and ``dynamics_parameters`` instead of
 ``rhs`` (then also the compiled kernels serve it)."""
 

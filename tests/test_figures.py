@@ -9,6 +9,7 @@ apart. The figures are drawn from small runs of the real configs.
 from __future__ import annotations
 
 import re
+import sys
 
 import matplotlib
 import numpy as np
@@ -55,6 +56,11 @@ def command_of(name: str) -> str:
     return COMMAND[name.split("/")[1]]
 
 
+DRAWING = sorted({f.__module__ for f in plotting.DRAWERS.values()})
+"""The modules of the drawers (balancecli.plotting.chart, ...): each saves a figure by its
+own name for plotting.common._save, which a test replaces to capture the figure."""
+
+
 @pytest.fixture(scope="module")
 def figures(tmp_path_factory):
     """Each small run's figure, captured before it is saved."""
@@ -65,7 +71,8 @@ def figures(tmp_path_factory):
         def keep(fig, png, name=name):
             captured[name] = fig
             return real(fig, png)
-        plotting._save = keep
+        for module in DRAWING:
+            sys.modules[module]._save = keep
         try:
             h5 = out / f"{name.replace('/', '-')}.h5"
             result = CliRunner().invoke(main, [command_of(name), str(CONFIGS / f"{name}.yaml"),
@@ -73,7 +80,8 @@ def figures(tmp_path_factory):
                                         prog_name="balance")
             assert result.exit_code == 0, (name, result.output)
         finally:
-            plotting._save = real
+            for module in DRAWING:
+                sys.modules[module]._save = real
     yield captured
     import matplotlib.pyplot as plt
 
@@ -353,7 +361,7 @@ def test_omega_labels_stay_apart_beside_their_own_points(tmp_path, monkeypatch):
     def keep(fig, png):
         captured["fig"] = fig
         return real(fig, png)
-    monkeypatch.setattr(plotting, "_save", keep)
+    monkeypatch.setattr(plotting.chart, "_save", keep)
     result = CliRunner().invoke(main, ["chart", str(CONFIGS / "insperger2013/fig3.yaml"), "-o",
                                        str(tmp_path / "f3.h5"), "-q", "-j", "1",
                                        "--set", "chart.x.num=9", "--set", "chart.y.num=7",

@@ -12,10 +12,13 @@ from balancecli import numerics
 PACKAGE = Path(balancecli.__file__).parent
 IO_AND_UI = {"click", "yaml", "h5py", "matplotlib", "tqdm", "multiprocessing", "concurrent",
              "distributed", "dask", "threadpoolctl", "markdown"}
-ONLY_IN = {"h5py": {"h5io.py"}, "matplotlib": {"plotting.py"},
+ONLY_IN = {"h5py": {"h5io.py"}, "matplotlib": {"plotting/"},
            "tqdm": {"runner.py"}, "multiprocessing": {"runner.py"}, "click": {"cli.py"},
            "distributed": {"runner.py"}, "dask": {"runner.py"}, "threadpoolctl": {"runner.py"},
-           "yaml": {"fields.py", "yamlio.py"}, "markdown": {"report.py"}, "numba": {"kernels.py"}}
+           "yaml": {"config/fields.py", "config/yamlio.py"}, "markdown": {"reporting/page.py"},
+           "numba": {"numerics/engines/kernels.py"}}
+"""The home of each dependency: files by their path in the package, or a folder (ending
+in /) for every module in it."""
 
 
 def imports(path: Path) -> set[str]:
@@ -85,7 +88,7 @@ def test_controllers_import_only_parameters_and_numerics():
 def test_jobs_never_import_the_cli_or_plotting():
     for path in FILES:
         if layer(path) == "jobs":
-            assert not own(imports(path)) & {"cli", "plotting", "reports"}, path
+            assert not own(imports(path)) & {"cli", "plotting", "reporting"}, path
             assert not imports(path) & {"click", "matplotlib"}, path
 
 
@@ -97,9 +100,11 @@ def test_only_the_cli_imports_the_cli():
 
 def test_each_dependency_has_one_home():
     for path in FILES:
+        rel = path.relative_to(PACKAGE).as_posix()
         for lib, homes in ONLY_IN.items():
             if lib in imports(path):
-                assert path.name in homes, f"{path} imports {lib}"
+                assert any(rel == h or h.endswith("/") and rel.startswith(h) for h in homes), \
+                    f"{path} imports {lib}"
 
 
 def module_name(path: Path) -> str:
@@ -168,7 +173,8 @@ def test_no_import_circle():
 
 def test_the_package_imports_only_paths_that_exist():
     """Inside the package every import names a module of today's layout (or a name in
-    one): the 0.6.0 paths that still import through the alias are for users only."""
+    one): the 0.6.0 paths that still import through the aliases (balancecli.report,
+    balancecli.numerics.roots ...) are for users only."""
     modules = {module_name(p) for p in FILES}
     for path in FILES:
         for n in imports(path):
@@ -181,6 +187,8 @@ def test_the_package_imports_only_paths_that_exist():
             assert head in modules and "." not in rest, (path, n)
             if head == "balancecli.numerics":
                 assert rest not in numerics.MOVED, (path, n)
+            if head == "balancecli":
+                assert rest not in balancecli.MOVED, (path, n)
 
 
 def test_the_old_numerics_paths_import_the_same_modules():
@@ -197,3 +205,56 @@ def test_the_old_numerics_paths_import_the_same_modules():
             warnings.simplefilter("always")
             assert importlib.import_module(f"balancecli.numerics.{old}") is new
         assert any(f"{package}.{old}" in str(w.message) for w in caught), old
+
+
+def test_the_old_report_paths_import_the_same_modules():
+    """balancecli.report and balancecli.reports (0.6.0) are the modules at their new
+    paths in balancecli.reporting, with a DeprecationWarning naming them (CHANGELOG.md);
+    importing balancecli imports neither."""
+    import importlib
+    import subprocess
+    import sys
+    import warnings
+
+    for old, new_path in balancecli.MOVED.items():
+        new = importlib.import_module(f"balancecli.{new_path}")
+        sys.modules.pop(f"balancecli.{old}", None)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            assert importlib.import_module(f"balancecli.{old}") is new
+        assert any(f"balancecli.{new_path}" in str(w.message)
+                   and issubclass(w.category, DeprecationWarning) for w in caught), old
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from balancecli import report, reports  # as a user of 0.6.0 wrote it
+    assert report.write_report and reports.REPORTS
+    lazy = ("import sys, balancecli; print(sorted(m for m in sys.modules if m.startswith("
+            "('matplotlib', 'markdown', 'balancecli.report', 'balancecli.plotting'))))")
+    out = subprocess.run([sys.executable, "-c", lazy], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]", out
+
+
+PLOTTING_NAMES = (
+    "ARROWS", "COLOURS", "CORNER_OFFSETS", "DRAWERS", "FLAGGED_STYLE", "INSET_TITLE_ROOM",
+    "MARKERS", "MIN_LABEL_DEPTH", "NO_VERDICT", "SEGMENT_STYLES", "STABLE_STYLE",
+    "TABLE_COLUMNS", "UNDEFINED_HATCH", "UNSTABLE_STYLE", "axis_label", "model_of",
+    "plot_basin", "plot_chart", "plot_hopf", "plot_joint_simulate", "plot_simulate",
+    "plot_tau_crit", "safe_text", "segment_styles", "unit_label", "value_text",
+    "_line_pixels", "_save", "_suptitle")
+"""The public names of the single plotting.py module of before, and the private ones the
+tests use."""
+
+
+def test_the_plotting_package_keeps_the_names_of_the_module():
+    """``from balancecli.plotting import X`` works for every name it did when plotting
+    was one module, each the object of the job's module (or of plotting.common) that now
+    holds it."""
+    import importlib
+
+    plotting = importlib.import_module("balancecli.plotting")
+    for name in PLOTTING_NAMES:
+        assert hasattr(plotting, name), name
+    assert set(plotting.__all__) == {n for n in PLOTTING_NAMES if not n.startswith("_")}
+    assert {f.__module__ for f in plotting.DRAWERS.values()} == {
+        f"balancecli.plotting.{m}" for m in ("chart", "tau_crit", "hopf", "simulate", "basin")}

@@ -162,7 +162,7 @@ def test_a_mathtext_title_is_written_as_html(project, tmp_path):
 
 
 def test_title_html_keeps_plain_text_and_escapes():
-    from balancecli.report import title_html
+    from balancecli.reporting.page import title_html
 
     assert title_html("a <b> & c") == "a &lt;b&gt; &amp; c"
     assert title_html("costs $5") == "costs $5"  # one dollar: no formula

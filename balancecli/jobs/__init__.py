@@ -24,7 +24,8 @@ A job module defines
 
 :func:`run` does the rest for every job alike: the runner (process pool or Dask,
 checkpoints, resume), provenance, the one writer (:func:`balancecli.h5io.write`). The
-text reports are in :mod:`balancecli.reports`, the figures in :mod:`balancecli.plotting`.
+text reports are in :mod:`balancecli.reporting.summaries`, the figures in
+:mod:`balancecli.plotting` (one module per job there too).
 """
 
 from __future__ import annotations

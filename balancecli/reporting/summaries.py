@@ -11,11 +11,11 @@ from typing import Any
 
 import numpy as np
 
-from .config import BasinSpec, ChartSpec, HopfSpec, JointSimulateSpec, SimulateSpec, TauCritSpec
-from .config.analysis import PERTURBATIONS
-from .jobs.hopf import AGREEMENT_TOL
-from .numerics.bifurcation import orbits
-from .numerics.flags import BasinStatus, BranchStatus, SimulationStatus, SpectrumStatus
+from ..config import BasinSpec, ChartSpec, HopfSpec, JointSimulateSpec, SimulateSpec, TauCritSpec
+from ..config.analysis import PERTURBATIONS
+from ..jobs.hopf import AGREEMENT_TOL
+from ..numerics.bifurcation import orbits
+from ..numerics.flags import BasinStatus, BranchStatus, SimulationStatus, SpectrumStatus
 
 
 def chart(spec: ChartSpec, res: dict[str, Any]) -> str:

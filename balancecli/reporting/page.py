@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import h5io
-from .config import ConfigError, default_output, read_yaml
+from .. import h5io
+from ..config import ConfigError, default_output, read_yaml
 
 DEVIATION_NOTED = 0.01
 """Relative deviations above this from a printed value are highlighted (where they are
@@ -234,7 +234,7 @@ def _made_from_another(config: Path, job: str, attrs) -> str:
     the run computed) differs from the one the config gives now (it was made with
     ``--set``, or copied from another config's output). "" if they agree, or if either
     cannot be had (a config that no longer loads, a file without a spec)."""
-    from .jobs import JOBS
+    from ..jobs import JOBS
 
     if job not in JOBS or "spec" not in attrs:
         return ""
