@@ -318,9 +318,11 @@ def _hopf_point(v):
 
 def test_the_hopf_point_of_the_ankle_hip_model(runner, tmp_path):
     """tau_c by both methods of the job, gamma against the adjugate formula of the
-    switches, the mode and the sense."""
+    switches, the mode and the sense; the report names the two methods."""
     out = _run(runner, "hopf", yaml.safe_load((CONFIGS / "anklehip" / "hopf.yaml")
                                                .read_text()), tmp_path)
+    assert "crossings of det Delta vs the certified count: largest relative difference" in \
+        out.with_suffix(".txt").read_text()
     with xr.open_dataset(out, engine="h5netcdf") as ds:
         assert (ds["method_difference"].values < 1e-8).all()
         assert (ds["sense"].values == 1).all()

@@ -404,3 +404,27 @@ def test_no_key_is_drawn_over_a_curve(figures, name):
             under = ((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1) & (pts[:, 1] > box.y0)
                      & (pts[:, 1] < box.y1)).sum() if len(pts) else 0
             assert under <= 5, (name, [t.get_text() for t in leg.get_texts()], under)
+
+
+@pytest.mark.parametrize("config, sweep, methods", [
+    ("zhang2018/switches", "{name: Ka, values: [0, 36]}", ["closed form", "root tracking"]),
+    ("anklehip/critical-delay", '{name: "Kp[1,1]", values: [900, 1200]}',
+     [r"crossings of det $\Delta(i\omega)$", "certified count"])])
+def test_a_sweep_of_tau_crit_names_the_methods_the_file_names(config, sweep, methods, tmp_path,
+                                                              monkeypatch):
+    """tau_c along a sweep: the key names the two methods as the file does (the long name
+    of tau_c_numeric), root tracking beside the closed form for one joint, the certified
+    count beside the crossings of det Delta for several."""
+    captured = {}
+    real = plotting._save
+
+    def keep(fig, png):
+        captured["fig"] = fig
+        return real(fig, png)
+    monkeypatch.setattr(plotting.tau_crit, "_save", keep)
+    result = CliRunner().invoke(main, ["tau-crit", str(CONFIGS / f"{config}.yaml"), "-o",
+                                       str(tmp_path / "t.h5"), "-j", "1",
+                                       "--set", f"switches.sweep={sweep}"], prog_name="balance")
+    assert result.exit_code == 0, result.output
+    (key,) = list(_legends(captured["fig"]))
+    assert [t.get_text() for t in key.get_texts()] == methods

@@ -107,6 +107,17 @@ def test_each_dependency_has_one_home():
                     f"{path} imports {lib}"
 
 
+def test_figures_and_reports_never_branch_on_the_number_of_joints():
+    """plotting/ and reporting/ read which methods a result used from the result (its
+    variables and their attributes), not from ``model.joints``: the branch on the number
+    of joints is the analysis's, made once where it dispatches."""
+    for path in FILES:
+        if layer(path) in ("plotting", "reporting"):
+            tree = ast.parse(path.read_text())
+            assert not any(isinstance(n, ast.Attribute) and n.attr == "joints"
+                           for n in ast.walk(tree)), path
+
+
 def module_name(path: Path) -> str:
     """balancecli.numerics.spectrum.roots for .../numerics/spectrum/roots.py; a package for
     its __init__."""

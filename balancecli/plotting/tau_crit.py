@@ -29,7 +29,7 @@ def plot_tau_crit(h5_path, png_path) -> Path:
     fig, axes = plt.subplots(len(groups), 1, figsize=(6.0, 3.0 * len(groups)), squeeze=False,
                              constrained_layout=True)
     for ax, g in zip(axes[:, 0], groups):
-        data = read(h5_path, g)[0]
+        data, _, var_attrs = read(h5_path, g)
         if g == "stabilisability":
             labels = [_case_text(f"{s.decode() if isinstance(s, bytes) else s}: "
                                  f"{c.decode() if isinstance(c, bytes) else c}")
@@ -63,10 +63,12 @@ def plot_tau_crit(h5_path, png_path) -> Path:
             ax.set_ylabel("unstable roots [1]")
         else:
             name = [k for k in data if k not in ("tau_c", "f_c", "tau_c_numeric")][0]
-            scalar = model_of(attrs).joints == 1
-            ax.plot(data[name], data["tau_c"], "k-", label="closed form" if scalar else
+            # the methods as the file names them: tau_c by root tracking beside the
+            # closed form, or by the certified count beside the crossings of det Delta
+            tracked = var_attrs["tau_c_numeric"]["long_name"].endswith("by root tracking")
+            ax.plot(data[name], data["tau_c"], "k-", label="closed form" if tracked else
                     r"crossings of det $\Delta(i\omega)$")
-            ax.plot(data[name], data["tau_c_numeric"], "r:", label="root tracking" if scalar
+            ax.plot(data[name], data["tau_c_numeric"], "r:", label="root tracking" if tracked
                     else "certified count")
             ax.set_xlabel(axis_label(model_of(attrs), "physical", name))
             ax.set_ylabel(r"critical delay $\tau_c$ [s]")

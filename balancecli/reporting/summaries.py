@@ -179,8 +179,11 @@ def hopf(spec: HopfSpec, res: dict[str, Any]) -> str:
         lines.append("no Hopf point at any sweep value: nothing to compare (see the status)")
         return "\n".join(lines)
     bad = np.nanmax(res["method_difference"])
-    what = ("closed forms vs numerical methods" if spec.model_object().joints == 1 else
-            "crossings of det Delta vs the certified count")
+    # the methods compared, as the results say: with a critical mode (several joints) the
+    # crossings of det Delta against the certified count, else the closed forms against
+    # root tracking
+    what = ("crossings of det Delta vs the certified count" if "mode_abs" in res else
+            "closed forms vs numerical methods")
     lines.append(f"{what}: largest relative difference {bad:.1e} "
                  f"({'within' if bad <= AGREEMENT_TOL else 'BEYOND'} {AGREEMENT_TOL:g})")
     return "\n".join(lines)
