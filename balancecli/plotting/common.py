@@ -28,8 +28,13 @@ def unit_label(units: str) -> str:
 
 
 def model_of(attrs) -> models.Model:
-    """The model of a result (files from before the registry: the single-link model)."""
-    return models.get(attrs.get("model", models.DEFAULT))
+    """The model of a result (files from before the registry: the single-link model),
+    driven by the controller its spec names (none: the default)."""
+    import json
+
+    spec = json.loads(attrs["spec"]) if "spec" in attrs else {}
+    model = models.get(attrs.get("model", models.DEFAULT))
+    return models.driven(model, spec["controller"]) if "controller" in spec else model
 
 
 def axis_label(model, form: str, name: str) -> str:
