@@ -238,6 +238,51 @@ def test_the_compiled_chart_engine_on_hard_points():
     assert counts[roots.NEUTRAL_DEGENERATE] >= 3
 
 
+def test_the_one_joint_kernel_is_the_matrix_kernel_on_one_joint():
+    """The one-joint engine's functions of D (closed form, real arithmetic on the real
+    axis, the samples of a line in a loop without branches: a fast path) against the
+    matrix engine's on the same equation as the coefficient array of m = 1 (det Delta of
+    1 x 1 matrices), to 1e-12 of the terms' scale: D and D' at complex and real points,
+    the residual's scale, and D and F along lines (in the table and beyond it)."""
+    import numba
+
+    from balancecli.numerics.engines import certify_kernel as K
+    from balancecli.numerics.engines import matrix_kernel as MK
+    from balancecli.numerics.engines import rightmost_kernel as RK
+    from balancecli.numerics.spectrum import matrix_roots as mr
+
+    @numba.njit
+    def at(s, eq):
+        return K.characteristic(s, eq) + (K.terms(s + 0j, eq),)
+
+    rng = np.random.default_rng(16)
+    cos_tab, sin_tab = kernels._tables()
+    for _ in range(40):
+        a, b, p, d = rng.uniform(-5, 40), rng.uniform(-1, 2), rng.uniform(-10, 80), \
+            rng.uniform(-10, 30)
+        ka = rng.uniform(-0.95, 0.95)
+        one = RK.OneJoint(a, b, p, d, ka)
+        C = np.stack(mr.det_coefficients(*(np.full((1, 1, 1), x) for x in one)), axis=1)[0]
+        C = np.ascontiguousarray(C, dtype=float)
+        assert np.array_equal(C, [[-a, b, 1.0], [p, d, ka]])
+        general = MK.Joints(C)
+        for s in [complex(x, y) for x, y in rng.uniform(-3, 6, (20, 2))] + \
+                list(rng.uniform(-3, 6, 10)):
+            fast, ref = at(s, one), at(s, general)
+            assert type(fast[0]) is type(ref[0])  # a real s stays real on both routes
+            np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=1e-12 * ref[2])
+        for sigma, h, level, j1 in ((0.0, 0.1, 0, 400), (1.3, 0.025, 2, 900),
+                                    (-0.02, 0.1 / 2**9, 9, 300)):  # level 9: not tabled
+            rows = []
+            for eq in (one, general):
+                work = np.zeros((4, j1 + 1))
+                K.line_samples(sigma, eq, h, level, 0, j1, cos_tab, sin_tab, work)
+                rows.append(work)
+            for fast_row, ref_row in zip(*rows):  # re D, im D, re F, im F
+                np.testing.assert_allclose(fast_row, ref_row, rtol=0,
+                                           atol=1e-12 * np.abs(ref_row).max())
+
+
 def test_the_kernel_cache_follows_the_reference_constants(tmp_path):
     """numba checks only a kernel's own file for changes and freezes the constants it
     takes from tolerances.py: the cache folder is named after the sources, so a changed

@@ -56,7 +56,8 @@ def _numba():
     return _STATE["numba"]
 
 
-TAGGED_SOURCES = ("tolerances", "flags", "engines/rightmost_kernel", "engines/matrix_kernel")
+TAGGED_SOURCES = ("tolerances", "flags", "engines/certify_kernel", "engines/rightmost_kernel",
+                  "engines/matrix_kernel")
 """The modules (paths under numerics/) whose sources name the kernels' cache folder
 (:func:`_constants_tag`)."""
 
