@@ -88,6 +88,7 @@ bench: $(CROSS)
 	$(BIN)/python bench/bench_simulate.py --out bench/results-simulate.txt
 	$(BIN)/python bench/bench_dask.py --out bench/results-dask.txt
 	$(BIN)/python bench/bench_basin.py --out bench/results-basin.txt
+	$(BIN)/python bench/bench_sampled.py --out bench/results-sampled.txt
 
 clean:
 	rm -rf outputs/*/ outputs/*.h5 outputs/*.png .pytest_cache

@@ -63,8 +63,14 @@ def hold_matrices(a, b, h, phi) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     block[..., m:n, m:n] = -b
     block[..., m:n, n:] = -np.eye(m)
     h, phi = np.broadcast_to(h, shape), np.broadcast_to(phi, shape)
-    whole = expm(block * h[..., None, None])
-    late = expm(block * ((1.0 - phi) * h)[..., None, None])
+    # one exponential per distinct point: a chart over the gains has a single one
+    rows = np.concatenate([block.reshape(-1, (n + m) ** 2), h.reshape(-1, 1),
+                           phi.reshape(-1, 1)], axis=1)
+    distinct, inverse = np.unique(rows, axis=0, return_inverse=True)
+    B = distinct[:, :-2].reshape(-1, n + m, n + m)
+    hh, pp = distinct[:, -2, None, None], distinct[:, -1, None, None]
+    whole, late = expm(B * hh), expm(B * ((1.0 - pp) * hh))
+    whole, late = (x[inverse.ravel()].reshape(shape + (n + m, n + m)) for x in (whole, late))
     return whole[..., :n, :n], late[..., :n, n:], whole[..., :n, n:] - late[..., :n, n:]
 
 
