@@ -8,7 +8,7 @@ The stability of the closed loop is that of the exact one-period map
 (:mod:`balancecli.numerics.spectrum.sampled`), with no discretisation error; its
 exponents ln(mu)/h mean what the roots of the continuous law do, so the chart variables
 keep their names. As h -> 0 the map tends to the continuous law with the delay
-tau + h/2 (tests/test_sampled.py). Sampled-data balancing: Haller & Stepan 1996, J Nonlin
+tau + h/2 (tests/numerics/test_sampled.py). Sampled-data balancing: Haller & Stepan 1996, J Nonlin
 Sci 6:301; Insperger & Stepan 2011, Semi-Discretization for Time-Delay Systems,
 Springer (the zero-order hold, ch. 4); the 2013 paper, sec. 5.
 """

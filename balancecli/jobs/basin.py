@@ -81,7 +81,7 @@ stable point has recovered (:func:`integrate.simulate`'s ``settle``) and stops, 
 the rest of the horizon. At 1e-6 rad the models are linear to ~1e-9 relative (the
 actuators saturate at torques ~1e4 times larger), far inside the stability margins of
 the maps' points, so the decay that follows is the linear one; the 101 x 101 maps come
-out bit-identical with and without it (tests/test_basin.py, make bench)."""
+out bit-identical with and without it (tests/jobs/test_basin.py, make bench)."""
 
 
 def falls(model, values: dict[str, np.ndarray], shape: str, size, *, horizon: float,

@@ -16,7 +16,7 @@ absolute angles are those of a serial chain,
 and in the joint angles (phi = L theta, L lower triangular of ones; generalised forces
 L^T): M(theta) = L^T [mu_jk cos(phi_j - phi_k)] L and Q = L^T (g s_j sin phi_j -
 sum_k mu_jk sin(phi_j - phi_k) phi_k'^2). For two segments this is the ankle-hip body
-(:mod:`balancecli.models.ankle_hip`); tests/test_ankle_knee_hip.py derives both from the
+(:mod:`balancecli.models.ankle_hip`); tests/models/test_ankle_knee_hip.py derives both from the
 Lagrangian independently. The controller, the actuator and every analysis are the
 generic ones of :mod:`balancecli.models.joints` (``model: ankle-knee-hip``).
 

@@ -15,7 +15,7 @@
 
 and, beside them, the status flags (:mod:`.flags`), the engines' tolerances
 (:mod:`.tolerances`) and the one dispatch point per analysis (:mod:`.analyses`). No module
-imports in a circle (tests/test_layering.py).
+imports in a circle (tests/project/test_layering.py).
 
 The flat module paths of 0.6.0 (``balancecli.numerics.roots`` ...) still import, as the
 same module objects, with a DeprecationWarning naming the new path; they go in the next

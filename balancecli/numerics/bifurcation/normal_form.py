@@ -15,7 +15,7 @@ and the bifurcating orbits have amplitude r^2 = kappa (tau - tau_c), kappa = 1/t
 In the convention of the 2018 paper (its table 2, scaled time) the Poincare-Lyapunov
 constant is Delta = 8 tau_c N1/Lambda and Re(gamma_scaled) = tau_c Re(gamma), so that
 kappa = -4 Re(gamma_scaled) / Re(Delta). The paper's (4.5) prints -8: its constant is
-twice ours, and direct simulation sides with ours (tests/test_hopf.py; docs/deviations.md).
+twice ours, and direct simulation sides with ours (tests/numerics/test_hopf.py; docs/deviations.md).
 Odd models only (phi -> -phi symmetric): there are no quadratic terms to correct N1.
 
 Two routes: :func:`hopf_point`, closed forms for a cubic part g3 phi^3 + c3 c(t - tau)^3

@@ -8,7 +8,7 @@ the imaginary axis and along vertical lines right of the neutral bound ln max|ka
 fixed, chain and line seeds; then the certifying line, reseeded up to ``rounds`` times.
 The sample grids (step 0.1 / 2^k, lengths in multiples of ``LENGTH_QUANTUM``), the
 tolerances, the seeds and the decisions are those of the numpy paths, so the verdicts
-are identical and the roots agree to Newton accuracy (tests/test_kernels.py).
+are identical and the roots agree to Newton accuracy (tests/numerics/test_kernels.py).
 
 The loops reach the characteristic function D through its *equation* ``eq``, a
 namedtuple whose class names the engine: :class:`.rightmost_kernel.OneJoint` (alpha,

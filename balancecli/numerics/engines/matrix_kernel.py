@@ -15,7 +15,7 @@ and decisions; this module gives it the functions that read the equation. The la
 reseeding round of the numpy path takes the eigenvalues of the discretised generator, a
 dense method: a point that gets that far is returned flagged, and
 :func:`matrix_roots.rightmost` solves it on the numpy path, so every verdict is the
-numpy engine's (tests/test_kernels.py).
+numpy engine's (tests/numerics/test_kernels.py).
 
 Imported only through :func:`balancecli.numerics.engines.kernels.matrix_rightmost` (numba).
 """

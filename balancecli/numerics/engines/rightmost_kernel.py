@@ -9,7 +9,7 @@ seeds, then the certifying line, reseeded up to ``rounds`` times from one line);
 module gives it the functions that read the equation. They are the one-joint case of
 det Delta (:mod:`.matrix_kernel`, m = 1: the coefficient array [[-alpha, beta, 1],
 [p, d, ka]]) written out, a fast path held to that general route
-(tests/test_kernels.py): D in closed form, real arithmetic on the real axis, and the
+(tests/numerics/test_kernels.py): D in closed form, real arithmetic on the real axis, and the
 samples of a line in a loop without branches, which the compiler vectorises. Per point
 nothing is evaluated that the point does not need: the numpy path evaluates whole
 blocks of samples and Newton steps in lockstep.

@@ -18,7 +18,7 @@ Two levels:
 
 The two levels do the same operations in the same order: the same numbers, but for
 tanh, which numpy's loops and the compiled code may round 1 ulp apart
-(tests/test_rules.py; tests/test_kernels.py compares the integrators they serve).
+(tests/numerics/test_rules.py; tests/numerics/test_kernels.py compares the integrators they serve).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ from click.testing import CliRunner
 from balancecli.cli import main
 from balancecli.jobs import basin
 
-from .helpers import SINGLE_LINK, assert_same_h5, hopf_branch
+from ..helpers import SINGLE_LINK, assert_same_h5, hopf_branch
 
 M_POINT = dict(J=60.0, mgl=600.0, k_t=471.0, b_t=0.0, Kp=1200.0, Kd=200.0, alpha=15.0,
                Ka=36.0, tau=0.21)

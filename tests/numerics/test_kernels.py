@@ -22,7 +22,7 @@ from balancecli.numerics.engines import kernels
 from balancecli.numerics.integration import integrate
 from balancecli.numerics.spectrum import generator, roots
 
-from .conftest import CONFIGS
+from ..conftest import CONFIGS
 
 pytest.importorskip("numba")
 

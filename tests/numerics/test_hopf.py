@@ -14,7 +14,7 @@ from balancecli.numerics.analyses import hopf_generic
 from balancecli.numerics.bifurcation import normal_form as nf
 from balancecli.numerics.spectrum import crossings, stabilisability
 
-from .helpers import SINGLE_LINK, hopf_point, simulate_reduced
+from ..helpers import SINGLE_LINK, hopf_point, simulate_reduced
 
 M = {"J": 60.0, "mgl": 600.0, "k_t": 471.0, "Kp": 1200.0, "Kd": 200.0}  # 2018 point M
 

@@ -17,7 +17,7 @@ from balancecli.models.ankle_hip import AnkleHipBody
 from balancecli.models.joints import joint_model, matrix_of
 from balancecli.parameters import Parameter
 
-from .conftest import CONFIGS
+from ..conftest import CONFIGS
 
 
 class DelayedPD(Controller):

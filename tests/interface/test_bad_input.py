@@ -17,7 +17,7 @@ from click.testing import CliRunner
 
 from balancecli.cli import main
 
-from .conftest import CONFIGS, ROOT
+from ..conftest import CONFIGS, ROOT
 
 BIG = "9" * 400
 FIG3, SW, CRIT, T2, FIG5 = "zhang2018/fig3", "zhang2018/switches", "insperger2013/critical", \

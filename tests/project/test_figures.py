@@ -20,7 +20,7 @@ from matplotlib.colors import same_color
 from balancecli import plotting
 from balancecli.cli import main
 
-from .conftest import CONFIGS
+from ..conftest import CONFIGS
 
 matplotlib.use("Agg")
 

@@ -54,7 +54,7 @@ from balancecli.numerics.feedback.actuator import saturated as actuator
 from balancecli.numerics.integration import integrate
 from balancecli.numerics.spectrum import crossings, matrix_roots, roots, stabilisability
 
-from .conftest import CONFIGS
+from ..conftest import CONFIGS
 
 NAMES = balancecli.models()
 MODELS = {name: models.get(name) for name in NAMES}

@@ -8,7 +8,7 @@ critical delays, each checked against an independent method.
 - the crossings of det Delta and the scan of the certified count give the same
   switches;
 - a simulation through the job is the model's integrator's (itself checked against
-  DOP853 in tests/test_ankle_hip.py), and a fall is where the trunk passes the angle;
+  DOP853 in tests/models/test_ankle_hip.py), and a fall is where the trunk passes the angle;
 - bad input gets one line naming the key.
 """
 
@@ -26,7 +26,7 @@ from balancecli.config import ConfigError, chart_spec, tau_crit_spec
 from balancecli.models import ankle_hip as ah
 from balancecli.numerics.spectrum import crossings, matrix_roots, scans
 
-from .conftest import CONFIGS
+from ..conftest import CONFIGS
 
 BODY = {**ah.winter(70.0, 1.75), "g": 9.81}
 M0, G0 = ah.mass_matrix(0.0, BODY), ah.gravity_stiffness(BODY)

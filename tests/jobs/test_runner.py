@@ -17,7 +17,7 @@ from balancecli.cli import main
 from balancecli.config import load_chart
 from balancecli.jobs import chart
 
-from .helpers import assert_same_h5
+from ..helpers import assert_same_h5
 
 # Many small tasks (2 rows of 8192 points each) so that a kill lands mid-run.
 RESUME_CHART = """\

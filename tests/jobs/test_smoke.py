@@ -12,7 +12,7 @@ from click.testing import CliRunner
 from balancecli.cli import main
 from balancecli.numerics.flags import FAMILIES, SpectrumStatus, cf_attributes
 
-from .conftest import CONFIGS
+from ..conftest import CONFIGS
 
 ALL_CONFIGS = sorted(CONFIGS.rglob("*.yaml"))
 

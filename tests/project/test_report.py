@@ -14,7 +14,7 @@ from click.testing import CliRunner
 
 from balancecli.cli import main
 
-from .conftest import CONFIGS, ROOT
+from ..conftest import CONFIGS, ROOT
 
 MADE = {"zhang2018/fig3": ("chart", []), "zhang2018/table2": ("hopf", [])}
 

@@ -12,7 +12,7 @@ from click.testing import CliRunner
 
 from balancecli.cli import main
 
-from .conftest import CONFIGS
+from ..conftest import CONFIGS
 
 
 def small_run(tmp_path_factory, config: str, nx: int, ny: int):

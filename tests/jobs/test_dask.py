@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from balancecli.cli import main
 from balancecli.runner import LOOPBACK_HTTP
 
-from .helpers import assert_same_h5
+from ..helpers import assert_same_h5
 from .test_runner import RESUME_CHART
 
 distributed = pytest.importorskip("distributed")
@@ -220,7 +220,7 @@ def test_task_error_names_the_task(cluster, tmp_path):
 
 
 def test_hopf_on_dask_equals_local(cluster, tmp_path):
-    cfg = Path(__file__).resolve().parents[1] / "configs" / "zhang2018" / "table2.yaml"
+    cfg = Path(__file__).resolve().parents[2] / "configs" / "zhang2018" / "table2.yaml"
     local, remote = tmp_path / "local.h5", tmp_path / "dask.h5"
     invoke("hopf", str(cfg), "-o", str(local), "-j", "2", "--no-plot", "-q")
     invoke("hopf", str(cfg), "-o", str(remote), "--scheduler", cluster.address, "--no-plot",

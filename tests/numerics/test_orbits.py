@@ -10,7 +10,7 @@ from balancecli.numerics.bifurcation import orbits
 from balancecli.numerics.integration import integrate
 from balancecli.numerics.spectrum import generator
 
-from .helpers import SINGLE_LINK, hopf_branch, hopf_point, system
+from ..helpers import SINGLE_LINK, hopf_branch, hopf_point, system
 
 M_POINT = dict(J=60.0, mgl=600.0, k_t=471.0, b_t=0.0, Kp=1200.0, Kd=200.0, alpha=15.0)
 
@@ -201,7 +201,7 @@ def test_hopf_file_holds_the_branches_per_sweep_value(tmp_path):
 
     from balancecli.cli import main
 
-    from .conftest import CONFIGS
+    from ..conftest import CONFIGS
 
     out = tmp_path / "f5.h5"
     res = CliRunner().invoke(main, ["hopf", str(CONFIGS / "zhang2018" / "fig5.yaml"), "-o",

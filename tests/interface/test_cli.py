@@ -263,7 +263,7 @@ def test_plot_of_a_model_that_is_not_installed(runner, small_config, tmp_path):
     ("stabilisability.critical=tau", None),
 ])
 def test_stick_config_errors(runner, tmp_path, override, line):
-    from .conftest import CONFIGS
+    from ..conftest import CONFIGS
 
     if line is None:
         code, text = run(runner, "tau-crit", str(CONFIGS / "stick" / "critical.yaml"), "--set",

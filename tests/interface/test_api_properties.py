@@ -28,8 +28,8 @@ from balancecli.cli import main
 from balancecli.config import ConfigError
 from balancecli.jobs import basin
 
+from ..jobs.test_basin import BASIN
 from .test_api_validation import AH, SL, ST, deadline
-from .test_basin import BASIN
 
 LINEAR = dict(a=2.15, P=20.0, D=3.3, A=0.4, tau=0.2, b=0.0)
 HOPF = {k: v for k, v in SL.items() if k != "tau"}
@@ -47,7 +47,7 @@ SLOW = settings(max_examples=1500, deadline=None, database=None,
 WORK = ("t_end", "dt", "horizon", "steps_per_delay", "tol")
 """The keywords that set the amount of work stay at cheap values: valid ones may ask for
 minutes and gigabytes, as in a config (10^7 steps, 5e8 samples); their bounds are the
-bad-input matrix's (tests/test_api_validation.py)."""
+bad-input matrix's (tests/interface/test_api_validation.py)."""
 MISSING = object()
 """Leave the argument out (a parameter of the model: the analysis must name it)."""
 
@@ -228,7 +228,7 @@ def test_arbitrary_arguments_at_length(case):
 # -- the critical perturbation of BoundModel is the basin job's ---------------------------
 
 def test_the_critical_perturbation_is_the_basin_maps_and_a_simulation_brackets_it(tmp_path):
-    """At a point of a small ``balance basin`` map (tests/test_basin.py's, 2 x 2) the API
+    """At a point of a small ``balance basin`` map (tests/jobs/test_basin.py's, 2 x 2) the API
     gives the file's numbers, and direct simulations just below and above the size (the
     bracket) stand and fall."""
     import h5py

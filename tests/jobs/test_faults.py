@@ -22,8 +22,8 @@ from click.testing import CliRunner
 from balancecli import runner
 from balancecli.cli import main
 
-from .conftest import CONFIGS
-from .helpers import assert_same_h5
+from ..conftest import CONFIGS
+from ..helpers import assert_same_h5
 from .test_runner import RESUME_CHART, _default_sigint, _start, _wait_for_tasks, balance_process
 
 

@@ -15,7 +15,7 @@ from click.testing import CliRunner
 from balancecli.cli import main
 from balancecli.examples import example_files
 
-from .conftest import CONFIGS, ROOT
+from ..conftest import CONFIGS, ROOT
 
 EXAMPLES = sorted([*(str(p.relative_to(ROOT)) for p in CONFIGS.rglob("*.yaml")),
                    *(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md"))])

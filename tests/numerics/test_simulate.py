@@ -11,7 +11,7 @@ import balancecli
 from balancecli.cli import main
 from balancecli.numerics.integration import integrate
 
-from .helpers import simulate_reduced
+from ..helpers import simulate_reduced
 
 SAT = dict(g=10.0, k=471 / 60, b=0.0, P=20.0, D=200 / 60, A=0.6, tau=0.2, sat=4.0)
 

@@ -1,0 +1,1 @@
+"""The models and controllers: the contracts, each model, the conformance suite."""

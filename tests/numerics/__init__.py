@@ -1,0 +1,1 @@
+"""The numerics: roots, engines, integrators, orbits, the normal form, the rules written once."""

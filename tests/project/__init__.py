@@ -1,0 +1,1 @@
+"""The project: docs, the layering of the package, the report page and the figures."""
