@@ -34,7 +34,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg import expm
 
 from ..flags import SpectrumStatus
 
@@ -53,6 +52,8 @@ def delay_periods(tau, h) -> tuple[np.ndarray, np.ndarray]:
 def hold_matrices(a, b, h, phi) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(Phi, Gamma_late, Gamma_early) of the module doc (..., 2m, 2m) and (..., 2m, m):
     the state transition over one period and the effect of the two held controls."""
+    from scipy.linalg import expm  # (scipy.linalg costs a fifth of a second to import)
+
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     m = a.shape[-1]
     shape = np.broadcast_shapes(a.shape[:-2], b.shape[:-2], np.shape(h), np.shape(phi))
