@@ -303,3 +303,17 @@ def test_the_plotting_package_keeps_the_names_of_the_module():
     assert set(plotting.__all__) == {n for n in PLOTTING_NAMES if not n.startswith("_")}
     assert {f.__module__ for f in plotting.DRAWERS.values()} == {
         f"balancecli.plotting.{m}" for m in ("chart", "tau_crit", "hopf", "simulate", "basin")}
+
+
+def test_importing_the_package_stays_light():
+    """``import balancecli`` (every CLI call pays it) loads neither matplotlib nor
+    scipy.linalg, which the sampled map imports when it is first made: each costs about a
+    fifth of a second, as much as the rest of the import."""
+    import subprocess
+    import sys
+
+    probe = ("import sys, balancecli.cli; print(sorted(m for m in ('scipy.linalg', "
+             "'matplotlib') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]", out
