@@ -317,6 +317,8 @@ def model(name: str = _models.DEFAULT, form: str = "physical", *,
     bound = _models.get(name)
     kind = _common.controller_of({"controller": _check.plain(controller)}, bound, None)
     if "sampling_period" in params:  # (the sampled controller's period h [s])
+        if "period" in params:
+            raise ConfigError("sampling_period", "is also given as period (give it once)")
         params["period"] = params.pop("sampling_period")
     return BoundModel(_models.driven(bound, kind), form, **params)
 

@@ -46,6 +46,7 @@ from .common import (
     _show,
     apply_overrides,
     controller_of,
+    controller_parameters,
     evaluating,
     given_parameters,
     key_of,
@@ -135,6 +136,34 @@ class ChartSpec:
         d["fixed"] = dict(self.fixed)
         d["panels"] = [dict(p) for p in self.panels]
         return without_default_controller(d)
+
+
+def _check_controller_extremes(model, raw, fixed, panels, axes) -> None:
+    """The controller's own bounds (:meth:`Controller.check`) at the chart's extremes:
+    each of its parameters at its smallest and largest value over the fixed values, the
+    panels and the axes (the bounds are monotone in each), the error naming where the
+    offending value is set."""
+    ctrl = model.controller
+    own = controller_parameters(raw)
+    where: dict[str, list[tuple[float, str]]] = {}
+    for n in ctrl.scalars:
+        vals = [(float(fixed[n]), f"controller.{n}" if n in own else f"parameters.{n}")] \
+            if n in fixed else []
+        vals += [(float(p[n]), "chart.panels") for p in panels if n in p]
+        for ax, key in axes:
+            if ax.name == n:
+                vals += [(ax.start, f"{key}.start"), (ax.stop, f"{key}.stop")]
+        if vals:
+            where[n] = sorted(vals)
+    if len(where) < len(ctrl.scalars):
+        return  # (a missing parameter is named below)
+    for pick in ((0, -1), (-1, 0), (0, 0), (-1, -1)):  # the corners of two parameters
+        v = {n: vals[pick[i % 2]][0] for i, (n, vals) in enumerate(where.items())}
+        problem = ctrl.check(v)
+        if problem is not None:
+            n, message = problem
+            i = list(where).index(n)
+            raise ConfigError(where[n][pick[i % 2]][1], message)
 
 
 TOP_KEYS = ("title", "model", "controller", "form", "preset", "parameters", "chart", "plot",
@@ -259,6 +288,7 @@ def chart_spec(raw: Any) -> ChartSpec:
         fixed.pop(name, None)
 
     have = set(fixed) | set(used) | set(panels[0])
+    _check_controller_extremes(model, raw, fixed, panels, ((x, "chart.x"), (y, "chart.y")))
     ctrl = model.controller
     own = [n for n in ctrl.scalars if n != "tau" and n not in ctrl.defaults and n not in have]
     if own:
@@ -285,6 +315,10 @@ def chart_spec(raw: Any) -> ChartSpec:
         raise ConfigError("chart.dcurves" if dcurves else "chart.taylor",
                           f"is drawn for the scalar equation only; the {model.name} model's "
                           f"chart shows its unstable-root counts instead (plot.counts: true)")
+    if (dcurves or taylor) and model.controller.name != controllers.DEFAULT:
+        raise ConfigError("chart.dcurves" if dcurves else "chart.taylor",
+                          f"is drawn for the continuous law only; the {model.controller.name} "
+                          f"controller's chart shows its own verdict")
     if (dcurves or taylor) and {x.name, y.name} != gains:
         key = "chart.dcurves" if dcurves else "chart.taylor"
         raise ConfigError(key, f"needs the axes to be the gains {' and '.join(sorted(gains))} "

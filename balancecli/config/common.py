@@ -64,8 +64,10 @@ class Axis:
 
 
 POSITIVE = {name for m in models.models() for name, p in models.get(m).parameters.items()
-            if p.positive} | {"tau"}
-"""Parameters that must be > 0 wherever they are set (declared by the models)."""
+            if p.positive} | {"tau"} | {name for c in controllers.names() for name, p in
+                                       controllers.get(c).scalars.items() if p.positive}
+"""Parameters that must be > 0 wherever they are set (declared by the models and the
+controllers)."""
 
 
 def model_of(raw: Mapping, job: str) -> models.Model:
@@ -91,7 +93,6 @@ def controller_of(raw: Mapping, model: models.Model, job: str | None) -> str:
     path = "controller"
     if isinstance(node, Mapping):
         if "kind" not in node:
-            _check_keys(node, ("kind",), path)
             raise ConfigError(path, f"needs kind: one of {', '.join(controllers.names())}")
         node, path = node["kind"], "controller.kind"
     if not _known(node, controllers.names()):

@@ -67,6 +67,11 @@ class Controller:
     required: tuple[str, ...] = ()
     """The parameters a chart must fix, sweep or set per panel (matrices by name)."""
 
+    def check(self, v) -> tuple[str, str] | None:
+        """(parameter, what is valid) where the controller's parameters in ``v`` (arrays
+        broadcast) give no computable closed loop, else None (none by default)."""
+        return None
+
     def describe(self, m: int) -> str:
         """How the controller drives a body of m joints, for the model's title."""
         return self.title

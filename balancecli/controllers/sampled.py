@@ -21,6 +21,12 @@ from ..numerics.spectrum import sampled
 from ..parameters import Parameter
 from .continuous import DelayedPDA
 
+MAX_PERIOD = 10.0
+"""s: the longest sampling period (beyond it e^{F h} of a fast body overflows)."""
+MAX_DELAY_PERIODS = 200
+"""The most whole periods in the delay: the map has (r + 3) m states, and a chart point
+costs their eigenvalues (r = 200: a 203 x 203 problem per point for one joint)."""
+
 
 class SampledPDA(DelayedPDA):
     """PDA feedback of the sampled state, through a zero-order hold (module doc)."""
@@ -34,6 +40,25 @@ class SampledPDA(DelayedPDA):
     scalars = {**DelayedPDA.scalars,
                "period": Parameter("s", "sampling period h", "$h$", True)}
     required = ("tau", "period", "Kp", "Kd")
+
+    def check(self, v):
+        """The period at most :data:`MAX_PERIOD` and the delay at most
+        :data:`MAX_DELAY_PERIODS` periods long."""
+        if "period" not in v:
+            return None
+        h = np.asarray(v["period"], dtype=float)
+        if (h > MAX_PERIOD).any():
+            return "period", (f"must be at most {MAX_PERIOD:g} s (got "
+                              f"{float(np.max(h)):g})")
+        if "tau" in v:
+            with np.errstate(divide="ignore", over="ignore"):
+                periods = np.asarray(v["tau"], dtype=float) / h
+            if (periods > MAX_DELAY_PERIODS).any():
+                return "period", (f"the delay spans {float(np.max(periods)):.4g} periods, more "
+                                  f"than {MAX_DELAY_PERIODS} (the map has one state per "
+                                  f"period): a period of at least "
+                                  f"{float(np.max(v['tau'])) / MAX_DELAY_PERIODS:.3g} s")
+        return None
 
     def describe(self, m: int) -> str:
         return f"sampled-data PDA feedback through {m} x {m} gain matrices, zero-order hold"

@@ -317,8 +317,9 @@ class Model:
             spec = self.parameters.get(name)
             if (name == "tau" or (spec is not None and spec.positive)) and (x <= 0).any():
                 return name, f"must be positive (got {_first(x, x <= 0)})"
-        if not nonlinear:
-            return None
+        bound = self.controller.check(v)  # (a sampling period within its bounds)
+        if bound is not None or not nonlinear:
+            return bound
         for sat in self.limits:
             if (np.asarray(v.get(sat, 1.0), dtype=float) <= 0).any():
                 return sat, self.saturation_message(sat)

@@ -91,6 +91,12 @@ def test_the_api_drives_a_model_by_the_sampled_controller():
     assert abs(complex(b.rightmost_root()) - complex(ref)) < 0.05 * abs(complex(ref))
     with pytest.raises(ConfigError, match="^stick: period"):
         balancecli.model("stick", controller="sampled", sampling_period=-1.0, **v)
+    for h, text in ((1e3, "must be at most 10 s"), (1e-300, "the delay spans 2.3e"),
+                    (1e-4, "the delay spans 2300 periods, more than 200")):
+        with pytest.raises(ConfigError, match=f"^stick: period: {text}"):
+            balancecli.model("stick", controller="sampled", sampling_period=h, **v)
+    with pytest.raises(ConfigError, match="^sampling_period: is also given as period"):
+        balancecli.model("stick", controller="sampled", sampling_period=0.01, period=0.05, **v)
 
 
 def test_a_body_composed_with_another_controller():
