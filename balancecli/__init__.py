@@ -11,12 +11,6 @@ module objects, with a DeprecationWarning naming the new path; they go in the ne
 release (CHANGELOG.md). Nothing is imported until they are.
 """
 
-import importlib
-import importlib.abc
-import importlib.util
-import sys
-import warnings
-
 from . import controllers, models  # (callable: balancecli.models() lists the model names)
 from ._version import __version__
 from .api import (
@@ -35,6 +29,7 @@ from .api import (
     status,
 )
 from .models import Model
+from .numerics import alias_moved
 
 __all__ = ["BoundModel", "CriticalPerturbation", "Model", "SimulationResult", "continue_orbits",
            "controllers",
@@ -45,26 +40,4 @@ MOVED = {"report": "reporting.page", "reports": "reporting.summaries"}
 """The 0.6.0 modules of the top level and where each now lives (below ``balancecli``)."""
 
 
-class _Alias(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Imports ``balancecli.<old>`` as the module at its new path (as
-    :mod:`balancecli.numerics` does for its flat 0.6.0 paths)."""
-
-    def find_spec(self, fullname, path=None, target=None):
-        head, _, old = fullname.rpartition(".")
-        if head != __name__ or old not in MOVED:
-            return None
-        return importlib.util.spec_from_loader(fullname, self)
-
-    def create_module(self, spec):
-        old = spec.name.rpartition(".")[2]
-        new = f"{__name__}.{MOVED[old]}"
-        warnings.warn(f"{spec.name} moved to {new}; the old path goes in the next release",
-                      DeprecationWarning, stacklevel=2)
-        return importlib.import_module(new)
-
-    def exec_module(self, module):
-        """The module at the new path is executed already."""
-
-
-if not any(isinstance(f, _Alias) for f in sys.meta_path):
-    sys.meta_path.append(_Alias())
+alias_moved(__name__, MOVED)

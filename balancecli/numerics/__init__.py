@@ -41,18 +41,22 @@ MOVED = {
 """The 0.6.0 modules and the sub-package each now lives in."""
 
 
-class _Alias(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Imports ``balancecli.numerics.<old>`` as the module at its new path."""
+class MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Imports ``<package>.<old>`` as the module at its new path ``<package>.<moved[old]>``
+    (the same module object), with a DeprecationWarning naming the new path. One per
+    package whose modules moved: this one's and the top level's (:data:`balancecli.MOVED`)."""
+
+    def __init__(self, package: str, moved: dict[str, str]):
+        self.package, self.moved = package, moved
 
     def find_spec(self, fullname, path=None, target=None):
         head, _, old = fullname.rpartition(".")
-        if head != __name__ or old not in MOVED:
+        if head != self.package or old not in self.moved:
             return None
         return importlib.util.spec_from_loader(fullname, self)
 
     def create_module(self, spec):
-        old = spec.name.rpartition(".")[2]
-        new = f"{__name__}.{MOVED[old]}.{old}"
+        new = f"{self.package}.{self.moved[spec.name.rpartition('.')[2]]}"
         warnings.warn(f"{spec.name} moved to {new}; the old path goes in the next release",
                       DeprecationWarning, stacklevel=2)
         return importlib.import_module(new)
@@ -61,5 +65,10 @@ class _Alias(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         """The module at the new path is executed already."""
 
 
-if not any(isinstance(f, _Alias) for f in sys.meta_path):
-    sys.meta_path.append(_Alias())
+def alias_moved(package: str, moved: dict[str, str]) -> None:
+    """Install the :class:`MovedModules` of ``package`` (once)."""
+    if not any(isinstance(f, MovedModules) and f.package == package for f in sys.meta_path):
+        sys.meta_path.append(MovedModules(package, moved))
+
+
+alias_moved(__name__, {old: f"{sub}.{old}" for old, sub in MOVED.items()})
