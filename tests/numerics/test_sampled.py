@@ -128,6 +128,9 @@ def test_the_verdict_counts_the_multipliers_outside_the_unit_circle():
     ("stick", dict(l=0.32, kp=10.2, kd=np.array([2.0, 2.5, 3.0]), ka=0.0)),
     ("ankle-hip", dict(**balancecli.models.get("ankle-hip").presets["winter70"],
                        Kp=[[950, 213], [213, 213]], Kd=[[300, 60], [60, 60]])),
+    ("ankle-knee-hip", dict(**balancecli.models.get("ankle-knee-hip").presets["winter70"],
+                            Kp=[[786, 456, 176], [456, 456, 176], [176, 176, 176]],
+                            Kd=[[2267, 1411, 617], [1411, 911, 423], [617, 423, 231]])),
 ])
 def test_every_model_driven_by_the_sampled_controller(name, values):
     """The same model, driven by the sampled controller: its exponents tend to those of
