@@ -20,6 +20,9 @@ from ..numerics.flags import BasinStatus, BranchStatus, SimulationStatus, Spectr
 
 def chart(spec: ChartSpec, res: dict[str, Any]) -> str:
     st, S = res["statuses"], SpectrumStatus
+    if spec.controller != "continuous":  # the exact map: no engines to disagree, no chain
+        return (f"{int(st.sum())} points: {st[S.OK]} ok, {st[S.BOUNDARY]} with a multiplier "
+                f"on the unit circle (the {spec.controller} controller's exact map)")
     return (f"{int(st.sum())} points: {st[S.OK]} ok, {st[S.BOUNDARY]} on a boundary, "
             f"{st[S.METHODS_DISAGREE]} methods disagree, "
             f"{st[S.NEUTRAL_DEGENERATE] + st[S.NEUTRAL_UNSTABLE]} with |A| >= 1")

@@ -114,3 +114,24 @@ def test_a_body_composed_with_another_controller():
     for x, y in zip(lin_pd, lin_pda):
         np.testing.assert_array_equal(x, y)
     assert pd.title.endswith("delayed PD feedback") and pd.controller.name == "pd"
+
+
+def test_a_sampled_chart_runs_from_its_config_and_says_what_it_checked(tmp_path):
+    """balance chart on configs/controllers/sampled-pd.yaml: the file holds the map's
+    verdict, and the summary names the map, not the continuous engines' checks."""
+    from click.testing import CliRunner
+
+    from balancecli import h5io
+    from balancecli.cli import main
+
+    out = tmp_path / "s.h5"
+    result = CliRunner().invoke(main, ["chart", str(CONFIGS / "controllers" / "sampled-pd.yaml"),
+                                       "-o", str(out), "--no-plot", "-j", "1", "--set",
+                                       "chart.x.num=9", "--set", "chart.y.num=7"],
+                                prog_name="balance")
+    assert result.exit_code == 0, result.output
+    assert "multiplier on the unit circle" in result.output
+    assert "methods disagree" not in result.output
+    data, attrs, _ = h5io.read(out)
+    assert data["n_unstable"].shape == (3, 7, 9)
+    assert '"controller": "sampled"' in attrs["spec"]
