@@ -23,10 +23,9 @@ from .common import (
     _known,
     _mapping,
     _number,
-    controller_of,
     evaluating,
     key_of,
-    model_of,
+    model_config,
     title_of,
 )
 from .system import (
@@ -273,11 +272,7 @@ def perturbation_of(model, bas: Mapping, tau_max: float, points, top: str = "bas
 
 
 def basin_spec(raw: Any) -> BasinSpec:
-    raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "model", "controller", "preset", "parameters", "basin", "runner"),
-                "")
-    model = model_of(raw, "basin")
-    controller = controller_of(raw, model, "basin")
+    raw, model = model_config(raw, "basin", ("preset", "parameters", "basin", "runner"))
     bas = _mapping(raw.get("basin", {}) or {}, "basin")
     keys = ("x", "y", "perturbation", "horizon", "fall_angle", "steps_per_delay", "ladder",
             "marker", "compare_orbits")
@@ -330,5 +325,5 @@ def basin_spec(raw: Any) -> BasinSpec:
     title = title_of(raw)
     return BasinSpec(title, system, x, y, shape, (lo, hi), per["tol"], per["duration"],
                      per["horizon"], per["fall_angle"], per["steps_per_delay"], per["ladder"],
-                     marker, orbit_row, model=model.name, controller=controller,
+                     marker, orbit_row, model=model.name, controller=model.controller.name,
                      direction=per["direction"])

@@ -21,6 +21,7 @@ A chart config (see ``configs/`` for commented examples)::
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -29,6 +30,7 @@ from typing import Any
 from .. import controllers, models
 from ..models import forms
 from .common import (
+    MODEL_KEYS,
     POSITIVE,
     Axis,
     Boolean,
@@ -45,12 +47,11 @@ from .common import (
     _param_value,
     _show,
     apply_overrides,
-    controller_of,
     controller_parameters,
     evaluating,
     given_parameters,
     key_of,
-    model_of,
+    model_config,
     parameters_node,
     read_yaml,
     section,
@@ -140,9 +141,9 @@ class ChartSpec:
 
 def _check_controller_extremes(model, raw, fixed, panels, axes) -> None:
     """The controller's own bounds (:meth:`Controller.check`) at the chart's extremes:
-    each of its parameters at its smallest and largest value over the fixed values, the
-    panels and the axes (the bounds are monotone in each), the error naming where the
-    offending value is set."""
+    every combination of its parameters' smallest and largest values over the fixed
+    values, the panels and the axes (the bounds are monotone in each), the error naming
+    where the offending value is set."""
     ctrl = model.controller
     own = controller_parameters(raw)
     where: dict[str, list[tuple[float, str]]] = {}
@@ -150,23 +151,17 @@ def _check_controller_extremes(model, raw, fixed, panels, axes) -> None:
         vals = [(float(fixed[n]), f"controller.{n}" if n in own else f"parameters.{n}")] \
             if n in fixed else []
         vals += [(float(p[n]), "chart.panels") for p in panels if n in p]
-        for ax, key in axes:
-            if ax.name == n:
-                vals += [(ax.start, f"{key}.start"), (ax.stop, f"{key}.stop")]
+        vals += [(v, f"{key}.{end}") for ax, key in axes if ax.name == n
+                 for v, end in ((ax.start, "start"), (ax.stop, "stop"))]
         if vals:
-            where[n] = sorted(vals)
-    if len(where) < len(ctrl.scalars):
-        return  # (a missing parameter is named below)
-    for pick in ((0, -1), (-1, 0), (0, 0), (-1, -1)):  # the corners of two parameters
-        v = {n: vals[pick[i % 2]][0] for i, (n, vals) in enumerate(where.items())}
-        problem = ctrl.check(v)
+            where[n] = [min(vals), max(vals)]
+    for corner in itertools.product(*where.values()):
+        problem = ctrl.check({n: value for n, (value, _) in zip(where, corner)})
         if problem is not None:
-            n, message = problem
-            i = list(where).index(n)
-            raise ConfigError(where[n][pick[i % 2]][1], message)
+            raise ConfigError(dict(zip(where, corner))[problem[0]][1], problem[1])
 
 
-TOP_KEYS = ("title", "model", "controller", "form", "preset", "parameters", "chart", "plot",
+TOP_KEYS = (*MODEL_KEYS, "form", "preset", "parameters", "chart", "plot",
             "runner")
 CHART_KEYS = ("x", "y", "panels", "markers", "dcurves", "taylor", "zoom")
 PLOT_STYLES = ("decay", "shade")
@@ -240,10 +235,7 @@ def _plot(node, path: str) -> PlotSpec:
 
 def chart_spec(raw: Any) -> ChartSpec:
     """Validate a parsed YAML document and resolve it into a :class:`ChartSpec`."""
-    raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, TOP_KEYS, "")
-    model = model_of(raw, "chart")
-    controller = controller_of(raw, model, "chart")
+    raw, model = model_config(raw, "chart", TOP_KEYS[len(MODEL_KEYS):])
     valid_forms = model.parameter_forms
     form = raw.get("form", valid_forms[0] if len(valid_forms) == 1 else None)
     if form is None:
@@ -329,8 +321,8 @@ def chart_spec(raw: Any) -> ChartSpec:
             raise ConfigError("chart.taylor", f"is the PD approximation: needs {ka_name} = 0 "
                                               "in at least one panel")
     zoom, zoom_panels = _zoom(chart.get("zoom", []), "chart.zoom", x, y, len(panels))
-    return ChartSpec(title=title, model=model.name, controller=controller, form=form, fixed=fixed,
-                     x=x, y=y, panels=panels,
+    return ChartSpec(title=title, model=model.name, controller=model.controller.name,
+                     form=form, fixed=fixed, x=x, y=y, panels=panels,
                      markers=markers, dcurves=dcurves, taylor=taylor,
                      plot=_plot(raw.get("plot"), "plot"), preset=preset,
                      zoom=zoom, zoom_panels=zoom_panels, panel_labels=panel_labels)

@@ -84,6 +84,18 @@ def model_of(raw: Mapping, job: str) -> models.Model:
     return models.driven(model, controller_of(raw, model, job))
 
 
+MODEL_KEYS = ("title", "model", "controller")
+"""The top-level keys every job's config may have before its own."""
+
+
+def model_config(raw: Any, job: str, keys: tuple[str, ...]) -> tuple[Mapping, models.Model]:
+    """A job's config checked at the top: a mapping whose keys are :data:`MODEL_KEYS`
+    and ``keys``; and its model, driven by its controller (:func:`model_of`)."""
+    raw = _mapping(raw if raw is not None else {}, "config")
+    _check_keys(raw, (*MODEL_KEYS, *keys), "")
+    return raw, model_of(raw, job)
+
+
 def controller_of(raw: Mapping, model: models.Model, job: str | None) -> str:
     """The config's ``controller:`` -- a name, or a mapping ``{kind: name, ...}`` with the
     controller's own parameters -- checked against the registry, the model and the job

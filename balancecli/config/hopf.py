@@ -22,8 +22,7 @@ from .common import (
     _mapping,
     _number,
     _show,
-    controller_of,
-    model_of,
+    model_config,
     section,
     title_of,
 )
@@ -96,12 +95,8 @@ PUBLISHED_KEYS = ("source", "tau_c", "f_c", "re_gamma_scaled", "re_delta_g", "re
 
 
 def hopf_spec(raw: Any) -> HopfSpec:
-    raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "model", "controller", "preset", "parameters", "hopf", "published",
-                      "runner"),
-                "")
-    model = model_of(raw, "hopf")
-    controller = controller_of(raw, model, "hopf")
+    raw, model = model_config(raw, "hopf", ("preset", "parameters", "hopf", "published",
+                                            "runner"))
     sat = model.saturation_name
     hop = _mapping(raw.get("hopf", {}) or {}, "hopf")
     _check_keys(hop, ("sweep", "branches"), "hopf")
@@ -150,4 +145,4 @@ def hopf_spec(raw: Any) -> HopfSpec:
                 _number(x, f"published.{key}[{i}]")
     title = title_of(raw)
     return HopfSpec(title, system, sweep, branch_tau, branch_num, dict(published),
-                    amplitude_max, orbits, model.name, controller)
+                    amplitude_max, orbits, model.name, model.controller.name)

@@ -24,10 +24,9 @@ from .common import (
     _check_keys,
     _mapping,
     _number,
-    controller_of,
     evaluating,
     key_of,
-    model_of,
+    model_config,
     section,
     title_of,
 )
@@ -130,14 +129,10 @@ SIMULATE_FIELDS = {
 
 
 def simulate_spec(raw: Any) -> SimulateSpec | JointSimulateSpec:
-    raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "model", "controller", "preset", "parameters", "simulate", "plot",
-                      "runner"),
-                "")
-    model = model_of(raw, "simulate")
-    controller = controller_of(raw, model, "simulate")
+    raw, model = model_config(raw, "simulate", ("preset", "parameters", "simulate", "plot",
+                                                "runner"))
     if not model.scalar:
-        return _joint_simulate_spec(raw, model, controller)
+        return _joint_simulate_spec(raw, model)
     Ka, sat = model.gains[2], model.saturation_name
     system = _system(model, raw, "", need=model.body + model.gains[:2] + ("tau",))
     v = dict(system.values)
@@ -186,7 +181,7 @@ def simulate_spec(raw: Any) -> SimulateSpec | JointSimulateSpec:
         zoom = (t0, t1)
     return SimulateSpec(str(title), system, t_end, int(steps), dt, tuple(phi0), dphi0,
                         geometric, deadzone, fall, str(method), int(every), vary, zoom,
-                        model.name, controller)
+                        model.name, model.controller.name)
 
 
 def leans(node, path: str) -> list[float]:
@@ -258,7 +253,7 @@ JOINT_SIMULATE_FIELDS = {
     "every": SIMULATE_FIELDS["every"]}
 
 
-def _joint_simulate_spec(raw: Mapping, model, controller: str) -> JointSimulateSpec:
+def _joint_simulate_spec(raw: Mapping, model) -> JointSimulateSpec:
     """``balance simulate`` for a model of several joints: the body, the gain matrices and
     the limits (default inf: linear actuators); per trajectory ``theta0`` (a constant
     history) and ``dtheta0`` (initial joint velocities: a push). Lists of one entry
@@ -296,4 +291,4 @@ def _joint_simulate_spec(raw: Mapping, model, controller: str) -> JointSimulateS
     _check_size(sim["t_end"], tau / steps, sim["every"], n * 4 * m)
     return JointSimulateSpec(title_of(raw), system, sim["t_end"], int(steps), dt,
                              tuple(theta0), tuple(dtheta0), sim["fall_angle"],
-                             int(sim["every"]), model.name, controller)
+                             int(sim["every"]), model.name, model.controller.name)

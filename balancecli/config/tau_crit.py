@@ -22,9 +22,8 @@ from .common import (
     _known,
     _mapping,
     _number,
-    controller_of,
     evaluating,
-    model_of,
+    model_config,
     title_of,
 )
 from .system import (
@@ -64,10 +63,7 @@ class TauCritSpec(_OfModel):
 
 
 def tau_crit_spec(raw: Any) -> TauCritSpec:
-    raw = _mapping(raw if raw is not None else {}, "config")
-    _check_keys(raw, ("title", "model", "controller", "stabilisability", "switches"), "")
-    model = model_of(raw, "tau-crit")
-    controller = controller_of(raw, model, "tau-crit")
+    raw, model = model_config(raw, "tau-crit", ("stabilisability", "switches"))
     if "stabilisability" not in raw and "switches" not in raw:
         raise ConfigError("config", "give stabilisability (limits for presets), switches "
                                     "(for fixed gains), or both")
@@ -127,7 +123,7 @@ def tau_crit_spec(raw: Any) -> TauCritSpec:
             check_crossing_scale(model, switches, sweep, "switches.sweep", "switches.")
     title = title_of(raw)
     return TauCritSpec(title, systems, ka, numeric, switches, tau_max, sweep, critical,
-                       model.name, controller)
+                       model.name, model.controller.name)
 
 
 def check_switch_count(omega, tau_max: float, path: str) -> None:

@@ -75,7 +75,7 @@ import numpy as np
 
 from ..controllers import DEFAULT as DEFAULT_CONTROLLER
 from ..controllers import Controller
-from ..controllers import get as controller
+from ..controllers import get as get_controller
 from ..numerics.feedback.actuator import saturated
 from ..parameters import Parameter
 
@@ -170,7 +170,7 @@ class Model:
     pulse = Parameter("N m", "external torque pulse", r"$Q_e$")
     """Units of an external pulse (:meth:`pulse_acceleration`)."""
     angle_long_name = "body angle from upright"
-    controller: Controller = controller(DEFAULT_CONTROLLER)
+    controller: Controller = get_controller(DEFAULT_CONTROLLER)
     """The feedback law that drives the body (:mod:`balancecli.controllers`): the
     continuous delayed PDA feedback of both papers, written here into the one-joint
     models' equations (their fast path) and composed with a body by

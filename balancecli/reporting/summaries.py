@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import controllers
 from ..config import BasinSpec, ChartSpec, HopfSpec, JointSimulateSpec, SimulateSpec, TauCritSpec
 from ..config.basin import PERTURBATIONS
 from ..jobs.hopf import AGREEMENT_TOL
@@ -20,7 +21,7 @@ from ..numerics.flags import BasinStatus, BranchStatus, SimulationStatus, Spectr
 
 def chart(spec: ChartSpec, res: dict[str, Any]) -> str:
     st, S = res["statuses"], SpectrumStatus
-    if spec.controller != "continuous":  # the exact map: no engines to disagree, no chain
+    if spec.controller != controllers.DEFAULT:  # the exact map: no engines to disagree, no chain
         return (f"{int(st.sum())} points: {st[S.OK]} ok, {st[S.BOUNDARY]} with a multiplier "
                 f"on the unit circle (the {spec.controller} controller's exact map)")
     return (f"{int(st.sum())} points: {st[S.OK]} ok, {st[S.BOUNDARY]} on a boundary, "
